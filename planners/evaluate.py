@@ -1,0 +1,94 @@
+"""Score a planner on a dataset: ``python -m planners.evaluate --planner dijkstra --data F.npz``.
+
+Prints and writes (``--json``) at least ``accuracy``, ``cells``, ``maps``, ``mse`` and
+``ms_per_map`` (wall time of batched planning divided by the number of maps).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from planners.datasets import DatasetError, load_dataset
+from planners.exact import action_distances
+from planners.metrics import action_accuracy, mse, mse_by_distance
+
+#: A planner maps (B,M,M) maps and (B,2) goals to (B,M,M) predicted action distances.
+Planner = Callable[[np.ndarray, np.ndarray, bool], np.ndarray]
+
+
+def dijkstra_planner(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.ndarray:
+    """The exact planner (BFS is Dijkstra on unit-cost grids)."""
+    return action_distances(maps, goals, torus=torus).astype(np.float32)
+
+
+PLANNERS: dict[str, Planner] = {"dijkstra": dijkstra_planner}
+
+
+def score(pred: np.ndarray, data: dict) -> dict:
+    """The metrics of predictions ``pred`` (N,M,M) against a loaded dataset."""
+    torus = bool(data["meta"].get("torus", False))
+    acc, cells = action_accuracy(pred, data["dist"], data["maps"], torus=torus)
+    reach = data["dist"] >= 0
+    return {
+        "accuracy": acc,
+        "cells": cells,
+        "maps": int(len(data["maps"])),
+        "mse": mse(pred, data["dist"]),
+        "mse_reachable": mse(pred[reach], data["dist"][reach]),
+        "mse_by_distance": {str(k): v for k, v in mse_by_distance(pred, data["dist"]).items()},
+    }
+
+
+def evaluate(planner: Planner, data: dict, warmup: bool = True) -> dict:
+    """Run ``planner`` on all maps of ``data`` in one batch and score it."""
+    torus = bool(data["meta"].get("torus", False))
+    maps, goals = data["maps"], data["goals"]
+    if warmup:  # compile / allocate outside the timed call
+        planner(maps[:2], goals[:2], torus)
+    t0 = time.perf_counter()
+    pred = planner(maps, goals, torus)
+    seconds = time.perf_counter() - t0
+    result = score(pred, data)
+    result["ms_per_map"] = 1e3 * seconds / len(maps)
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m planners.evaluate", description=__doc__)
+    ap.add_argument("--planner", default="dijkstra", choices=sorted(PLANNERS))
+    ap.add_argument("--data", required=True, help="dataset .npz (or folder of shards)")
+    ap.add_argument("--json", help="write the result here")
+    args = ap.parse_args(argv)
+    try:
+        data = load_dataset(args.data)
+    except DatasetError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    result = evaluate(PLANNERS[args.planner], data)
+    meta = data["meta"]
+    result.update(planner=args.planner, data=str(args.data),
+                  data_meta={k: meta.get(k) for k in ("domain", "size", "count", "obstacles",
+                                                      "seed", "torus", "format_version")},
+                  machine={"platform": platform.platform(), "cpus": os.cpu_count()})
+    print(f"{args.planner} on {args.data}: accuracy {result['accuracy']:.4f} over "
+          f"{result['cells']} cells of {result['maps']} maps, mse {result['mse']:.4f}, "
+          f"{result['ms_per_map']:.4f} ms/map")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(args.json).with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(result, indent=2) + "\n")
+        os.replace(tmp, args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

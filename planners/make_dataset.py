@@ -1,0 +1,72 @@
+"""Write a planning dataset: ``python -m planners.make_dataset --domain nav --size 15 ...``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from planners.datasets import DOMAINS, DatasetError, DatasetSpec, generate, save_dataset
+from planners.maps_io import MapFileError
+from planners.plots import preview
+
+
+def expand_sources(paths: list[str]) -> list[str]:
+    """Map files named directly, or every ``.yaml`` / ``.map`` under a folder."""
+    out: list[str] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            found = sorted([*p.rglob("*.yaml"), *p.rglob("*.map")])
+            if not found:
+                raise DatasetError(f"{p}: folder holds no .yaml or .map map files")
+            out += [str(f) for f in found]
+        elif p.exists():
+            out.append(str(p))
+        else:
+            raise DatasetError(f"{p}: no such map file")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m planners.make_dataset", description=__doc__)
+    ap.add_argument("--domain", required=True, help=f"one of {', '.join(DOMAINS)}")
+    ap.add_argument("--size", type=int, default=15, help="map side M (default 15)")
+    ap.add_argument("--count", type=int, default=1000, help="number of maps")
+    ap.add_argument("--obstacles", type=int, nargs=2, default=(0, 5), metavar=("LO", "HI"),
+                    help="obstacles per map, uniform in LO..HI (default 0 5; 15 20 = More "
+                         "Obstacles)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", required=True, help="output .npz")
+    ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    ap.add_argument("--source", nargs="+", default=[],
+                    help="real: map files (.yaml with pgm/png, MovingAI .map) or folders")
+    ap.add_argument("--cell", type=float, default=0.25, help="real: metres per cell")
+    ap.add_argument("--free-range", type=float, nargs=2, default=(0.25, 0.95),
+                    metavar=("LO", "HI"), help="real: allowed free fraction of a crop")
+    ap.add_argument("--workspace-size", type=int, default=90,
+                    help="manip: pixels P of the workspace image (default 90)")
+    ap.add_argument("--preview", metavar="PNG", help="also draw the first maps to this PNG")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+    try:
+        spec = DatasetSpec(domain=args.domain, size=args.size, count=args.count,
+                           obstacles=tuple(args.obstacles), seed=args.seed,
+                           workspace_size=args.workspace_size, cell=args.cell,
+                           free_range=tuple(args.free_range),
+                           sources=expand_sources(args.source))
+        t0 = time.perf_counter()
+        data = generate(spec, workers=args.workers, progress=not args.quiet)
+        save_dataset(args.out, data)
+        if args.preview:
+            preview(data, args.preview)
+    except (DatasetError, MapFileError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out}: {len(data['maps'])} maps of {args.size}x{args.size} "
+          f"({args.domain}) in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
