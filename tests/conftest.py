@@ -1,0 +1,45 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+MAPS = SHARED / "data" / "maps"
+
+
+@pytest.fixture
+def shared_maps() -> Path:
+    if not MAPS.is_dir():
+        pytest.skip(f"{MAPS} not found (the project's shared data sits beside the checkout)")
+    return MAPS
+
+
+def reference_distances(obstacle: np.ndarray, goal: tuple[int, int], torus: bool) -> np.ndarray:
+    """Independent ground truth: relax d(v) = min(d(v), d(u) + 1) over every edge until no
+    distance changes (Bellman-Ford with unit weights), in plain Python."""
+    h, w = obstacle.shape
+    inf = 10**9
+    d = [[inf] * w for _ in range(h)]
+    d[goal[0]][goal[1]] = 0
+    changed = True
+    while changed:
+        changed = False
+        for r in range(h):
+            for c in range(w):
+                if obstacle[r][c]:
+                    continue
+                for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                    nr, nc = r + dr, c + dc
+                    if torus:
+                        nr, nc = nr % h, nc % w
+                    elif not (0 <= nr < h and 0 <= nc < w):
+                        continue
+                    if not obstacle[nr][nc] and d[nr][nc] + 1 < d[r][c]:
+                        d[r][c] = d[nr][nc] + 1
+                        changed = True
+    out = np.array(d)
+    out[(out >= inf) | obstacle] = -1
+    return out
