@@ -1,0 +1,27 @@
+# The two commands of the README: `make demo` (set up, then the main job on the bundled
+# data) and `make test` (set up, then the test suite). Both create or reuse .venv.
+PY := .venv/bin/python
+DEMO := runs/demo
+
+.PHONY: setup demo test
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	$(PY) -m planners.make_dataset --domain nav --size 15 --count 5000 --seed 1 \
+		--out $(DEMO)/nav15_test.npz --preview $(DEMO)/nav15.png
+	$(PY) -m planners.make_dataset --domain nav --size 15 --count 5000 --seed 2 \
+		--obstacles 15 20 --out $(DEMO)/nav15_more_obstacles.npz
+	$(PY) -m planners.make_dataset --domain manip --size 18 --count 5000 --seed 3 \
+		--out $(DEMO)/manip18_test.npz --preview $(DEMO)/manip18.png
+	$(PY) -m planners.make_dataset --domain real --size 15 --count 5000 --seed 4 \
+		--source planners/real_maps --out $(DEMO)/real15_test.npz --preview $(DEMO)/real15.png
+	for set in nav15_test nav15_more_obstacles manip18_test real15_test; do \
+		$(PY) -m planners.evaluate --planner dijkstra --data $(DEMO)/$$set.npz \
+			--json $(DEMO)/dijkstra_$$set.json || exit 1; \
+	done
+	$(PY) -m planners.benchmark --json $(DEMO)/benchmark.json
+
+test: setup
+	$(PY) -m pytest
