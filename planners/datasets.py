@@ -324,6 +324,11 @@ def save_dataset(path: str | Path, data: dict[str, np.ndarray]) -> None:
 REQUIRED = ("maps", "goals", "dist", "meta")
 
 
+def is_torus(meta: dict) -> bool:
+    """Whether a dataset's maps wrap around: its ``torus`` flag, else manipulation domain."""
+    return bool(meta.get("torus", meta.get("domain") == "manip"))
+
+
 def load_dataset(path: str | Path, check_goals: bool = True) -> dict:
     """Read a dataset ``.npz`` (or a folder of ``.npz`` shards) and check its contract.
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.datasets import DatasetError, load_dataset
+from planners.datasets import DatasetError, is_torus, load_dataset
 from planners.exact import action_distances
 from planners.metrics import action_accuracy, mse, mse_by_distance
 
@@ -35,7 +35,7 @@ PLANNERS: dict[str, Planner] = {"dijkstra": dijkstra_planner}
 
 def score(pred: np.ndarray, data: dict) -> dict:
     """The metrics of predictions ``pred`` (N,M,M) against a loaded dataset."""
-    torus = bool(data["meta"].get("torus", False))
+    torus = is_torus(data["meta"])
     acc, cells = action_accuracy(pred, data["dist"], data["maps"], torus=torus)
     reach = data["dist"] >= 0
     return {
@@ -50,7 +50,7 @@ def score(pred: np.ndarray, data: dict) -> dict:
 
 def evaluate(planner: Planner, data: dict, warmup: bool = True) -> dict:
     """Run ``planner`` on all maps of ``data`` in one batch and score it."""
-    torus = bool(data["meta"].get("torus", False))
+    torus = is_torus(data["meta"])
     maps, goals = data["maps"], data["goals"]
     if warmup:  # compile / allocate outside the timed call
         planner(maps[:2], goals[:2], torus)

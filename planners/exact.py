@@ -22,6 +22,15 @@ _DR = np.array([a[0] for a in ACTIONS], np.int64)
 _DC = np.array([a[1] for a in ACTIONS], np.int64)
 
 
+@numba.njit(cache=True, inline="always")
+def _neighbour(r, c, k, h, w, torus):
+    """Cell one action k away from (r, c), wrapped on a torus; and whether it is on the map."""
+    nr, nc = r + _DR[k], c + _DC[k]
+    if torus:
+        return nr % h, nc % w, True
+    return nr, nc, 0 <= nr < h and 0 <= nc < w
+
+
 @numba.njit(cache=True, nogil=True)
 def _bfs_into(obstacle, gr, gc, torus, out, queue):
     h, w = obstacle.shape
@@ -35,12 +44,8 @@ def _bfs_into(obstacle, gr, gc, torus, out, queue):
         r, c = idx // w, idx % w
         d = out[r, c] + 1
         for k in range(4):
-            nr, nc = r + _DR[k], c + _DC[k]
-            if torus:
-                nr, nc = nr % h, nc % w
-            elif nr < 0 or nr >= h or nc < 0 or nc >= w:
-                continue
-            if out[nr, nc] < 0 and not obstacle[nr, nc]:
+            nr, nc, inside = _neighbour(r, c, k, h, w, torus)
+            if inside and out[nr, nc] < 0 and not obstacle[nr, nc]:
                 out[nr, nc] = d
                 queue[tail] = nr * w + nc
                 tail += 1
@@ -91,13 +96,9 @@ def _astar(obstacle, sr, sc, gr, gc, torus):
             break
         r, c = idx // w, idx % w
         for k in range(4):
-            nr, nc = r + _DR[k], c + _DC[k]
-            if torus:
-                nr, nc = nr % h, nc % w
-            elif nr < 0 or nr >= h or nc < 0 or nc >= w:
-                continue
+            nr, nc, inside = _neighbour(r, c, k, h, w, torus)
             nidx = nr * w + nc
-            if obstacle[nr, nc] or closed[nidx]:
+            if not inside or obstacle[nr, nc] or closed[nidx]:
                 continue
             ng = -neg_g + 1
             if g[nidx] < 0 or ng < g[nidx]:
