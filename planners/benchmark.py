@@ -30,6 +30,64 @@ PAPER_TABLE5 = {
     "SPT": {15: 2.44, 30: 4.72, 50: 18.35},
 }
 DEFAULT_MAPS = {15: 2000, 30: 1000, 50: 500}
+LEARNED_BATCH = {15: 64, 18: 64, 30: 16, 36: 16, 50: 4}
+
+
+def learned_ms(model, m: int, batch: int, repeats: int, bf16: bool = False,
+               seed: int = 0) -> float:
+    """ms per map of batched inference of a learned planner on random nav maps of size m."""
+    import torch
+
+    data = generate(DatasetSpec("nav", m, batch, seed=seed), progress=False)
+    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"])
+    model.eval()
+
+    def run() -> None:
+        with torch.no_grad(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
+            model(maps, goals)
+
+    run()  # warm-up
+    return 1e3 * median_seconds(run, repeats) / batch
+
+
+def peak_memory_mb(m: int, bf16: bool = False) -> float:
+    """Peak resident memory (MiB) added by one SPT forward pass on one MxM map, measured
+    in a fresh process (ru_maxrss after the pass minus before it)."""
+    import subprocess
+
+    code = (
+        "import resource, torch\n"
+        "from planners.models import SPT\n"
+        "torch.set_num_threads(1)\n"
+        "model = SPT().eval()\n"
+        f"maps, goals = torch.zeros(1, {m}, {m}), torch.zeros(1, 2, dtype=torch.long)\n"
+        "with torch.no_grad():\n"
+        "    model(torch.zeros(1, 4, 4), goals)\n"
+        "    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        f"    with torch.autocast('cpu', torch.bfloat16, enabled={bf16}):\n"
+        "        model(maps, goals)\n"
+        "print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def choose_k(name: str, m: int, budget_ms: float, repeats: int, k_max: int = 400,
+             torus: bool = False) -> tuple[int | None, dict[int, float]]:
+    """The paper's rule: the largest K, a multiple of 10, whose inference time is at most
+    ``budget_ms`` per map (1.1 x SPT's). Returns (K or None, {K: ms per map} measured)."""
+    from planners.models import MODELS
+
+    times: dict[int, float] = {}
+    best = None
+    for k in range(10, k_max + 1, 10):
+        times[k] = learned_ms(MODELS[name](k=k, torus=torus), m, LEARNED_BATCH.get(m, 16),
+                              repeats)
+        if times[k] > budget_ms:
+            break
+        best = k
+    return best, times
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:
@@ -81,16 +139,23 @@ def bench_size(m: int, n: int, n_single: int, repeats: int, seed: int) -> dict[s
 
 
 def format_table(results: dict[int, dict[str, float]]) -> str:
-    """A Markdown table of ms per map with ratios and the paper's figures."""
-    head = ("| M | BFS batched | BFS one map | A* | scipy Dijkstra (baseline) | "
-            "batched vs scipy | batched vs paper Dijkstra | paper Dijkstra | paper A* |")
-    lines = [head, "|" + "---|" * 9]
+    """A Markdown table of ms per map with ratios and the paper's Table 5 beside it."""
+    learned = all("spt_fp32" in r for r in results.values())
+    cols = ["M", "BFS batched", "BFS one map", "A*", "scipy Dijkstra (baseline)",
+            "batched vs scipy", "batched vs paper Dijkstra"]
+    cols += ["SPT fp32", "SPT bf16"] if learned else []
+    cols += ["paper Dijkstra", "paper A*"] + (["paper SPT"] if learned else [])
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for m, r in results.items():
-        pd, pa = PAPER_TABLE5["Dijkstra"].get(m), PAPER_TABLE5["A*"].get(m)
-        lines.append(
-            f"| {m} | {r['bfs_batched']:.4f} | {r['bfs_single']:.4f} | {r['astar']:.4f} | "
-            f"{r['scipy_dijkstra']:.4f} | {r['scipy_dijkstra'] / r['bfs_batched']:.0f}x | "
-            + (f"{pd / r['bfs_batched']:.0f}x | {pd} | {pa} |" if pd else "- | - | - |"))
+        paper = [PAPER_TABLE5[k].get(m) for k in ("Dijkstra", "A*", "SPT")]
+        row = [str(m)] + [f"{r[k]:.4f}" for k in ("bfs_batched", "bfs_single", "astar",
+                                                  "scipy_dijkstra")]
+        row.append(f"{r['scipy_dijkstra'] / r['bfs_batched']:.0f}x")
+        row.append(f"{paper[0] / r['bfs_batched']:.0f}x" if paper[0] else "-")
+        if learned:
+            row += [f"{r['spt_fp32']:.3f}", f"{r['spt_bf16']:.3f}"]
+        row += [str(p) if p else "-" for p in paper[: 3 if learned else 2]]
+        lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
 
@@ -104,18 +169,57 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", help="also write the figures here")
+    ap.add_argument("--no-learned", action="store_true", help="exact planners only")
+    ap.add_argument("--threads", type=int, default=0, help="torch threads (0 = default)")
+    ap.add_argument("--memory-sizes", type=int, nargs="*", default=[50, 100],
+                    help="M for the SPT peak-memory figures (default 50 100)")
+    ap.add_argument("--choose-k", type=int, nargs="*", default=[], metavar="M",
+                    help="also pick VIN / GPPN's K by the paper's 1.1x-SPT-time rule at these M")
     args = ap.parse_args(argv)
     results = {}
     for m in args.sizes:
         n = args.maps or DEFAULT_MAPS.get(m, 200)
         results[m] = bench_size(m, n, min(args.single_maps, n), args.repeats, args.seed)
+    extra: dict = {}
+    if not args.no_learned:
+        import torch
+
+        from planners.models import SPT
+
+        if args.threads:
+            torch.set_num_threads(args.threads)
+        spt = SPT()
+        for m in args.sizes:
+            batch = LEARNED_BATCH.get(m, 4)
+            results[m]["spt_fp32"] = learned_ms(spt, m, batch, args.repeats)
+            results[m]["spt_bf16"] = learned_ms(spt, m, batch, args.repeats, bf16=True)
+        extra["spt_peak_memory_mib"] = {
+            m: {"fp32": peak_memory_mb(m), "bf16": peak_memory_mb(m, bf16=True)}
+            for m in args.memory_sizes}
+        extra["choose_k"] = {}
+        for m in args.choose_k:
+            budget = 1.1 * learned_ms(spt, m, LEARNED_BATCH.get(m, 16), args.repeats)
+            extra["choose_k"][m] = {"budget_ms": budget}
+            for name in ("vin", "gppn"):
+                k, times = choose_k(name, m, budget, args.repeats)
+                extra["choose_k"][m][name] = {"k": k, "ms_per_map": times}
     print(f"ms per map, median of {args.repeats}; {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores; scipy graph built beforehand "
           + ", ".join(f"(M={m}: {r['scipy_graph_build']:.3f} ms)" for m, r in results.items()))
     print(format_table(results))
+    for m, mem in extra.get("spt_peak_memory_mib", {}).items():
+        dense = 8 * (m * m) ** 2 * 4 / 2**20  # one layer's (heads, M^2, M^2) fp32 scores
+        print(f"SPT peak memory of one M={m} map: {mem['fp32']:.0f} MiB fp32, "
+              f"{mem['bf16']:.0f} MiB bf16 (a hand-built attention matrix alone would be "
+              f"{dense:.0f} MiB)")
+    for m, c in extra.get("choose_k", {}).items():
+        for name in ("vin", "gppn"):
+            times = ", ".join(f"K={k}: {t:.2f}" for k, t in c[name]["ms_per_map"].items())
+            print(f"M={m} {name}: K = {c[name]['k']} (budget {c['budget_ms']:.2f} ms/map; "
+                  f"{times})")
     if args.json:
         Path(args.json).write_text(json.dumps({"ms_per_map": results, "paper": PAPER_TABLE5,
-                                               "args": vars(args)}, indent=2) + "\n")
+                                               **extra, "args": vars(args)}, indent=2) + "\n")
     return 0
 
 

@@ -33,6 +33,39 @@ def dijkstra_planner(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.nda
 PLANNERS: dict[str, Planner] = {"dijkstra": dijkstra_planner}
 
 
+def model_planner(model, device: str = "cpu", bf16: bool = False, batch: int = 256) -> Planner:
+    """Wrap a learned planner (torch module) as a numpy ``Planner``, batched inference."""
+    import torch
+
+    model = model.to(device).eval()
+
+    def plan(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.ndarray:
+        out = []
+        with torch.no_grad(), torch.autocast(torch.device(device).type, torch.bfloat16,
+                                             enabled=bf16):
+            for i in range(0, len(maps), batch):
+                m = torch.from_numpy(np.ascontiguousarray(maps[i: i + batch])).to(device)
+                g = torch.from_numpy(np.ascontiguousarray(goals[i: i + batch])).long()
+                out.append(model(m, g.to(device)).float().cpu().numpy())
+        return np.concatenate(out)
+
+    return plan
+
+
+def checkpoint_planner(path: str, data_meta: dict, device: str = "cpu", bf16: bool = False,
+                       batch: int = 256) -> tuple[Planner, dict]:
+    """Load a checkpoint and check it fits the dataset (wrap-around must match)."""
+    from planners.checkpoints import CheckpointError, load_model
+
+    model, info = load_model(path, map_location=device)
+    trained = info.get("train_meta", {})
+    if trained and is_torus(trained) != is_torus(data_meta):
+        raise CheckpointError(
+            f"{path}: trained on {'wrap-around' if is_torus(trained) else 'bounded'} maps "
+            f"({trained.get('domain')}), but the dataset is {data_meta.get('domain')}")
+    return model_planner(model, device, bf16, batch), info
+
+
 def score(pred: np.ndarray, data: dict) -> dict:
     """The metrics of predictions ``pred`` (N,M,M) against a loaded dataset."""
     torus = is_torus(data["meta"])
@@ -64,22 +97,46 @@ def evaluate(planner: Planner, data: dict, warmup: bool = True) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m planners.evaluate", description=__doc__)
-    ap.add_argument("--planner", default="dijkstra", choices=sorted(PLANNERS))
+    ap.add_argument("--planner", default=None, choices=sorted(PLANNERS),
+                    help="an exact planner (default dijkstra unless --checkpoint is given)")
+    ap.add_argument("--checkpoint", help="a learned planner: NAME.safetensors (+ NAME.json)")
     ap.add_argument("--data", required=True, help="dataset .npz (or folder of shards)")
     ap.add_argument("--json", help="write the result here")
+    ap.add_argument("--device", default="cpu", help="torch device for --checkpoint")
+    ap.add_argument("--bf16", action="store_true", help="bfloat16 autocast inference")
+    ap.add_argument("--batch-size", type=int, default=256, help="maps per inference batch")
+    ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = default)")
     args = ap.parse_args(argv)
+    if args.planner and args.checkpoint:
+        ap.error("give --planner or --checkpoint, not both")
+    from planners.checkpoints import CheckpointError
+
+    extra: dict = {}
     try:
         data = load_dataset(args.data)
-    except DatasetError as e:
+        if args.checkpoint:
+            if args.threads:
+                import torch
+
+                torch.set_num_threads(args.threads)
+            planner, info = checkpoint_planner(args.checkpoint, data["meta"], args.device,
+                                               args.bf16, args.batch_size)
+            name = info["model"]
+            extra = {"checkpoint": args.checkpoint, "model_config": info.get("config"),
+                     "device": args.device, "bf16": args.bf16, "batch_size": args.batch_size}
+        else:
+            name = args.planner or "dijkstra"
+            planner = PLANNERS[name]
+    except (DatasetError, CheckpointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    result = evaluate(PLANNERS[args.planner], data)
+    result = evaluate(planner, data)
     meta = data["meta"]
-    result.update(planner=args.planner, data=str(args.data),
+    result.update(planner=name, **extra, data=str(args.data),
                   data_meta={k: meta.get(k) for k in ("domain", "size", "count", "obstacles",
                                                       "seed", "torus", "format_version")},
                   machine={"platform": platform.platform(), "cpus": os.cpu_count()})
-    print(f"{args.planner} on {args.data}: accuracy {result['accuracy']:.4f} over "
+    print(f"{name} on {args.data}: accuracy {result['accuracy']:.4f} over "
           f"{result['cells']} cells of {result['maps']} maps, mse {result['mse']:.4f}, "
           f"{result['ms_per_map']:.4f} ms/map")
     if args.json:

@@ -1,0 +1,97 @@
+"""Checkpoints: ``NAME.safetensors`` (weights) plus ``NAME.json`` (everything else).
+
+Nothing here unpickles: weights go through safetensors, the rest through JSON. The
+same two-file form holds a training run's resume state (model, optimizer, RNG).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+from planners.models import MODELS, GridPlanner
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be used; the message names the file and the problem."""
+
+
+def stem(path: str | Path) -> Path:
+    """``x``, ``x.json`` and ``x.safetensors`` all name the checkpoint ``x``."""
+    path = Path(path)
+    return path.with_suffix("") if path.suffix in (".json", ".safetensors") else path
+
+
+def _atomic(path: Path, write) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_pair(path: str | Path, tensors: dict[str, torch.Tensor], info: dict) -> None:
+    """Write ``path.safetensors`` then ``path.json``, each atomically."""
+    s = stem(path)
+    tensors = {k: v.detach().contiguous().cpu() for k, v in tensors.items()}
+    _atomic(s.with_suffix(".safetensors"), lambda t: save_file(tensors, t))
+    _atomic(s.with_suffix(".json"), lambda t: Path(t).write_text(json.dumps(info, indent=2)))
+
+
+def read_pair(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
+    s = stem(path)
+    weights, config = s.with_suffix(".safetensors"), s.with_suffix(".json")
+    for f in (weights, config):
+        if not f.exists():
+            raise CheckpointError(f"{f}: checkpoint file not found")
+    try:
+        info = json.loads(config.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise CheckpointError(f"{config}: not a JSON checkpoint config: {e}") from e
+    try:
+        tensors = load_file(weights)
+    except (OSError, SafetensorError, ValueError) as e:
+        raise CheckpointError(f"{weights}: not a safetensors file: {e}") from e
+    return tensors, info
+
+
+def save_model(path: str | Path, model: GridPlanner, info: dict) -> None:
+    """Save a planner's weights and ``info`` (training settings, metrics...) with its class."""
+    model = getattr(model, "module", model)  # unwrap DDP
+    name = next(k for k, v in MODELS.items() if type(model) is v)
+    write_pair(path, model.state_dict(), {"model": name, "config": model.config, **info})
+
+
+def load_model(path: str | Path, expect: str | None = None,
+               map_location: str | torch.device = "cpu") -> tuple[GridPlanner, dict]:
+    """Rebuild a planner from its checkpoint. ``expect`` checks the model class."""
+    tensors, info = read_pair(path)
+    weights = stem(path).with_suffix(".safetensors")
+    name = info.get("model")
+    if name not in MODELS:
+        raise CheckpointError(f"{weights}: unknown model '{name}' (expected one of "
+                              f"{sorted(MODELS)})")
+    if expect is not None and name != expect:
+        raise CheckpointError(f"{weights}: holds a {name} model, not {expect}")
+    try:
+        model = MODELS[name](**info.get("config", {}))
+    except TypeError as e:
+        raise CheckpointError(f"{weights}: bad {name} settings {info.get('config')}: {e}") from e
+    try:
+        model.load_state_dict(tensors)
+    except RuntimeError as e:
+        first = str(e).strip().splitlines()
+        raise CheckpointError(f"{weights}: weights do not fit a {name} with settings "
+                              f"{info.get('config')}: {' '.join(first[:3])}") from e
+    return model.to(map_location), info

@@ -1,0 +1,182 @@
+"""Results tables and figures from evaluation JSONs: ``python -m planners.report``.
+
+Reads ``RESULTS/<model>_<set>.json`` (written by ``planners.evaluate --json``), rewrites
+the README's results table between its ``<!-- results:start -->`` and
+``<!-- results:end -->`` markers with our accuracy beside the paper's Tables 1 and 2,
+and draws ``docs/fig5_examples.png`` (input, SPT / VIN / GPPN predictions, ground truth)
+and ``docs/fig6_mse_by_distance.png`` (MSE against action distance).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+MODELS = ("vin", "gppn", "spt")
+LABELS = {"vin": "VIN", "gppn": "GPPN", "spt": "SPT"}
+
+#: The evaluation sets of the README table: (file stem, column title, paper key).
+SETS = (
+    ("nav15_test", "Nav M=15", "nav15"),
+    ("nav15_more", "Nav M=15 More Obstacles", "nav15_more"),
+    ("nav15_real", "Nav M=15 Real-World", "nav15_real"),
+    ("manip18_test", "Manip M=18", "manip18"),
+    ("manip18_more", "Manip M=18 More Obstacles", "manip18_more"),
+)
+
+#: The paper's accuracy (%), Table 1 (in distribution) and Table 2 (out of distribution).
+PAPER = {
+    "vin": {"nav15": 86.19, "nav30": 83.62, "nav50": 80.84, "manip18": 75.06, "manip36": 74.27,
+            "nav15_more": 49.05, "nav30_more": 62.05, "nav50_more": 70.64,
+            "nav15_real": 49.91, "nav30_real": 56.67, "nav50_real": 71.16,
+            "manip18_more": 65.27, "manip36_more": 59.81},
+    "gppn": {"nav15": 97.10, "nav30": 96.17, "nav50": 91.97, "manip18": 89.06,
+             "manip36": 87.23, "nav15_more": 90.68, "nav30_more": 89.93, "nav50_more": 84.86,
+             "nav15_real": 90.11, "nav30_real": 91.07, "nav50_real": 88.32,
+             "manip18_more": 79.86, "manip36_more": 80.79},
+    "spt": {"nav15": 99.07, "nav30": 99.56, "nav50": 99.42, "manip18": 99.24, "manip36": 99.78,
+            "nav15_more": 93.34, "nav30_more": 92.71, "nav50_more": 92.03,
+            "nav15_real": 95.96, "nav30_real": 94.70, "nav50_real": 95.39,
+            "manip18_more": 98.16, "manip36_more": 99.18},
+}
+
+
+def load_results(results: Path) -> dict[tuple[str, str], dict]:
+    out = {}
+    for model in MODELS:
+        for stem, _, _ in SETS:
+            f = results / f"{model}_{stem}.json"
+            if f.exists():
+                out[model, stem] = json.loads(f.read_text())
+    return out
+
+
+def results_table(found: dict[tuple[str, str], dict]) -> str:
+    """Markdown: one row per model, each cell 'ours (paper)' in percent."""
+    head = "| Method | " + " | ".join(title for _, title, _ in SETS) + " |"
+    lines = [head, "|---" * (len(SETS) + 1) + "|"]
+    for model in MODELS:
+        cells = []
+        for stem, _, key in SETS:
+            r = found.get((model, stem))
+            ours = f"**{100 * r['accuracy']:.2f}**" if r else "-"
+            cells.append(f"{ours} ({PAPER[model][key]:.2f})")
+        lines.append(f"| {LABELS[model]} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def rewrite_readme(readme: Path, table: str) -> bool:
+    text = readme.read_text()
+    pattern = re.compile(r"(<!-- results:start -->\n).*?(<!-- results:end -->)", re.S)
+    if not pattern.search(text):
+        return False
+    readme.write_text(pattern.sub(lambda m: m.group(1) + table + "\n" + m.group(2), text))
+    return True
+
+
+def plot_mse_by_distance(found: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sets = [s for s in SETS if any((m, s[0]) in found for m in MODELS)]
+    fig, axes = plt.subplots(1, len(sets), figsize=(4 * len(sets), 3.2), squeeze=False)
+    for ax, (stem, title, _) in zip(axes[0], sets, strict=True):
+        for model in MODELS:
+            r = found.get((model, stem))
+            if not r:
+                continue
+            by = {int(k): v for k, v in r["mse_by_distance"].items() if int(k) > 0}
+            ks = sorted(k for k in by if by[k][1] >= 20)  # skip distances with few cells
+            ax.plot(ks, [by[k][0] for k in ks], label=LABELS[model])
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("action distance")
+        ax.set_ylabel("MSE")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
+def plot_examples(checkpoints: dict[str, Path], datasets: list[Path], out: Path,
+                  per_set: int = 1) -> None:
+    """Figure 5: input, each model's prediction, ground truth, for examples of each set."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from planners.datasets import load_dataset
+    from planners.evaluate import checkpoint_planner
+
+    rows = []
+    for path in datasets:
+        data = load_dataset(path)
+        torus = bool(data["meta"].get("torus"))
+        # examples with a long distance range show propagation best
+        order = np.argsort(-data["dist"].reshape(len(data["dist"]), -1).max(1))[:per_set]
+        preds = {}
+        for model, ck in checkpoints.items():
+            planner, _ = checkpoint_planner(str(ck), data["meta"])
+            preds[model] = planner(data["maps"][order], data["goals"][order], torus)
+        for j, i in enumerate(order):
+            rows.append((path.stem, data["maps"][i], data["goals"][i], data["dist"][i],
+                         {m: p[j] for m, p in preds.items()}))
+    cols = 2 + len(checkpoints)
+    fig, axes = plt.subplots(len(rows), cols, figsize=(2.2 * cols, 2.3 * len(rows)),
+                             squeeze=False)
+    for ax_row, (name, m, g, d, preds) in zip(axes, rows, strict=True):
+        ax_row[0].imshow(m, cmap="Greys", vmin=0, vmax=1.5)
+        ax_row[0].plot(g[1], g[0], "r*", ms=9)
+        ax_row[0].set_title(f"input ({name})", fontsize=8)
+        vmax = max(d.max(), 1)
+        for ax, (model, p) in zip(ax_row[1:], preds.items(), strict=False):
+            ax.imshow(np.ma.masked_where(m == 1, p), cmap="viridis", vmin=0, vmax=vmax)
+            ax.set_title(LABELS[model], fontsize=9)
+        ax_row[-1].imshow(np.ma.masked_less(d, 0), cmap="viridis", vmin=0, vmax=vmax)
+        ax_row[-1].set_title("ground truth", fontsize=9)
+    for ax in axes.ravel():
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m planners.report", description=__doc__)
+    ap.add_argument("--results", default="results", help="folder of evaluation JSONs")
+    ap.add_argument("--readme", default="README.md")
+    ap.add_argument("--docs", default="docs", help="where the figures go")
+    ap.add_argument("--checkpoints", default="checkpoints",
+                    help="folder with <model>_nav15 / <model>_manip18 checkpoints (figure 5)")
+    ap.add_argument("--data", default="data", help="folder with the test sets (figure 5)")
+    args = ap.parse_args(argv)
+    found = load_results(Path(args.results))
+    if not found:
+        print(f"error: no <model>_<set>.json files in {args.results}", file=sys.stderr)
+        return 2
+    table = results_table(found)
+    print(table)
+    if not rewrite_readme(Path(args.readme), table):
+        print(f"note: {args.readme} has no results markers; table not written", file=sys.stderr)
+    docs = Path(args.docs)
+    docs.mkdir(parents=True, exist_ok=True)
+    plot_mse_by_distance(found, docs / "fig6_mse_by_distance.png")
+    cks = {m: Path(args.checkpoints) / f"{m}_nav15" for m in MODELS
+           if (Path(args.checkpoints) / f"{m}_nav15.json").exists()}
+    sets = [Path(args.data) / f"{s}.npz" for s in ("nav15_test", "nav15_more", "nav15_real")]
+    sets = [s for s in sets if s.exists()]
+    if cks and sets:
+        plot_examples(cks, sets, docs / "fig5_examples.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,356 @@
+"""Train a learned planner on a planning dataset.
+
+    python -m planners.train --model spt --data TRAIN.npz --val VAL.npz --out checkpoints/NAME
+
+Defaults are the paper's (SGD, lr 1.0, x0.9 per epoch, 40 epochs, batch 20, MSE against
+targets with -1 on obstacles and unreachable cells); every setting is a flag. The best
+validation checkpoint goes to ``NAME.safetensors`` + ``NAME.json``; logs (CSV,
+TensorBoard) and the resume state go to ``--run-dir`` (default ``runs/NAME``). Rerun the
+same command after a kill and it resumes from the last saved step.
+``torchrun --nproc_per_node N -m planners.train ...`` trains data-parallel (gloo on CPU,
+nccl on GPU); ``--batch-size`` is then the global batch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch import nn
+
+from planners.checkpoints import read_pair, save_model, write_pair
+from planners.datasets import DatasetError, is_torus, load_dataset
+from planners.metrics import action_accuracy
+from planners.models import MODELS, GridPlanner
+
+
+@dataclass
+class TrainConfig:
+    model: str
+    data: str
+    val: str
+    out: str
+    run_dir: str | None = None
+    model_args: dict = field(default_factory=dict)
+    epochs: int = 40
+    batch_size: int = 20
+    optimizer: str = "sgd"  # sgd | adamw
+    lr: float = 1.0
+    momentum: float = 0.0
+    weight_decay: float = 0.0
+    schedule: str = "step"  # step (x lr_decay per epoch) | cosine (per step) | constant
+    lr_decay: float = 0.9
+    warmup_steps: int = 0
+    grad_clip: float = 0.0  # 0 = off
+    max_train_maps: int = 0  # 0 = all
+    val_maps: int = 0  # 0 = all
+    val_every: int = 0  # steps; 0 = once per epoch
+    save_every: int = 200  # steps between resume states
+    log_every: int = 50
+    max_minutes: float = 0.0  # stop (resumably) after this much wall time; 0 = no limit
+    seed: int = 0
+    threads: int = 0  # torch CPU threads; 0 = torch's default
+    device: str = "auto"
+
+
+def git_commit() -> str:
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, cwd=Path(__file__).parent)
+        return head + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def lr_factor(cfg: TrainConfig, step: int, steps_per_epoch: int) -> float:
+    total = cfg.epochs * steps_per_epoch
+    warm = min(1.0, (step + 1) / cfg.warmup_steps) if cfg.warmup_steps else 1.0
+    if cfg.schedule == "step":
+        return warm * cfg.lr_decay ** (step // steps_per_epoch)
+    if cfg.schedule == "cosine":
+        return warm * 0.5 * (1 + math.cos(math.pi * min(step, total) / total))
+    if cfg.schedule == "constant":
+        return warm
+    raise ValueError(f"unknown schedule '{cfg.schedule}' (step, cosine or constant)")
+
+
+def make_optimizer(cfg: TrainConfig, model: nn.Module) -> torch.optim.Optimizer:
+    if cfg.optimizer == "sgd":
+        return torch.optim.SGD(model.parameters(), lr=cfg.lr, momentum=cfg.momentum,
+                               weight_decay=cfg.weight_decay)
+    if cfg.optimizer == "adamw":
+        return torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    raise ValueError(f"unknown optimizer '{cfg.optimizer}' (sgd or adamw)")
+
+
+def optimizer_state(opt: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict]:
+    """Split an optimizer's state into tensors (for safetensors) and JSON."""
+    sd = opt.state_dict()
+    tensors, scalars = {}, {}
+    for idx, state in sd["state"].items():
+        for key, value in state.items():
+            if torch.is_tensor(value):
+                tensors[f"opt.{idx}.{key}"] = value
+            else:
+                scalars[f"{idx}.{key}"] = value
+    return tensors, {"param_groups": sd["param_groups"], "scalars": scalars}
+
+
+def restore_optimizer(opt: torch.optim.Optimizer, tensors: dict, info: dict) -> None:
+    state: dict[int, dict] = {}
+    for name, value in tensors.items():
+        if name.startswith("opt."):
+            _, idx, key = name.split(".", 2)
+            state.setdefault(int(idx), {})[key] = value
+    for name, value in info["scalars"].items():
+        idx, key = name.split(".", 1)
+        state.setdefault(int(idx), {})[key] = value
+    opt.load_state_dict({"state": state, "param_groups": info["param_groups"]})
+
+
+@torch.no_grad()
+def validate(model: GridPlanner, maps: torch.Tensor, goals: torch.Tensor, dist_: torch.Tensor,
+             maps_np: np.ndarray, torus: bool, batch: int = 256) -> dict:
+    model.eval()
+    preds = []
+    for i in range(0, len(maps), batch):
+        preds.append(model(maps[i: i + batch], goals[i: i + batch]).float().cpu())
+    model.train()
+    pred = torch.cat(preds)
+    acc, cells = action_accuracy(pred.numpy(), dist_.cpu().numpy(), maps_np, torus=torus)
+    return {"val_loss": float(((pred - dist_.cpu()) ** 2).mean()), "val_accuracy": acc,
+            "val_cells": cells}
+
+
+class Logs:
+    """CSV rows (and TensorBoard scalars where tensorboard is installed), rank 0 only."""
+
+    FIELDS = ["step", "epoch", "lr", "train_loss", "val_loss", "val_accuracy", "seconds"]
+
+    def __init__(self, run_dir: Path) -> None:
+        self.path = run_dir / "log.csv"
+        new = not self.path.exists()
+        self.file = self.path.open("a", newline="")
+        self.csv = csv.DictWriter(self.file, self.FIELDS, extrasaction="ignore")
+        if new:
+            self.csv.writeheader()
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self.tb = SummaryWriter(str(run_dir / "tensorboard"))
+        except ImportError:
+            self.tb = None
+
+    def write(self, row: dict) -> None:
+        self.csv.writerow(row)
+        self.file.flush()
+        if self.tb is not None:
+            for k in ("lr", "train_loss", "val_loss", "val_accuracy"):
+                if row.get(k) not in (None, ""):
+                    self.tb.add_scalar(k, row[k], row["step"])
+
+    def close(self) -> None:
+        self.file.close()
+        if self.tb is not None:
+            self.tb.close()
+
+
+def _as_tensors(data: dict, device: torch.device, limit: int = 0):
+    n = limit or len(data["maps"])
+    return (torch.from_numpy(data["maps"][:n]).to(device),
+            torch.from_numpy(data["goals"][:n]).long().to(device),
+            torch.from_numpy(data["dist"][:n].astype(np.float32)).to(device))
+
+
+def train(cfg: TrainConfig, progress: bool = True) -> dict:
+    """Run (or resume) a training run; returns the best validation metrics."""
+    from tqdm import tqdm
+
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    if cfg.device == "auto":
+        cfg.device = "cuda" if torch.cuda.is_available() else "cpu"
+    if world > 1:
+        backend = "nccl" if cfg.device.startswith("cuda") else "gloo"
+        dist.init_process_group(backend)
+        if cfg.device == "cuda":
+            cfg.device = f"cuda:{int(os.environ.get('LOCAL_RANK', '0'))}"
+    device = torch.device(cfg.device)
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    if cfg.model not in MODELS:
+        raise ValueError(f"unknown model '{cfg.model}' (expected one of {sorted(MODELS)})")
+    if cfg.batch_size % world:
+        raise ValueError(f"batch size {cfg.batch_size} does not split over {world} processes")
+
+    train_data, val_data = load_dataset(cfg.data), load_dataset(cfg.val)
+    torus = is_torus(train_data["meta"])
+    if is_torus(val_data["meta"]) != torus:
+        raise DatasetError(f"{cfg.val}: wrap-around differs from the training set {cfg.data}")
+    model_args = dict(cfg.model_args)
+    if "torus" in MODELS[cfg.model].__init__.__code__.co_varnames:
+        model_args.setdefault("torus", torus)
+    torch.manual_seed(cfg.seed)
+    model = MODELS[cfg.model](**model_args).to(device)
+    maps, goals, dists = _as_tensors(train_data, device, cfg.max_train_maps)
+    val_limit = cfg.val_maps or len(val_data["maps"])
+    vmaps, vgoals, vdist = _as_tensors(val_data, device, val_limit)
+    vmaps_np = val_data["maps"][:val_limit]
+
+    out = Path(cfg.out)
+    run_dir = Path(cfg.run_dir or Path("runs") / out.name)
+    resume = run_dir / "resume"
+    opt = make_optimizer(cfg, model)
+    step, best, elapsed = 0, {}, 0.0
+    if resume.with_suffix(".json").exists():
+        tensors, info = read_pair(resume)
+        if info["config"]["model"] != cfg.model or info["config"]["data"] != cfg.data:
+            raise ValueError(f"{resume}.json belongs to another run ({info['config']['model']} "
+                             f"on {info['config']['data']}); use another --run-dir")
+        model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
+        restore_optimizer(opt, tensors, info["optimizer"])
+        step, best, elapsed = info["step"], info["best"], info["seconds"]
+    ddp = nn.parallel.DistributedDataParallel(model) if world > 1 else model
+
+    steps_per_epoch = len(maps) // cfg.batch_size
+    if steps_per_epoch == 0:
+        raise DatasetError(f"{cfg.data}: {len(maps)} maps are fewer than one batch")
+    total = cfg.epochs * steps_per_epoch
+    val_every = cfg.val_every or steps_per_epoch
+    logs = None
+    if rank == 0:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
+        logs = Logs(run_dir)
+
+    def save_resume() -> None:
+        if rank != 0:
+            return
+        opt_tensors, opt_info = optimizer_state(opt)
+        tensors = {f"model.{k}": v for k, v in model.state_dict().items()} | opt_tensors
+        write_pair(resume, tensors, {"config": asdict(cfg), "optimizer": opt_info, "step": step,
+                                     "best": best, "seconds": elapsed})
+
+    info_common = {
+        "training": asdict(cfg), "world_size": world, "seed": cfg.seed,
+        "train_meta": train_data["meta"], "val_meta": val_data["meta"],
+        "git_commit": git_commit(), "torch": torch.__version__,
+        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
+                    "device": str(device), "threads": torch.get_num_threads()},
+    }
+    bar = tqdm(total=total, initial=step, unit="step", disable=not progress or rank != 0,
+               desc=f"{cfg.model} {out.name}")
+    t_start, running, seen = time.perf_counter() - elapsed, 0.0, 0
+    per_rank = cfg.batch_size // world
+    stop = torch.zeros(1)
+    while step < total:
+        epoch, i = divmod(step, steps_per_epoch)
+        perm = torch.randperm(len(maps), generator=torch.Generator().manual_seed(
+            cfg.seed * 100003 + epoch))
+        idx = perm[i * cfg.batch_size: (i + 1) * cfg.batch_size]
+        idx = idx[rank * per_rank: (rank + 1) * per_rank].to(device)
+        lr = cfg.lr * lr_factor(cfg, step, steps_per_epoch)
+        for group in opt.param_groups:
+            group["lr"] = lr
+        loss = ((ddp(maps[idx], goals[idx]) - dists[idx]) ** 2).mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.grad_clip:
+            nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+        opt.step()
+        step += 1
+        running += loss.item()
+        seen += 1
+        elapsed = time.perf_counter() - t_start
+        bar.update(1)
+        row = {"step": step, "epoch": step / steps_per_epoch, "lr": lr, "seconds": elapsed}
+        if rank == 0 and step % cfg.log_every == 0:
+            row["train_loss"] = running / seen
+            bar.set_postfix(loss=f"{running / seen:.3f}")
+            logs.write(row)
+            running, seen = 0.0, 0
+        if step % val_every == 0 or step == total:
+            if rank == 0:
+                metrics = validate(model, vmaps, vgoals, vdist, vmaps_np, torus)
+                logs.write({**row, **metrics})
+                bar.write(f"step {step} epoch {step / steps_per_epoch:.2f}: val accuracy "
+                          f"{metrics['val_accuracy']:.4f}, val loss {metrics['val_loss']:.4f}")
+                if not best or metrics["val_accuracy"] > best["val_accuracy"]:
+                    best = {**metrics, "step": step, "epoch": step / steps_per_epoch,
+                            "seconds": elapsed}
+                    save_model(out, model, {**info_common, "validation": best})
+            if world > 1:
+                dist.barrier()
+        if cfg.max_minutes and elapsed > 60 * cfg.max_minutes:
+            stop[0] = 1
+        if world > 1:
+            dist.broadcast(stop, 0)
+        if step % cfg.save_every == 0 or step == total or stop[0]:
+            save_resume()
+        if stop[0]:
+            if rank == 0:
+                bar.write(f"stopping after {elapsed / 60:.1f} min at step {step}; rerun the "
+                          "same command to resume")
+            break
+    bar.close()
+    if logs is not None:
+        logs.close()
+    if world > 1:
+        dist.destroy_process_group()
+    return best
+
+
+def parse_args(argv: list[str] | None = None) -> TrainConfig:
+    ap = argparse.ArgumentParser(prog="python -m planners.train", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    defaults = TrainConfig("", "", "", "")
+    ap.add_argument("--model", required=True, choices=sorted(MODELS))
+    ap.add_argument("--data", required=True, help="training dataset .npz")
+    ap.add_argument("--val", required=True, help="validation dataset .npz")
+    ap.add_argument("--out", required=True, help="checkpoint path without suffix")
+    for f in TrainConfig.__dataclass_fields__.values():
+        if f.name in ("model", "data", "val", "out", "model_args"):
+            continue
+        default = getattr(defaults, f.name)
+        kind = type(default) if default is not None else str
+        ap.add_argument("--" + f.name.replace("_", "-"), type=kind, default=default,
+                        help=f"default {default}")
+    ap.add_argument("--model-arg", action="append", default=[], metavar="KEY=VALUE",
+                    help="model setting, e.g. d=64 layers=5 k=20 kernel=3 (repeatable)")
+    args = vars(ap.parse_args(argv))
+    model_args = {}
+    for item in args.pop("model_arg"):
+        key, _, value = item.partition("=")
+        model_args[key] = json.loads(value) if value not in ("", None) else value
+    return TrainConfig(**args, model_args=model_args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    cfg = parse_args(argv)
+    try:
+        best = train(cfg)
+    except (DatasetError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if best:
+        print(f"best validation accuracy {best['val_accuracy']:.4f} at step {best['step']}; "
+              f"checkpoint {cfg.out}.safetensors")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
