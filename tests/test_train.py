@@ -1,0 +1,95 @@
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+from conftest import REPO
+from safetensors.torch import load_file
+
+from planners.datasets import DatasetSpec, generate, save_dataset
+from planners.train import TrainConfig, lr_factor, main, train
+
+torch.set_num_threads(1)
+TINY_SPT = {"d": 16, "layers": 1, "heads": 2, "d_fc": 32}
+
+
+@pytest.fixture(scope="module")
+def tiny_sets(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sets")
+    for name, seed, n in (("train", 1, 60), ("val", 2, 20)):
+        save_dataset(root / f"{name}.npz", generate(DatasetSpec("nav", 6, n, seed=seed),
+                                                    progress=False))
+    return root
+
+
+def config(tiny_sets, tmp_path, **kw) -> TrainConfig:
+    base = dict(model="spt", data=str(tiny_sets / "train.npz"), val=str(tiny_sets / "val.npz"),
+                out=str(tmp_path / "ck" / "spt_tiny"), run_dir=str(tmp_path / "run"),
+                model_args=TINY_SPT, epochs=3, batch_size=10, optimizer="adamw", lr=1e-3,
+                save_every=4, log_every=2, threads=1, seed=3)
+    return TrainConfig(**{**base, **kw})
+
+
+def test_train_writes_checkpoint_and_logs(tiny_sets, tmp_path):
+    best = train(config(tiny_sets, tmp_path), progress=False)
+    assert 0 <= best["val_accuracy"] <= 1
+    info = json.loads((tmp_path / "ck" / "spt_tiny.json").read_text())
+    assert info["model"] == "spt" and info["config"]["d"] == 16
+    assert info["training"]["optimizer"] == "adamw" and info["seed"] == 3
+    assert info["train_meta"]["domain"] == "nav" and info["validation"] == best
+    assert info["git_commit"]
+    rows = list(csv.DictReader((tmp_path / "run" / "log.csv").open()))
+    assert [r["step"] for r in rows if r["val_accuracy"]] == ["6", "12", "18"]
+    assert (tmp_path / "run" / "tensorboard").is_dir()
+
+
+def test_killed_run_resumes_to_the_same_weights(tiny_sets, tmp_path):
+    train(config(tiny_sets, tmp_path / "a"), progress=False)
+    # stop after the first step (time limit), then rerun the same command twice over
+    cut = config(tiny_sets, tmp_path / "b", max_minutes=1e-9)
+    train(cut, progress=False)
+    resume = json.loads((tmp_path / "b" / "run" / "resume.json").read_text())
+    assert resume["step"] == 1
+    train(config(tiny_sets, tmp_path / "b"), progress=False)
+    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
+    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
+    assert a.keys() == b.keys()
+    for k in a:
+        torch.testing.assert_close(a[k], b[k], rtol=0, atol=0)
+
+
+def test_paper_defaults_and_schedules():
+    cfg = TrainConfig("spt", "d", "v", "o")
+    assert (cfg.optimizer, cfg.lr, cfg.lr_decay, cfg.epochs, cfg.batch_size) == (
+        "sgd", 1.0, 0.9, 40, 20)
+    assert lr_factor(cfg, 0, 100) == 1.0 and lr_factor(cfg, 250, 100) == pytest.approx(0.81)
+    cos = TrainConfig("spt", "d", "v", "o", schedule="cosine", epochs=2, warmup_steps=10)
+    assert lr_factor(cos, 0, 100) == pytest.approx(0.1)
+    assert lr_factor(cos, 100, 100) == pytest.approx(0.5)
+
+
+def test_cli_errors(tiny_sets, tmp_path, capsys):
+    args = ["--model", "spt", "--data", str(tmp_path / "none.npz"), "--val",
+            str(tiny_sets / "val.npz"), "--out", str(tmp_path / "x")]
+    assert main(args) == 2
+    assert "none.npz" in capsys.readouterr().err
+
+
+def test_torchrun_two_processes(tiny_sets, tmp_path):
+    torchrun = os.path.join(os.path.dirname(sys.executable), "torchrun")
+    out = tmp_path / "ddp"
+    cmd = [torchrun, "--nproc_per_node", "2", "--master_port", "29517", "-m", "planners.train",
+           "--model", "vin", "--data", str(tiny_sets / "train.npz"),
+           "--val", str(tiny_sets / "val.npz"), "--out", str(out), "--run-dir",
+           str(tmp_path / "ddp_run"), "--epochs", "2", "--batch-size", "10",
+           "--model-arg", "k=4", "--model-arg", "hidden=8", "--lr", "0.01", "--threads", "1"]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    info = json.loads(out.with_suffix(".json").read_text())
+    assert info["world_size"] == 2 and info["model"] == "vin" and info["config"]["k"] == 4
