@@ -7,8 +7,6 @@ same two-file form holds a training run's resume state (model, optimizer, RNG).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import torch
@@ -16,6 +14,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from planners.models import MODELS, GridPlanner
+from planners.npz import atomic_write
 
 
 class CheckpointError(ValueError):
@@ -28,25 +27,12 @@ def stem(path: str | Path) -> Path:
     return path.with_suffix("") if path.suffix in (".json", ".safetensors") else path
 
 
-def _atomic(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_pair(path: str | Path, tensors: dict[str, torch.Tensor], info: dict) -> None:
     """Write ``path.safetensors`` then ``path.json``, each atomically."""
     s = stem(path)
     tensors = {k: v.detach().contiguous().cpu() for k, v in tensors.items()}
-    _atomic(s.with_suffix(".safetensors"), lambda t: save_file(tensors, t))
-    _atomic(s.with_suffix(".json"), lambda t: Path(t).write_text(json.dumps(info, indent=2)))
+    atomic_write(s.with_suffix(".safetensors"), lambda t: save_file(tensors, t))
+    atomic_write(s.with_suffix(".json"), lambda t: Path(t).write_text(json.dumps(info, indent=2)))
 
 
 def read_pair(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:

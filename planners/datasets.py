@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -26,6 +24,7 @@ import numpy as np
 from planners.exact import action_distances
 from planners.grid import PlanningInputError, as_batch
 from planners.maps_io import load_map, resample
+from planners.npz import save_npz
 
 FORMAT_VERSION = 1
 CHUNK = 1000  # maps per chunk; each chunk has its own seed, spawned from the run's seed
@@ -298,27 +297,8 @@ def generate(spec: DatasetSpec, workers: int = 1, progress: bool = True) -> dict
 # ---------------------------------------------------------------- files
 
 def save_dataset(path: str | Path, data: dict[str, np.ndarray]) -> None:
-    """Write a compressed ``.npz`` atomically (temp file in the same folder, then rename).
-
-    Entries carry a fixed timestamp, so the same arrays give a byte-identical file.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f, zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as zf:
-            for key, value in data.items():
-                info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-                info.compress_type = zipfile.ZIP_DEFLATED
-                with zf.open(info, "w", force_zip64=True) as entry:
-                    np.lib.format.write_array(entry, np.asanyarray(value), allow_pickle=False)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write a dataset's arrays to a compressed ``.npz`` (see :func:`planners.npz.save_npz`)."""
+    save_npz(path, data)
 
 
 REQUIRED = ("maps", "goals", "dist", "meta")

@@ -20,6 +20,7 @@ import numpy as np
 from planners.datasets import DatasetError, is_torus, load_dataset
 from planners.exact import action_distances
 from planners.metrics import action_accuracy, mse, mse_by_distance
+from planners.npz import atomic_write
 
 #: A planner maps (B,M,M) maps and (B,2) goals to (B,M,M) predicted action distances.
 Planner = Callable[[np.ndarray, np.ndarray, bool], np.ndarray]
@@ -140,10 +141,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{result['cells']} cells of {result['maps']} maps, mse {result['mse']:.4f}, "
           f"{result['ms_per_map']:.4f} ms/map")
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(args.json).with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(result, indent=2) + "\n")
-        os.replace(tmp, args.json)
+        atomic_write(args.json, lambda t: Path(t).write_text(json.dumps(result, indent=2) + "\n"))
     return 0
 
 

@@ -253,7 +253,7 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
                     "device": str(device), "threads": torch.get_num_threads()},
     }
     bar = tqdm(total=total, initial=step, unit="step", disable=not progress or rank != 0,
-               desc=f"{cfg.model} {out.name}")
+               desc=f"{cfg.model} {out.name}", mininterval=0.1 if sys.stderr.isatty() else 60)
     t_start, running, seen = time.perf_counter() - elapsed, 0.0, 0
     per_rank = cfg.batch_size // world
     stop = torch.zeros(1)

@@ -1,0 +1,33 @@
+"""Each shipped checkpoint loads and scores within 2 points of its target on a small,
+freshly generated test set (seeds no training or validation set used)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from conftest import REPO
+
+from planners.datasets import DatasetSpec, generate
+from planners.evaluate import checkpoint_planner, evaluate
+
+torch.set_num_threads(1)
+CHECKPOINTS = REPO / "checkpoints"
+#: Issue targets for SPT; the baselines are held to their own recorded validation accuracy.
+TARGETS = {"spt_nav15": 0.98, "spt_manip18": 0.97}
+SETS = {"nav15": ("nav", 15), "manip18": ("manip", 18)}
+
+
+@pytest.mark.parametrize("name", ["spt_nav15", "vin_nav15", "gppn_nav15",
+                                  "spt_manip18", "vin_manip18", "gppn_manip18"])
+def test_shipped_checkpoint(name):
+    if not (CHECKPOINTS / f"{name}.json").exists():
+        pytest.skip(f"checkpoints/{name} is not shipped yet")
+    domain, size = SETS[name.split("_")[1]]
+    data = generate(DatasetSpec(domain, size, 300, seed=90210), progress=False)
+    data["meta"] = json.loads(str(data["meta"]))
+    planner, info = checkpoint_planner(str(CHECKPOINTS / name), data["meta"])
+    target = TARGETS.get(name, info["validation"]["val_accuracy"])
+    acc = evaluate(planner, data)["accuracy"]
+    assert acc >= target - 0.02, f"{name}: {acc:.4f} on fresh maps, target {target:.4f}"
