@@ -1,0 +1,195 @@
+"""Render a four-view dataset of scenes: ``python -m e2e.render_dataset scenes/ --out DIR``.
+
+For every mesh under the folder: slice it, render the four views of every navigable
+cell once (view k faces the neighbour along action k; see ``renderers.offscreen``), and
+sample ``--maps-per-scene`` rotated MxM crops that index into those views. A scene is
+written to a hidden temporary folder and renamed when complete, so a killed run never
+leaves a half-written scene, and a rerun skips the finished ones. ``--shard i/n`` takes
+every n-th scene (sorted by path) starting at i, to split scenes over machines.
+
+Layout: ``DIR/<scene>/grid.npz`` (the slice and ``cells``, the navigable cells in view
+order), ``views_NNN.npz`` (``views`` uint8 (n, 4, S, S, 3) for up to ``--chunk`` cells),
+``crops.npz`` (maps, goals, dist, cell_index, window, rotation), ``scene.json``; and
+``DIR/summary.json`` over all finished scenes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from planners.npz import atomic_write, save_npz
+from scenes.crops import sample_crops
+from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
+from scenes.slice import slice_mesh
+
+FORMAT_VERSION = 1
+
+
+def find_meshes(root: str | Path) -> list[Path]:
+    """Mesh files under a folder (or the file itself), sorted; one scene per file. A
+    folder's OBJ/PLY copies of a GLB with the same stem are skipped."""
+    root = Path(root)
+    if root.is_file():
+        return [root]
+    found = sorted(p for p in root.rglob("*") if p.suffix.lower() in MESH_SUFFIXES)
+    stems = {(p.parent, p.stem) for p in found if p.suffix.lower() in (".glb", ".gltf")}
+    return [p for p in found if p.suffix.lower() in (".glb", ".gltf")
+            or (p.parent, p.stem) not in stems]
+
+
+def scene_name(path: Path, root: Path) -> str:
+    rel = path.relative_to(root) if root.is_dir() else Path(path.name)
+    return "__".join(rel.with_suffix("").parts)
+
+
+def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: int,
+                 progress: bool = True) -> dict:
+    """Slice, render and crop one scene into ``out_dir`` (which must not exist yet)."""
+    from tqdm import tqdm
+
+    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+
+    t0 = time.perf_counter()
+    mesh = load_mesh(mesh_path, up=args.up)
+    grid = slice_mesh(mesh, cell=args.cell, assume_floor=args.assume_floor)
+    cells = np.argwhere(grid.navigable).astype(np.int32)
+    rng = np.random.default_rng(seed)
+    crops = sample_crops(grid.navigable, args.size, args.maps_per_scene, rng)
+    tmp = out_dir.parent / f".{out_dir.name}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    save_npz(tmp / "grid.npz", {"navigable": grid.navigable, "obstacle": grid.obstacle,
+                                "origin": np.array(grid.origin), "cell": np.float64(grid.cell),
+                                "floor_z": np.float64(grid.floor_z), "cells": cells})
+    height = grid.floor_z + args.camera_height
+    with ViewRenderer(mesh.parts, args.image_size, args.hfov, args.gl) as renderer:
+        bar = tqdm(total=len(cells), unit="cell", disable=not progress,
+                   desc=f"{out_dir.name} ({renderer.gl})", leave=False,
+                   mininterval=0.1 if sys.stderr.isatty() else 30)
+        for start in range(0, len(cells), args.chunk):
+            block = cells[start: start + args.chunk]
+            views = np.empty((len(block), 4, args.image_size, args.image_size, 3), np.uint8)
+            for i, (r, c) in enumerate(block):
+                pos = (grid.origin[0] + (c + 0.5) * grid.cell,
+                       grid.origin[1] + (r + 0.5) * grid.cell, height)
+                for k, d in enumerate(VIEW_DIRECTIONS):
+                    views[i, k] = renderer.render(pos, d)
+                bar.update(1)
+            save_npz(tmp / f"views_{start // args.chunk:03d}.npz", {"views": views})
+        bar.close()
+        gl = renderer.gl
+    save_npz(tmp / "crops.npz", {"maps": crops.maps, "goals": crops.goals, "dist": crops.dist,
+                                 "cell_index": crops.cell_index, "window": crops.window,
+                                 "rotation": crops.rotation})
+    info = {"scene": out_dir.name, "mesh": str(mesh_path), "navigable_cells": int(len(cells)),
+            "views": int(4 * len(cells)), "maps": int(len(crops.maps)), "size": args.size,
+            "image_size": args.image_size, "hfov": args.hfov, "camera_height": args.camera_height,
+            "cell": args.cell, "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
+            "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
+            "format_version": FORMAT_VERSION}
+    (tmp / "scene.json").write_text(json.dumps(info, indent=2))
+    tmp.rename(out_dir)
+    return info
+
+
+def write_summary(out: Path) -> dict:
+    scenes = [json.loads(p.read_text()) for p in sorted(out.glob("*/scene.json"))]
+    summary = {
+        "scenes": len(scenes),
+        "navigable_cells": sum(s["navigable_cells"] for s in scenes),
+        "views": sum(s["views"] for s in scenes),
+        "maps": sum(s["maps"] for s in scenes),
+        "image_size": sorted({s["image_size"] for s in scenes}),
+        "renderer": sorted({s["renderer"] for s in scenes}),
+        "seconds": sum(s["seconds"] for s in scenes),
+        "per_scene": scenes,
+    }
+    if len(summary["image_size"]) == 1:
+        summary["image_size"] = summary["image_size"][0]
+    if len(summary["renderer"]) == 1:
+        summary["renderer"] = summary["renderer"][0]
+    atomic_write(out / "summary.json", lambda t: Path(t).write_text(json.dumps(summary,
+                                                                              indent=2)))
+    return summary
+
+
+def _job(job: tuple) -> tuple[str, dict | str]:
+    mesh, out_dir, args, seed = job
+    try:
+        return out_dir.name, render_scene(mesh, out_dir, args, seed, progress=args.workers == 1)
+    except (MeshFileError, ValueError, RuntimeError) as e:
+        shutil.rmtree(out_dir.parent / f".{out_dir.name}.tmp", ignore_errors=True)
+        return out_dir.name, f"{mesh}: {e}" if str(mesh) not in str(e) else str(e)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m e2e.render_dataset", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scenes", help="a folder of meshes (searched recursively) or one mesh")
+    ap.add_argument("--out", required=True, help="dataset folder")
+    ap.add_argument("--size", type=int, default=15, help="crop side M (15)")
+    ap.add_argument("--maps-per-scene", type=int, default=500, help="crops per scene (500)")
+    ap.add_argument("--image-size", type=int, default=128, help="view side in pixels (128)")
+    ap.add_argument("--hfov", type=float, default=90.0, help="horizontal field of view (90)")
+    ap.add_argument("--camera-height", type=float, default=1.25, help="metres above floor")
+    ap.add_argument("--cell", type=float, default=0.25, help="metres per cell (0.25)")
+    ap.add_argument("--up", choices=("z", "y"), default="z", help="the meshes' up axis (z)")
+    ap.add_argument("--assume-floor", type=float, default=None, metavar="Z",
+                    help="floor height for meshes without a floor")
+    ap.add_argument("--gl", choices=("auto", "egl", "osmesa"), default="auto")
+    ap.add_argument("--workers", type=int, default=1, help="scenes rendered in parallel")
+    ap.add_argument("--shard", default="0/1", help="i/n: this machine's share of the scenes")
+    ap.add_argument("--chunk", type=int, default=256, help="cells per views file (256)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    try:
+        i, n = (int(x) for x in args.shard.split("/"))
+        assert 0 <= i < n
+    except (ValueError, AssertionError):
+        ap.error(f"--shard must be i/n with 0 <= i < n, got {args.shard}")
+    root, out = Path(args.scenes), Path(args.out)
+    meshes = find_meshes(root)
+    if not meshes:
+        print(f"error: {root}: no {', '.join(MESH_SUFFIXES)} files found", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = np.random.SeedSequence(args.seed).generate_state(len(meshes))
+    jobs = []
+    for k, mesh in enumerate(meshes):
+        if k % n != i:
+            continue
+        out_dir = out / scene_name(mesh, root)
+        if (out_dir / "scene.json").exists():
+            print(f"skip {out_dir.name}: already rendered")
+            continue
+        jobs.append((mesh, out_dir, args, int(seeds[k])))
+    failed = []
+    if args.workers > 1 and len(jobs) > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(args.workers) as pool:
+            results = list(pool.imap_unordered(_job, jobs))
+    else:
+        results = [_job(j) for j in jobs]
+    for name, res in results:
+        if isinstance(res, str):
+            failed.append(res)
+            print(f"error: {res}", file=sys.stderr)
+        else:
+            print(f"{name}: {res['navigable_cells']} cells, {res['views']} views, "
+                  f"{res['maps']} maps in {res['seconds']:.1f} s ({res['renderer']})")
+    summary = write_summary(out)
+    print(f"{out}/summary.json: {summary['scenes']} scenes, {summary['views']} views, "
+          f"{summary['maps']} maps" + (f"; {len(failed)} scene(s) failed" if failed else ""))
+    return 1 if failed and len(failed) == len(jobs) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
