@@ -188,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = write_summary(out)
     print(f"{out}/summary.json: {summary['scenes']} scenes, {summary['views']} views, "
           f"{summary['maps']} maps" + (f"; {len(failed)} scene(s) failed" if failed else ""))
-    return 1 if failed and len(failed) == len(jobs) else 0
+    return 1 if failed else 0  # the other scenes are rendered all the same
 
 
 if __name__ == "__main__":

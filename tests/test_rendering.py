@@ -1,0 +1,143 @@
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from conftest import SHARED
+
+from planners.exact import action_distances
+from planners.grid import ACTIONS
+from scenes.crops import rotated_view_order, sample_crops
+
+MESHES = SHARED / "data" / "meshes"
+
+
+def colored_box(lo, hi, rgb):
+    import trimesh
+
+    b = trimesh.creation.box(extents=np.subtract(hi, lo))
+    b.apply_translation(np.add(lo, hi) / 2)
+    b.visual.face_colors = [*rgb, 255]
+    return b
+
+
+def write_room(path, size=3.0, seed=0):
+    """A small walled room with a coloured box: a quick scene for rendering tests."""
+    import trimesh
+
+    rng = np.random.default_rng(seed)
+    parts = [colored_box((0, 0, -0.1), (size, size, 0), (150, 120, 90))]
+    for lo, hi in (((0, 0, 0), (0.1, size, 2.5)), ((size - 0.1, 0, 0), (size, size, 2.5)),
+                   ((0, 0, 0), (size, 0.1, 2.5)), ((0, size - 0.1, 0), (size, size, 2.5))):
+        parts.append(colored_box(lo, hi, rng.integers(60, 250, 3)))
+    parts.append(colored_box((1.05, 1.05, 0), (1.45, 1.45, 0.8), (200, 30, 30)))
+    trimesh.Scene(parts).export(path)
+    return path
+
+
+def test_rotated_view_order_matches_rotated_arrays():
+    idx = np.arange(30).reshape(5, 6)
+    for k in range(4):
+        rot = np.rot90(idx, k)
+        order = rotated_view_order(k)
+        for (i, j) in np.ndindex(*rot.shape):
+            a, b = np.argwhere(idx == rot[i, j])[0]
+            for v, (dr, dc) in enumerate(ACTIONS):
+                if not (0 <= i + dr < rot.shape[0] and 0 <= j + dc < rot.shape[1]):
+                    continue
+                odr, odc = ACTIONS[order[v]]
+                assert idx[a + odr, b + odc] == rot[i + dr, j + dc]
+
+
+def test_crops():
+    rng = np.random.default_rng(0)
+    nav = rng.random((30, 40)) < 0.7
+    crops = sample_crops(nav, 15, 20, rng)
+    assert crops.maps.shape == (20, 15, 15) and set(crops.rotation) <= {0, 1, 2, 3}
+    cells = np.argwhere(nav)
+    for c, m, g, d, (r0, c0), k in zip(crops.cell_index, crops.maps, crops.goals, crops.dist,
+                                       crops.window, crops.rotation, strict=True):
+        np.testing.assert_array_equal(np.rot90(nav[r0:r0 + 15, c0:c0 + 15], k), m == 0)
+        assert (c[m == 0] >= 0).all() and (c[m == 1] == -1).all()
+        np.testing.assert_array_equal(cells[c[m == 0]][:, 0] >= r0, True)
+        assert m[g[0], g[1]] == 0
+        np.testing.assert_array_equal(d, action_distances(m, g))
+    with pytest.raises(ValueError, match="smaller than"):
+        sample_crops(nav[:10], 15, 1, rng)
+
+
+@pytest.fixture(scope="module")
+def renderer_parts(tmp_path_factory):
+    from scenes.mesh import load_mesh
+
+    path = write_room(tmp_path_factory.mktemp("room") / "room.glb")
+    return load_mesh(path).parts
+
+
+def test_four_views_differ_and_are_not_blank(renderer_parts):
+    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+
+    with ViewRenderer(renderer_parts, image_size=64) as r:
+        views = [r.render((1.5, 1.9, 1.25), d) for d in VIEW_DIRECTIONS]
+        color, depth = r.render((1.5, 1.9, 1.25), VIEW_DIRECTIONS[0], depth=True)
+    assert all(v.shape == (64, 64, 3) and v.dtype == np.uint8 for v in views)
+    assert all(v.std() > 5 for v in views)  # not one flat colour
+    for a in range(4):
+        for b in range(a + 1, 4):
+            assert np.abs(views[a].astype(int) - views[b]).mean() > 5
+    np.testing.assert_array_equal(color, views[0])
+    # view 0 faces -y from (1.5, 1.9): the centre ray meets the wall at y = 0.1, 1.8 m away
+    assert depth[31:33, 31:33] == pytest.approx(1.8, abs=0.02)
+    # the red box (x 1.05-1.45, below the camera) is ahead, low and on the right (-x)
+    red = (color[..., 0] > 150) & (color[..., 1] < 120) & (color[..., 2] < 120)
+    rows, cols = np.nonzero(red)
+    assert red.sum() > 50 and rows.min() > 32 and cols.min() > 32
+
+
+def test_render_dataset_end_to_end(tmp_path):
+    from e2e import render_dataset
+    from e2e.dataset import RenderedDataset
+
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    write_room(scenes / "a.glb", 4.0, seed=1)
+    write_room(scenes / "b.glb", 4.5, seed=2)
+    (scenes / "broken.glb").write_bytes(b"glTF\x02\x00\x00\x00 not really")
+    out = tmp_path / "out"
+    args = ["--out", str(out), "--size", "8", "--maps-per-scene", "2", "--image-size", "16"]
+    # the first shard, then a run that was killed mid-scene (its temp folder left behind)
+    assert render_dataset.main([str(scenes), *args, "--shard", "0/3"]) == 0
+    (out / ".b.tmp").mkdir()
+    (out / ".b.tmp" / "views_000.npz").write_bytes(b"half written")
+    assert render_dataset.main([str(scenes), *args]) == 1  # broken.glb failed, b was rendered
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenes"] == 2 and summary["maps"] == 4
+    assert summary["views"] == 4 * summary["navigable_cells"]
+    assert summary["image_size"] == 16 and summary["renderer"].startswith("pyrender/")
+    assert not (out / ".b.tmp").exists() and not (out / "broken").exists()
+    first = json.loads((out / "a" / "scene.json").read_text())
+    (scenes / "broken.glb").unlink()
+    assert render_dataset.main([str(scenes), *args]) == 0  # all done: nothing re-rendered
+    assert json.loads((out / "a" / "scene.json").read_text()) == first
+
+    ds = RenderedDataset(out)
+    assert len(ds) == 4
+    item = ds[0]
+    assert item["views"].shape == (8, 8, 4, 16, 16, 3) and item["views"].dtype == torch.uint8
+    blocked = item["maps"] == 1
+    assert (item["views"][blocked] == 0).all()
+    assert (item["views"][~blocked].flatten(1).float().std(1) > 0).all()
+
+
+@pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
+def test_render_dataset_simple_room(tmp_path):
+    from e2e import render_dataset
+
+    out = tmp_path / "out"
+    assert render_dataset.main([str(MESHES / "simple_room"), "--out", str(out), "--maps-per-scene",
+                                "2", "--image-size", "16", "--cell", "0.5"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenes"] == 1 and summary["maps"] == 2
+    assert summary["views"] == 4 * summary["navigable_cells"] > 0
