@@ -1,0 +1,107 @@
+"""Rendering speed: ``python -m renderers.benchmark [MESH]`` prints views per second.
+
+For each GL platform (EGL, OSMesa), one process and ``--workers`` processes at once
+render the four views of random navigable cells of the mesh (default: the bundled
+small house) at 128x128; the figure is views rendered / wall time, scene set-up
+excluded. Also the seconds to load and to slice the mesh. Each platform runs in fresh
+processes, since a process can hold only one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+DEFAULT_MESH = Path(__file__).resolve().parents[1] / "scenes" / "small_house" / "scene.glb"
+
+
+def worker(mesh: str, gl: str, views: int, image_size: int, seed: int) -> dict:
+    """Render ``views`` views in this process; returns timings (set-up excluded)."""
+    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+    from scenes.mesh import load_mesh
+    from scenes.slice import slice_mesh
+
+    t0 = time.perf_counter()
+    m = load_mesh(mesh)
+    t1 = time.perf_counter()
+    s = slice_mesh(m)
+    t2 = time.perf_counter()
+    cells = np.argwhere(s.navigable)
+    pick = cells[np.random.default_rng(seed).integers(len(cells), size=-(-views // 4))]
+    with ViewRenderer(m.parts, image_size, gl=gl) as r:
+        r.render((0.0, 0.0, 1.25), VIEW_DIRECTIONS[0])  # first frame compiles shaders
+        start = time.perf_counter()
+        n = 0
+        for row, col in pick:
+            pos = (s.origin[0] + (col + 0.5) * s.cell, s.origin[1] + (row + 0.5) * s.cell,
+                   s.floor_z + 1.25)
+            for d in VIEW_DIRECTIONS:
+                r.render(pos, d)
+                n += 1
+        seconds = time.perf_counter() - start
+    return {"views": n, "seconds": seconds, "load_s": t1 - t0, "slice_s": t2 - t1,
+            "start": start, "end": start + seconds}
+
+
+def run(mesh: str, gl: str, workers: int, views: int, image_size: int) -> dict:
+    cmd = [sys.executable, "-m", "renderers.benchmark", mesh, "--worker", "--gl", gl,
+           "--views", str(views), "--image-size", str(image_size)]
+    procs = [subprocess.Popen(cmd + ["--seed", str(i)], stdout=subprocess.PIPE, text=True)
+             for i in range(workers)]
+    outs = []
+    for p in procs:
+        out, _ = p.communicate()
+        if p.returncode != 0:
+            return {"error": f"{gl} worker exited with {p.returncode}"}
+        outs.append(json.loads(out.strip().splitlines()[-1]))
+    wall = max(o["end"] for o in outs) - min(o["start"] for o in outs)
+    total = sum(o["views"] for o in outs)
+    return {"views_per_s": total / wall, "views": total, "load_s": outs[0]["load_s"],
+            "slice_s": outs[0]["slice_s"]}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m renderers.benchmark", description=__doc__)
+    ap.add_argument("mesh", nargs="?", default=str(DEFAULT_MESH))
+    ap.add_argument("--views", type=int, default=400, help="views per process (400)")
+    ap.add_argument("--workers", type=int, default=2, help="processes at once (2)")
+    ap.add_argument("--image-size", type=int, default=128)
+    ap.add_argument("--gl", nargs="+", default=["egl", "osmesa"])
+    ap.add_argument("--json", help="also write the figures here")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        from renderers.offscreen import select_gl
+
+        select_gl(args.gl[0])
+        print(json.dumps(worker(args.mesh, args.gl[0], args.views, args.image_size, args.seed)))
+        return 0
+    results = {}
+    for gl in args.gl:
+        for n in sorted({1, args.workers}):
+            results[f"{gl} x{n}"] = run(args.mesh, gl, n, args.views, args.image_size)
+    print(f"{Path(args.mesh).parent.name}, {args.image_size}x{args.image_size}, "
+          f"{args.views} views per process")
+    print("| GL | processes | views/s |")
+    print("|---|---|---|")
+    for key, r in results.items():
+        gl, n = key.split(" x")
+        print(f"| {gl} | {n} | " + (f"{r['views_per_s']:.0f} |" if "error" not in r
+                                    else f"{r['error']} |"))
+    first = next((r for r in results.values() if "error" not in r), None)
+    if first:
+        print(f"load {first['load_s']:.2f} s, slice {first['slice_s']:.2f} s")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

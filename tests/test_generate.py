@@ -1,0 +1,51 @@
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+from scipy import ndimage
+
+from scenes import generate
+from scenes.mesh import load_mesh
+from scenes.slice import slice_mesh
+
+
+def test_generated_scenes_slice_into_connected_rooms(tmp_path):
+    assert generate.main(["--count", "3", "--out", str(tmp_path / "a"), "--seed", "5"]) == 0
+    for k in range(3):
+        folder = tmp_path / "a" / f"generated_{k:04d}"
+        layout = json.loads((folder / "layout.json").read_text())
+        assert layout["rooms"] >= 2 and layout["doors"] >= 1
+        mesh = load_mesh(folder / "scene.glb")
+        s = slice_mesh(mesh)
+        assert abs(s.floor_z) < 0.02 and 0.4 < s.navigable.mean() < 0.95
+        labels, n = ndimage.label(s.navigable)
+        largest = np.bincount(labels.ravel())[1:].max()
+        assert largest >= 0.9 * s.navigable.sum(), "doorways should join the rooms"
+        assert any(p.visual.kind == "texture" for p in mesh.parts)  # the textured floor
+
+
+def test_same_seed_same_scenes(tmp_path):
+    for name in ("a", "b"):
+        assert generate.main(["--count", "2", "--out", str(tmp_path / name), "--seed", "9"]) == 0
+    for k in range(2):
+        a, b = (hashlib.sha256((tmp_path / n / f"generated_{k:04d}" / "scene.glb").read_bytes())
+                .hexdigest() for n in ("a", "b"))
+        assert a == b
+    generate.main(["--count", "1", "--out", str(tmp_path / "c"), "--seed", "10"])
+    assert (tmp_path / "c" / "generated_0000" / "scene.glb").read_bytes() != \
+        (tmp_path / "a" / "generated_0000" / "scene.glb").read_bytes()
+
+
+def test_generated_scene_renders(tmp_path):
+    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+
+    generate.main(["--count", "1", "--out", str(tmp_path), "--seed", "2"])
+    mesh = load_mesh(tmp_path / "generated_0000" / "scene.glb")
+    s = slice_mesh(mesh)
+    r, c = np.argwhere(s.navigable)[len(np.argwhere(s.navigable)) // 2]
+    pos = (s.origin[0] + (c + 0.5) * s.cell, s.origin[1] + (r + 0.5) * s.cell, 1.25)
+    with ViewRenderer(mesh.parts, image_size=32) as renderer:
+        views = [renderer.render(pos, d) for d in VIEW_DIRECTIONS]
+    assert all(v.std() > 3 for v in views)
