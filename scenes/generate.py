@@ -165,8 +165,9 @@ def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
         doors_at += [(at, c) if axis == "x" else (c, at) for c in centres]
     outer = rng.integers(120, 250, 3)
     t = WALL_THICKNESS
-    for lo, hi in (((-t, -t, 0), (0, d + t, WALL_HEIGHT)), ((w, -t, 0), (w + t, d + t, WALL_HEIGHT)),
-                   ((0, -t, 0), (w, 0, WALL_HEIGHT)), ((0, d, 0), (w, d + t, WALL_HEIGHT))):
+    top = WALL_HEIGHT
+    for lo, hi in (((-t, -t, 0), (0, d + t, top)), ((w, -t, 0), (w + t, d + t, top)),
+                   ((0, -t, 0), (w, 0, top)), ((0, d, 0), (w, d + t, top))):
         parts.append(_box(lo, hi, outer))
     for room in rooms:
         parts += _furniture(room, rng, doors_at)
