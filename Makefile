@@ -22,6 +22,13 @@ demo: setup
 			--json $(DEMO)/dijkstra_$$set.json || exit 1; \
 	done
 	$(PY) -m planners.benchmark --json $(DEMO)/benchmark.json
+	for scene in small_house bookstore cafe clearpath_office; do \
+		$(PY) -m scenes.slice scenes/$$scene/scene.glb --out $(DEMO)/slices/$$scene.npz \
+			--png $(DEMO)/slices/$$scene.png || exit 1; \
+	done
+	$(PY) -m scenes.generate --count 2 --seed 0 --out $(DEMO)/generated
+	$(PY) -m e2e.render_dataset $(DEMO)/generated --out $(DEMO)/rendered --maps-per-scene 20 \
+		--image-size 64
 
 test: setup
 	$(PY) -m pytest
