@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import inspect
 import json
 import math
 import os
@@ -202,7 +203,7 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     if is_torus(val_data["meta"]) != torus:
         raise DatasetError(f"{cfg.val}: wrap-around differs from the training set {cfg.data}")
     model_args = dict(cfg.model_args)
-    if "torus" in MODELS[cfg.model].__init__.__code__.co_varnames:
+    if "torus" in inspect.signature(MODELS[cfg.model]).parameters:  # VIN, GPPN padding
         model_args.setdefault("torus", torus)
     torch.manual_seed(cfg.seed)
     model = MODELS[cfg.model](**model_args).to(device)

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The exact commands behind the shipped checkpoints (CPU, this project's 2-core machine).
+# Each run resumes where it stopped if killed: rerun the same line.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=.venv/bin/python
+mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
+mk nav15_train --domain nav --size 15 --count 100000 --seed 100
+mk nav15_val   --domain nav --size 15 --count 5000 --seed 101
+
+case "${1:-all}" in
+spt_nav15|all)
+    # AdamW + cosine instead of the paper's SGD lr 1.0, which diverges here (README).
+    $PY -m planners.train --model spt --data data/nav15_train.npz --val data/nav15_val.npz \
+        --out checkpoints/spt_nav15 --run-dir runs/spt_nav15 --epochs 4 --batch-size 32 \
+        --optimizer adamw --lr 7e-4 --schedule cosine --warmup-steps 500 --grad-clip 1.0 \
+        --val-every 1000 --val-maps 2000 --save-every 250 --log-every 100 --threads 2 --seed 0
+    ;;&
+vin_nav15|all)
+    # K = 30: the best on validation of K = 30 / 60 (scripts/vin_k_search.sh)
+    $PY -m planners.train --model vin --model-arg k=30 --data data/nav15_train.npz \
+        --val data/nav15_val.npz --out checkpoints/vin_nav15 --run-dir runs/vin_nav15 \
+        --epochs 6 --batch-size 32 --optimizer adamw --lr 3e-3 --schedule cosine \
+        --warmup-steps 200 --grad-clip 1.0 --val-every 2000 --val-maps 2000 --threads 2 --seed 0
+    ;;
+esac
