@@ -51,22 +51,33 @@ def learned_ms(model, m: int, batch: int, repeats: int, bf16: bool = False,
 
 
 def peak_memory_mb(m: int, bf16: bool = False) -> float:
-    """Peak resident memory (MiB) added by one SPT forward pass on one MxM map, measured
-    in a fresh process (ru_maxrss after the pass minus before it)."""
+    """Peak resident memory (MiB) that one SPT forward pass on one MxM map adds, measured
+    in a fresh process: a thread samples the resident set size (/proc/self/statm) every
+    millisecond during the pass; the figure is its maximum minus the size just before."""
     import subprocess
 
     code = (
-        "import resource, torch\n"
+        "import os, threading, time, torch\n"
         "from planners.models import SPT\n"
         "torch.set_num_threads(1)\n"
+        "page = os.sysconf('SC_PAGE_SIZE')\n"
+        "rss = lambda: int(open('/proc/self/statm').read().split()[1]) * page\n"
         "model = SPT().eval()\n"
         f"maps, goals = torch.zeros(1, {m}, {m}), torch.zeros(1, 2, dtype=torch.long)\n"
+        "peak, done = [0], threading.Event()\n"
+        "def sample():\n"
+        "    while not done.is_set():\n"
+        "        peak[0] = max(peak[0], rss())\n"
+        "        time.sleep(0.001)\n"
+        "before = rss()\n"
+        "t = threading.Thread(target=sample)\n"
+        "t.start()\n"
         "with torch.no_grad():\n"
-        "    model(torch.zeros(1, 4, 4), goals)\n"
-        "    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
         f"    with torch.autocast('cpu', torch.bfloat16, enabled={bf16}):\n"
         "        model(maps, goals)\n"
-        "print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024)\n"
+        "done.set()\n"
+        "t.join()\n"
+        "print((max(peak[0], rss()) - before) / 2**20)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)

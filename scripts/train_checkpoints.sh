@@ -17,10 +17,11 @@ spt_nav15|all)
         --val-every 1000 --val-maps 2000 --save-every 250 --log-every 100 --threads 2 --seed 0
     ;;&
 vin_nav15|all)
-    # K = 30: the best on validation of K = 30 / 60 (scripts/vin_k_search.sh)
+    # K = 30, the better on validation of K = 30 / 60 after the same 2 epochs
+    # (scripts/vin_k_search.sh; the shipped file is that search's K = 30 run).
     $PY -m planners.train --model vin --model-arg k=30 --data data/nav15_train.npz \
         --val data/nav15_val.npz --out checkpoints/vin_nav15 --run-dir runs/vin_nav15 \
-        --epochs 6 --batch-size 32 --optimizer adamw --lr 3e-3 --schedule cosine \
-        --warmup-steps 200 --grad-clip 1.0 --val-every 2000 --val-maps 2000 --threads 2 --seed 0
+        --epochs 2 --batch-size 32 --optimizer adamw --lr 3e-3 --schedule cosine \
+        --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 --threads 1 --seed 0
     ;;
 esac
