@@ -47,8 +47,19 @@ def _probe(platform: str) -> bool:
     return done.returncode == 0
 
 
+def _load_triton_first() -> None:
+    """Mesa's llvmpipe and triton each bring an LLVM; if Mesa's is loaded first, the first
+    later import of triton (torch imports it lazily, e.g. when an optimizer is built)
+    crashes the process. Importing torch's compiler stack before any GL avoids it."""
+    try:
+        import torch._dynamo  # noqa: F401
+    except ImportError:
+        pass
+
+
 def select_gl(gl: str = "auto") -> str:
     """Fix the process's OpenGL platform (before PyOpenGL is imported) and return it."""
+    _load_triton_first()
     current = os.environ.get("PYOPENGL_PLATFORM")
     if "OpenGL" in sys.modules:
         if current is None or (gl != "auto" and gl != current):

@@ -141,3 +141,23 @@ def test_render_dataset_simple_room(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["scenes"] == 1 and summary["maps"] == 2
     assert summary["views"] == 4 * summary["navigable_cells"] > 0
+
+
+def test_training_after_rendering_does_not_crash(tmp_path):
+    """Mesa's LLVM loaded before triton's used to crash the first optimizer built later."""
+    import subprocess
+    import sys
+
+    from conftest import REPO
+
+    write_room(tmp_path / "room.glb")
+    code = ("import torch\n"
+            "from renderers.offscreen import ViewRenderer\n"
+            "from scenes.mesh import load_mesh\n"
+            f"r = ViewRenderer(load_mesh({str(tmp_path / 'room.glb')!r}).parts, image_size=16)\n"
+            "r.render((1.5, 1.5, 1.25), (1.0, 0.0))\n"
+            "torch.optim.AdamW(torch.nn.Linear(2, 2).parameters())\n"
+            "print('ok')\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip().endswith("ok"), proc.stderr[-2000:]
