@@ -80,6 +80,23 @@ def select_gl(gl: str = "auto") -> str:
     return gl
 
 
+def merge_coloured(parts: list) -> list:
+    """Parts coloured per vertex or face merged into one mesh; textured parts kept as they
+    are. Software GL pays per draw call, so this speeds up scenes made of many pieces."""
+    import trimesh
+
+    coloured = [p for p in parts if p.visual.kind in ("vertex", "face", None)]
+    textured = [p for p in parts if p.visual.kind == "texture"]
+    if len(coloured) < 2:
+        return list(parts)
+    per_vertex = []
+    for p in coloured:  # one colour per vertex everywhere, so concatenation keeps them
+        q = trimesh.Trimesh(p.vertices, p.faces, process=False)
+        q.visual = trimesh.visual.ColorVisuals(q, vertex_colors=p.visual.vertex_colors)
+        per_vertex.append(q)
+    return [trimesh.util.concatenate(per_vertex), *textured]
+
+
 def camera_pose(position: np.ndarray, direction: tuple[float, float]) -> np.ndarray:
     """4x4 camera-to-world pose looking horizontally along ``direction`` (x, y), Z up.
     pyrender cameras look down their -Z axis with +Y up."""
@@ -107,7 +124,7 @@ class ViewRenderer:
 
         self.image_size = image_size
         self.scene = pyrender.Scene(ambient_light=[ambient] * 3, bg_color=[0, 0, 0, 255])
-        for part in parts:
+        for part in merge_coloured(parts):
             self.scene.add(pyrender.Mesh.from_trimesh(part, smooth=False))
         fov = math.radians(hfov)
         self.camera = self.scene.add(pyrender.PerspectiveCamera(yfov=fov, aspectRatio=1.0,

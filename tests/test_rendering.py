@@ -161,3 +161,19 @@ def test_training_after_rendering_does_not_crash(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0 and proc.stdout.strip().endswith("ok"), proc.stderr[-2000:]
+
+
+def test_coloured_parts_are_merged_for_speed(renderer_parts, tmp_path):
+    from renderers.offscreen import merge_coloured
+    from scenes import generate
+    from scenes.mesh import load_mesh
+
+    visuals = [p.visual for p in renderer_parts]
+    merged = merge_coloured(renderer_parts)
+    assert len(renderer_parts) == 6 and len(merged) == 1
+    assert len(merged[0].faces) == sum(len(p.faces) for p in renderer_parts)
+    assert [p.visual for p in renderer_parts] == visuals  # the caller's meshes are left alone
+    generate.main(["--count", "1", "--out", str(tmp_path), "--seed", "1"])
+    parts = load_mesh(tmp_path / "generated_0000" / "scene.glb").parts
+    kinds = [p.visual.kind for p in merge_coloured(parts)]
+    assert kinds.count("texture") == 1 and len(kinds) == 2  # the textured floor stays apart
