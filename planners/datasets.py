@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.exact import action_distances
-from planners.grid import PlanningInputError, as_batch
+from planners.grid import PlanningInputError, as_batch, window_counts
 from planners.maps_io import load_map, resample
 from planners.npz import save_npz
 
@@ -161,9 +161,7 @@ def _real_sources(spec: DatasetSpec) -> list[_RealSource]:
         if min(free.shape) < m:
             raise DatasetError(f"{path}: map is {free.shape} cells at {spec.cell} m, "
                                f"smaller than a {m}x{m} crop")
-        s = np.pad(free.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-        win = s[m:, m:] - s[:-m, m:] - s[m:, :-m] + s[:-m, :-m]
-        frac = win / (m * m)
+        frac = window_counts(free, m) / (m * m)
         windows = np.argwhere((frac >= lo) & (frac <= hi))
         if len(windows) == 0:
             raise DatasetError(f"{path}: no {m}x{m} window has a free fraction in [{lo}, {hi}]")

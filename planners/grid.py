@@ -65,3 +65,10 @@ def goal_map(goals: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     g = np.zeros((len(goals), *shape), np.float32)
     g[np.arange(len(goals)), goals[:, 0], goals[:, 1]] = 1.0
     return g
+
+
+def window_counts(mask: np.ndarray, m: int) -> np.ndarray:
+    """Number of True cells in every m x m window of ``mask``, indexed by the window's
+    top-left corner: shape (H - m + 1, W - m + 1), from a summed-area table."""
+    s = np.pad(np.asarray(mask, np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    return s[m:, m:] - s[:-m, m:] - s[m:, :-m] + s[:-m, :-m]

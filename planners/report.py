@@ -112,13 +112,13 @@ def plot_examples(checkpoints: dict[str, Path], datasets: list[Path], out: Path,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from planners.datasets import load_dataset
+    from planners.datasets import is_torus, load_dataset
     from planners.evaluate import checkpoint_planner
 
     rows = []
     for path in datasets:
         data = load_dataset(path)
-        torus = bool(data["meta"].get("torus"))
+        torus = is_torus(data["meta"])
         # examples with a long distance range show propagation best
         order = np.argsort(-data["dist"].reshape(len(data["dist"]), -1).max(1))[:per_set]
         preds = {}

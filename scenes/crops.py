@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.exact import action_distances
-from planners.grid import ACTIONS
+from planners.grid import ACTIONS, window_counts
 
 
 def rotated_view_order(k: int) -> np.ndarray:
@@ -41,9 +41,7 @@ def sample_crops(navigable: np.ndarray, m: int, count: int, rng: np.random.Gener
         raise ValueError(f"the scene grid is {h}x{w}, smaller than a {m}x{m} crop")
     index = np.full(navigable.shape, -1, np.int32)
     index[navigable] = np.arange(int(navigable.sum()), dtype=np.int32)
-    s = np.pad(navigable.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-    win = s[m:, m:] - s[:-m, m:] - s[m:, :-m] + s[:-m, :-m]
-    corners = np.argwhere(win >= min_navigable * m * m)
+    corners = np.argwhere(window_counts(navigable, m) >= min_navigable * m * m)
     if len(corners) == 0:
         raise ValueError(f"no {m}x{m} window is {min_navigable:.0%} navigable")
     pick = corners[rng.integers(len(corners), size=count)]
