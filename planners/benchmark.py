@@ -85,16 +85,17 @@ def peak_memory_mb(m: int, bf16: bool = False) -> float:
 
 
 def choose_k(name: str, m: int, budget_ms: float, repeats: int, k_max: int = 400,
-             torus: bool = False) -> tuple[int | None, dict[int, float]]:
+             torus: bool = False, **config: int) -> tuple[int | None, dict[int, float]]:
     """The paper's rule: the largest K, a multiple of 10, whose inference time is at most
-    ``budget_ms`` per map (1.1 x SPT's). Returns (K or None, {K: ms per map} measured)."""
+    ``budget_ms`` per map (1.1 x SPT's). ``config`` holds other model settings (GPPN's
+    ``hidden``). Returns (K or None, {K: ms per map} measured)."""
     from planners.models import MODELS
 
     times: dict[int, float] = {}
     best = None
     for k in range(10, k_max + 1, 10):
-        times[k] = learned_ms(MODELS[name](k=k, torus=torus), m, LEARNED_BATCH.get(m, 16),
-                              repeats)
+        times[k] = learned_ms(MODELS[name](k=k, torus=torus, **config), m,
+                              LEARNED_BATCH.get(m, 16), repeats)
         if times[k] > budget_ms:
             break
         best = k
@@ -186,6 +187,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="M for the SPT peak-memory figures (default 50 100)")
     ap.add_argument("--choose-k", type=int, nargs="*", default=[], metavar="M",
                     help="also pick VIN / GPPN's K by the paper's 1.1x-SPT-time rule at these M")
+    ap.add_argument("--gppn-hidden", type=int, nargs="*", default=[150], metavar="H",
+                    help="GPPN hidden channels to apply the K rule to (paper: 150)")
+    ap.add_argument("--torus", action="store_true",
+                    help="K rule with circular padding (manipulation maps)")
     args = ap.parse_args(argv)
     results = {}
     for m in args.sizes:
@@ -211,9 +216,12 @@ def main(argv: list[str] | None = None) -> int:
         for m in args.choose_k:
             budget = 1.1 * learned_ms(spt, m, LEARNED_BATCH.get(m, 16), args.repeats)
             extra["choose_k"][m] = {"budget_ms": budget}
-            for name in ("vin", "gppn"):
-                k, times = choose_k(name, m, budget, args.repeats)
-                extra["choose_k"][m][name] = {"k": k, "ms_per_map": times}
+            k, times = choose_k("vin", m, budget, args.repeats, torus=args.torus)
+            extra["choose_k"][m]["vin"] = {"k": k, "ms_per_map": times}
+            for hidden in args.gppn_hidden:
+                k, times = choose_k("gppn", m, budget, args.repeats, torus=args.torus,
+                                    hidden=hidden)
+                extra["choose_k"][m][f"gppn_h{hidden}"] = {"k": k, "ms_per_map": times}
     print(f"ms per map, median of {args.repeats}; {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores; scipy graph built beforehand "
           + ", ".join(f"(M={m}: {r['scipy_graph_build']:.3f} ms)" for m, r in results.items()))
@@ -224,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{mem['bf16']:.0f} MiB bf16 (a hand-built attention matrix alone would be "
               f"{dense:.0f} MiB)")
     for m, c in extra.get("choose_k", {}).items():
-        for name in ("vin", "gppn"):
+        for name in (n for n in c if n != "budget_ms"):
             times = ", ".join(f"K={k}: {t:.2f}" for k, t in c[name]["ms_per_map"].items())
             print(f"M={m} {name}: K = {c[name]['k']} (budget {c['budget_ms']:.2f} ms/map; "
                   f"{times})")

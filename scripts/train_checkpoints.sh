@@ -7,6 +7,8 @@ PY=.venv/bin/python
 mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
 mk nav15_train --domain nav --size 15 --count 100000 --seed 100
 mk nav15_val   --domain nav --size 15 --count 5000 --seed 101
+mk manip18_train --domain manip --size 18 --count 100000 --seed 200
+mk manip18_val   --domain manip --size 18 --count 5000 --seed 201
 
 case "${1:-all}" in
 spt_nav15|all)
@@ -23,5 +25,23 @@ vin_nav15|all)
         --val data/nav15_val.npz --out checkpoints/vin_nav15 --run-dir runs/vin_nav15 \
         --epochs 2 --batch-size 32 --optimizer adamw --lr 3e-3 --schedule cosine \
         --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 --threads 1 --seed 0
+    ;;&
+gppn_nav15|all)
+    # 150 hidden channels (the paper) fit no K under the 1.1x-SPT time rule on this CPU;
+    # 32 channels allow K = 40 (runs/choose_k_nav15.json, README "Choosing K").
+    $PY -m planners.train --model gppn --model-arg k=40 --model-arg hidden=32 \
+        --data data/nav15_train.npz --val data/nav15_val.npz --out checkpoints/gppn_nav15 \
+        --run-dir runs/gppn_nav15 --epochs 2 --batch-size 32 --optimizer adamw --lr 1e-3 \
+        --schedule cosine --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 \
+        --save-every 250 --threads 1 --seed 0
+    ;;&
+spt_manip18|all)
+    # Circular padding / wrap-around comes from the data's meta (torus); 80k of the 100k maps
+    # per epoch to fit the session's CPU time.
+    $PY -m planners.train --model spt --data data/manip18_train.npz --val data/manip18_val.npz \
+        --out checkpoints/spt_manip18 --run-dir runs/spt_manip18 --epochs 3 \
+        --max-train-maps 80000 --batch-size 32 --optimizer adamw --lr 7e-4 --schedule cosine \
+        --warmup-steps 500 --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250 \
+        --log-every 100 --threads 1 --seed 0
     ;;
 esac
