@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import time
@@ -69,7 +70,8 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
                                 "origin": np.array(grid.origin), "cell": np.float64(grid.cell),
                                 "floor_z": np.float64(grid.floor_z), "cells": cells})
     height = grid.floor_z + args.camera_height
-    with ViewRenderer(mesh.parts, args.image_size, args.hfov, args.gl) as renderer:
+    with ViewRenderer(mesh.parts, args.image_size, args.hfov, args.gl, cluster=args.cluster,
+                      msaa=args.msaa, shading=args.shading) as renderer:
         bar = tqdm(total=len(cells), unit="cell", disable=not progress,
                    desc=f"{out_dir.name} ({renderer.gl})", leave=False,
                    mininterval=0.1 if sys.stderr.isatty() else 30)
@@ -92,6 +94,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             "views": int(4 * len(cells)), "maps": int(len(crops.maps)), "size": args.size,
             "image_size": args.image_size, "hfov": args.hfov, "camera_height": args.camera_height,
             "cell": args.cell, "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
+            "cluster": args.cluster, "msaa": args.msaa, "shading": args.shading,
             "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
     (tmp / "scene.json").write_text(json.dumps(info, indent=2))
@@ -147,6 +150,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="scenes rendered in parallel")
     ap.add_argument("--shard", default="0/1", help="i/n: this machine's share of the scenes")
     ap.add_argument("--chunk", type=int, default=256, help="cells per views file (256)")
+    ap.add_argument("--cluster", type=float, default=0.02,
+                    help="merge mesh vertices closer than this many metres before rendering "
+                         "(0.02; 0 = keep all)")
+    ap.add_argument("--msaa", type=int, default=0, choices=(0, 2, 4, 8),
+                    help="multisamples per pixel (0 = one sample; pyrender's own is 4)")
+    ap.add_argument("--shading", choices=("diffuse", "pbr"), default="diffuse",
+                    help="diffuse (fast on software GL) or pyrender's PBR")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     try:
@@ -174,6 +184,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers > 1 and len(jobs) > 1:
         import multiprocessing as mp
 
+        # one llvmpipe raster thread per process: with a process per core they would
+        # otherwise compete (measured in renderers.benchmark)
+        os.environ.setdefault("LP_NUM_THREADS", "1")
         with mp.get_context("spawn").Pool(args.workers) as pool:
             results = list(pool.imap_unordered(_job, jobs))
     else:

@@ -3,14 +3,18 @@
 For each GL platform (EGL, OSMesa), one process and ``--workers`` processes at once
 render the four views of random navigable cells of the mesh (default: the bundled
 small house) at 128x128; the figure is views rendered / wall time, scene set-up
-excluded. Also the seconds to load and to slice the mesh. Each platform runs in fresh
-processes, since a process can hold only one.
+excluded. Each is run twice: as the renderer draws by default (parts prepared by
+``renderers.meshprep``, vertices clustered at ``--cluster`` m, ``--msaa`` samples) and
+as the baseline (the parts uploaded as loaded, pyrender's own 4x multisampling); the
+table gives the ratio. Also the seconds to load and to slice the mesh. Each platform
+runs in fresh processes, since a process can hold only one.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -20,8 +24,11 @@ import numpy as np
 
 DEFAULT_MESH = Path(__file__).resolve().parents[1] / "scenes" / "small_house" / "scene.glb"
 
+BASELINE = {"prepare": False, "msaa": 4, "cluster": 0.0, "shading": "pbr"}
 
-def worker(mesh: str, gl: str, views: int, image_size: int, seed: int) -> dict:
+
+def worker(mesh: str, gl: str, views: int, image_size: int, seed: int,
+           settings: dict) -> dict:
     """Render ``views`` views in this process; returns timings (set-up excluded)."""
     from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
     from scenes.mesh import load_mesh
@@ -34,7 +41,7 @@ def worker(mesh: str, gl: str, views: int, image_size: int, seed: int) -> dict:
     t2 = time.perf_counter()
     cells = np.argwhere(s.navigable)
     pick = cells[np.random.default_rng(seed).integers(len(cells), size=-(-views // 4))]
-    with ViewRenderer(m.parts, image_size, gl=gl) as r:
+    with ViewRenderer(m.parts, image_size, gl=gl, **settings) as r:
         r.render((0.0, 0.0, 1.25), VIEW_DIRECTIONS[0])  # first frame compiles shaders
         start = time.perf_counter()
         n = 0
@@ -49,11 +56,16 @@ def worker(mesh: str, gl: str, views: int, image_size: int, seed: int) -> dict:
             "start": start, "end": start + seconds}
 
 
-def run(mesh: str, gl: str, workers: int, views: int, image_size: int) -> dict:
+def run(mesh: str, gl: str, workers: int, views: int, image_size: int, settings: dict,
+        lp_threads: int) -> dict:
     cmd = [sys.executable, "-m", "renderers.benchmark", mesh, "--worker", "--gl", gl,
-           "--views", str(views), "--image-size", str(image_size)]
-    procs = [subprocess.Popen(cmd + ["--seed", str(i)], stdout=subprocess.PIPE, text=True)
-             for i in range(workers)]
+           "--views", str(views), "--image-size", str(image_size),
+           "--settings", json.dumps(settings)]
+    env = dict(os.environ)
+    if lp_threads:
+        env["LP_NUM_THREADS"] = str(lp_threads)
+    procs = [subprocess.Popen(cmd + ["--seed", str(i)], stdout=subprocess.PIPE, text=True,
+                              env=env) for i in range(workers)]
     outs = []
     for p in procs:
         out, _ = p.communicate()
@@ -73,29 +85,50 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="processes at once (2)")
     ap.add_argument("--image-size", type=int, default=128)
     ap.add_argument("--gl", nargs="+", default=["egl", "osmesa"])
+    ap.add_argument("--cluster", type=float, default=0.02,
+                    help="vertex clustering cell in metres (0.02; 0 = off)")
+    ap.add_argument("--msaa", type=int, default=0, help="samples per pixel (0 = one)")
+    ap.add_argument("--shading", default="diffuse", choices=["diffuse", "pbr"])
+    ap.add_argument("--lp-threads", type=int, default=1,
+                    help="LP_NUM_THREADS, llvmpipe's raster threads per process when "
+                         "several run at once (1; 0 = Mesa's default, one per core)")
     ap.add_argument("--json", help="also write the figures here")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument("--settings", default="{}", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
         from renderers.offscreen import select_gl
 
         select_gl(args.gl[0])
-        print(json.dumps(worker(args.mesh, args.gl[0], args.views, args.image_size, args.seed)))
+        print(json.dumps(worker(args.mesh, args.gl[0], args.views, args.image_size, args.seed,
+                                json.loads(args.settings))))
         return 0
+    ours = {"prepare": True, "msaa": args.msaa, "cluster": args.cluster,
+            "shading": args.shading}
     results = {}
     for gl in args.gl:
         for n in sorted({1, args.workers}):
-            results[f"{gl} x{n}"] = run(args.mesh, gl, n, args.views, args.image_size)
+            lp = args.lp_threads if n > 1 else 0
+            results[f"{gl} x{n}"] = {
+                name: run(args.mesh, gl, n, args.views, args.image_size, settings, lp)
+                for name, settings in (("baseline", BASELINE), ("default", ours))}
     print(f"{Path(args.mesh).parent.name}, {args.image_size}x{args.image_size}, "
-          f"{args.views} views per process")
-    print("| GL | processes | views/s |")
-    print("|---|---|---|")
+          f"{args.views} views per process; default: cluster {args.cluster} m, msaa "
+          f"{args.msaa}, {args.shading} shading; baseline: parts as loaded, msaa 4, pbr; "
+          f"LP_NUM_THREADS={args.lp_threads or 'default'} when processes > 1")
+    print("| GL | processes | baseline views/s | default views/s | ratio |")
+    print("|---|---|---|---|---|")
     for key, r in results.items():
         gl, n = key.split(" x")
-        print(f"| {gl} | {n} | " + (f"{r['views_per_s']:.0f} |" if "error" not in r
-                                    else f"{r['error']} |"))
-    first = next((r for r in results.values() if "error" not in r), None)
+        base, new = r["baseline"], r["default"]
+        if "error" in base or "error" in new:
+            print(f"| {gl} | {n} | {base.get('error', '')} | {new.get('error', '')} | |")
+            continue
+        print(f"| {gl} | {n} | {base['views_per_s']:.0f} | {new['views_per_s']:.0f} | "
+              f"{new['views_per_s'] / base['views_per_s']:.1f}x |")
+    first = next((r["default"] for r in results.values() if "error" not in r["default"]),
+                 None)
     if first:
         print(f"load {first['load_s']:.2f} s, slice {first['slice_s']:.2f} s")
     if args.json:
