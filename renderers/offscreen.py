@@ -149,7 +149,7 @@ class ViewRenderer:
     """
 
     def __init__(self, parts: list, image_size: int = 128, hfov: float = 90.0,
-                 gl: str = "auto", ambient: float = 0.45, light: float = 2.0,
+                 gl: str = "auto", ambient: float = 0.45, light: float = 1.6,
                  cluster: float = 0.02, msaa: int = 0, shading: str = "diffuse",
                  prepare: bool = True) -> None:
         if shading not in SHADINGS:

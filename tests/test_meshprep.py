@@ -121,3 +121,24 @@ def test_bad_settings_are_refused(textured_scene):
         ViewRenderer(textured_scene, msaa=3)
     with pytest.raises(ValueError, match="cluster"):
         prepare_parts(textured_scene, cluster=-1)
+
+
+def test_contact_sheet_with_baseline_rows(tmp_path, capsys):
+    from conftest import SHARED
+    from PIL import Image
+
+    from renderers import sheet
+
+    mesh = SHARED / "data" / "meshes" / "simple_room"
+    mesh = next(iter(sorted(mesh.glob("*.glb"))), None)
+    if mesh is None:
+        pytest.skip("shared meshes not found")
+    out = tmp_path / "sheet.png"
+    assert sheet.main([str(mesh), "--out", str(out), "--cells", "2", "--image-size", "32",
+                       "--compare"]) == 0
+    img = np.asarray(Image.open(out))
+    assert img.shape == (4 * 32, 4 * 32, 3)
+    diff = float(capsys.readouterr().out.split("baseline: ")[1].split()[0])
+    assert 0 < diff < 20  # the same scene, drawn a little differently
+    rows = img.reshape(4, 32, 4 * 32, 3).astype(float)
+    assert np.abs(rows[0] - rows[2]).mean() > 1  # two different cells
