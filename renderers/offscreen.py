@@ -102,20 +102,39 @@ def _set_msaa(samples: int) -> None:
     pr.glRenderbufferStorageMultisample = storage
 
 
-def _diffuse_programs():
-    """pyrender's shader cache with its lit mesh shader (``mesh.frag``) replaced by
-    ``shaders/diffuse.frag``; every other program (flat, depth, ...) is its own."""
+def _program_cache(diffuse: bool):
+    """A shader cache for pyrender that keeps its programs across frames on every
+    platform, with the lit mesh shader (``mesh.frag``) replaced by
+    ``shaders/diffuse.frag`` when ``diffuse``.
+
+    pyrender keys its cache by the current GL context as PyOpenGL returns it; on OSMesa
+    that is a new object each call, so every frame missed the cache and compiled its
+    programs again (1 view/s, and memory growing by megabytes per view). One renderer
+    owns one context, so the context can be left out of the key.
+    """
     from pyrender.shader_program import ShaderProgramCache
 
-    class DiffusePrograms(ShaderProgramCache):
+    class Programs(ShaderProgramCache):
+        def __init__(self) -> None:
+            super().__init__()
+            self._ours: dict = {}
+
         def get_program(self, vertex_shader, fragment_shader, geometry_shader=None,
                         defines=None):
-            if fragment_shader == "mesh.frag":  # an absolute path wins in os.path.join
-                fragment_shader = DIFFUSE_SHADER
-            return super().get_program(vertex_shader, fragment_shader, geometry_shader,
-                                       defines)
+            if diffuse and fragment_shader == "mesh.frag":
+                fragment_shader = DIFFUSE_SHADER  # an absolute path wins in os.path.join
+            key = (vertex_shader, fragment_shader, geometry_shader,
+                   tuple(sorted((defines or {}).items())))
+            if key not in self._ours:
+                self._ours[key] = super().get_program(vertex_shader, fragment_shader,
+                                                      geometry_shader, defines)
+            return self._ours[key]
 
-    return DiffusePrograms()
+        def clear(self) -> None:
+            super().clear()
+            self._ours = {}
+
+    return Programs()
 
 
 def camera_pose(position: np.ndarray, direction: tuple[float, float]) -> np.ndarray:
@@ -144,8 +163,8 @@ class ViewRenderer:
     pays for per sample; 0 (the default) renders one sample per pixel, ~1.5x faster.
     ``shading="diffuse"`` (the default) lights surfaces with pyrender's colour pipeline
     but no specular highlights (``shaders/diffuse.frag``), about half the cost per
-    pixel of its ``"pbr"`` shader. ``prepare=False`` uploads the parts as they are (the
-    benchmark's baseline).
+    pixel of its ``"pbr"`` shader. ``prepare=False`` uploads the parts as they are and
+    keeps pyrender's own shader cache (the benchmark's baseline; see ``_program_cache``).
     """
 
     def __init__(self, parts: list, image_size: int = 128, hfov: float = 90.0,
@@ -171,8 +190,8 @@ class ViewRenderer:
             self.renderer = pyrender.OffscreenRenderer(image_size, image_size)
         except Exception as e:  # pyrender/PyOpenGL raise many kinds
             raise RendererError(f"cannot open a {self.gl} offscreen context: {e}") from e
-        if shading == "diffuse":
-            self.renderer._renderer._program_cache = _diffuse_programs()
+        if prepare or shading == "diffuse":
+            self.renderer._renderer._program_cache = _program_cache(shading == "diffuse")
 
     def render(self, position: np.ndarray, direction: tuple[float, float],
                depth: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
