@@ -82,6 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m renderers.benchmark", description=__doc__)
     ap.add_argument("mesh", nargs="?", default=str(DEFAULT_MESH))
     ap.add_argument("--views", type=int, default=400, help="views per process (400)")
+    ap.add_argument("--baseline-views", type=int, default=0,
+                    help="views per process for the baseline (default: --views; pyrender "
+                         "as loaded on OSMesa grows by megabytes a view)")
     ap.add_argument("--workers", type=int, default=2, help="processes at once (2)")
     ap.add_argument("--image-size", type=int, default=128)
     ap.add_argument("--gl", nargs="+", default=["egl", "osmesa"])
@@ -111,10 +114,13 @@ def main(argv: list[str] | None = None) -> int:
         for n in sorted({1, args.workers}):
             lp = args.lp_threads if n > 1 else 0
             results[f"{gl} x{n}"] = {
-                name: run(args.mesh, gl, n, args.views, args.image_size, settings, lp)
-                for name, settings in (("baseline", BASELINE), ("default", ours))}
+                name: run(args.mesh, gl, n, views, args.image_size, settings, lp)
+                for name, settings, views in (
+                    ("baseline", BASELINE, args.baseline_views or args.views),
+                    ("default", ours, args.views))}
     print(f"{Path(args.mesh).parent.name}, {args.image_size}x{args.image_size}, "
-          f"{args.views} views per process; default: cluster {args.cluster} m, msaa "
+          f"{args.views} views per process ({args.baseline_views or args.views} for the "
+          f"baseline); default: cluster {args.cluster} m, msaa "
           f"{args.msaa}, {args.shading} shading; baseline: parts as loaded, msaa 4, pbr; "
           f"LP_NUM_THREADS={args.lp_threads or 'default'} when processes > 1")
     print("| GL | processes | baseline views/s | default views/s | ratio |")
