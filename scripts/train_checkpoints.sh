@@ -43,5 +43,22 @@ spt_manip18|all)
         --max-train-maps 80000 --batch-size 32 --optimizer adamw --lr 7e-4 --schedule cosine \
         --warmup-steps 500 --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250 \
         --log-every 100 --threads 1 --seed 0
+    ;;&
+vin_manip18|all)
+    # K = 30 as for navigation (the 1.1x rule admits K up to 400 at M = 18 too).
+    $PY -m planners.train --model vin --model-arg k=30 --data data/manip18_train.npz \
+        --val data/manip18_val.npz --out checkpoints/vin_manip18 --run-dir runs/vin_manip18 \
+        --epochs 2 --batch-size 32 --optimizer adamw --lr 3e-3 --schedule cosine \
+        --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250 \
+        --threads 1 --seed 0
+    ;;&
+gppn_manip18|all)
+    # 32 channels, K = 40: the largest K under the rule at M = 18 with circular padding
+    # (runs/choose_k_manip18.json); 80k maps, one epoch, for the session's CPU time.
+    $PY -m planners.train --model gppn --model-arg k=40 --model-arg hidden=32 \
+        --data data/manip18_train.npz --val data/manip18_val.npz --out checkpoints/gppn_manip18 \
+        --run-dir runs/gppn_manip18 --epochs 1 --max-train-maps 80000 --batch-size 32 \
+        --optimizer adamw --lr 1e-3 --schedule cosine --warmup-steps 200 --grad-clip 1.0 \
+        --val-every 500 --val-maps 2000 --save-every 250 --threads 1 --seed 0
     ;;
 esac
