@@ -26,9 +26,11 @@ demo: setup
 		$(PY) -m scenes.slice scenes/$$scene/scene.glb --out $(DEMO)/slices/$$scene.npz \
 			--png $(DEMO)/slices/$$scene.png || exit 1; \
 	done
+	$(PY) -m renderers.sheet scenes/small_house/scene.glb --out $(DEMO)/small_house_views.png
+	$(PY) -m e2e.render_dataset scenes/small_house --out $(DEMO)/rendered --maps-per-scene 100
 	$(PY) -m scenes.generate --count 2 --seed 0 --out $(DEMO)/generated
-	$(PY) -m e2e.render_dataset $(DEMO)/generated --out $(DEMO)/rendered --maps-per-scene 20 \
-		--image-size 64
+	$(PY) -m e2e.render_dataset $(DEMO)/generated --out $(DEMO)/rendered_generated \
+		--maps-per-scene 20 --image-size 64 --workers 2
 
 test: setup
 	$(PY) -m pytest
