@@ -169,12 +169,16 @@ def main(argv: list[str] | None = None) -> int:
     docs = Path(args.docs)
     docs.mkdir(parents=True, exist_ok=True)
     plot_mse_by_distance(found, docs / "fig6_mse_by_distance.png")
-    cks = {m: Path(args.checkpoints) / f"{m}_nav15" for m in MODELS
-           if (Path(args.checkpoints) / f"{m}_nav15.json").exists()}
-    sets = [Path(args.data) / f"{s}.npz" for s in ("nav15_test", "nav15_more", "nav15_real")]
-    sets = [s for s in sets if s.exists()]
-    if cks and sets:
-        plot_examples(cks, sets, docs / "fig5_examples.png")
+    for task, names, png in (("nav15", ("nav15_test", "nav15_more", "nav15_real"),
+                              "fig5_examples.png"),
+                             ("manip18", ("manip18_test", "manip18_more"),
+                              "fig5_manip_examples.png")):
+        cks = {m: Path(args.checkpoints) / f"{m}_{task}" for m in MODELS
+               if (Path(args.checkpoints) / f"{m}_{task}.json").exists()}
+        sets = [Path(args.data) / f"{s}.npz" for s in names]
+        sets = [s for s in sets if s.exists()]
+        if cks and sets:
+            plot_examples(cks, sets, docs / png)
     return 0
 
 
