@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.npz import atomic_write, save_npz
+from renderers.offscreen import SHADINGS
 from scenes.crops import sample_crops
 from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
 from scenes.slice import slice_mesh
@@ -69,7 +70,6 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     save_npz(tmp / "grid.npz", {"navigable": grid.navigable, "obstacle": grid.obstacle,
                                 "origin": np.array(grid.origin), "cell": np.float64(grid.cell),
                                 "floor_z": np.float64(grid.floor_z), "cells": cells})
-    height = grid.floor_z + args.camera_height
     with ViewRenderer(mesh.parts, args.image_size, args.hfov, args.gl, cluster=args.cluster,
                       msaa=args.msaa, shading=args.shading) as renderer:
         bar = tqdm(total=len(cells), unit="cell", disable=not progress,
@@ -79,8 +79,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             block = cells[start: start + args.chunk]
             views = np.empty((len(block), 4, args.image_size, args.image_size, 3), np.uint8)
             for i, (r, c) in enumerate(block):
-                pos = (grid.origin[0] + (c + 0.5) * grid.cell,
-                       grid.origin[1] + (r + 0.5) * grid.cell, height)
+                pos = grid.cell_centre(r, c, args.camera_height)
                 for k, d in enumerate(VIEW_DIRECTIONS):
                     views[i, k] = renderer.render(pos, d)
                 bar.update(1)
@@ -155,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
                          "(0.02; 0 = keep all)")
     ap.add_argument("--msaa", type=int, default=0, choices=(0, 2, 4, 8),
                     help="multisamples per pixel (0 = one sample; pyrender's own is 4)")
-    ap.add_argument("--shading", choices=("diffuse", "pbr"), default="diffuse",
+    ap.add_argument("--shading", choices=SHADINGS, default="diffuse",
                     help="diffuse (fast on software GL) or pyrender's PBR")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from renderers.offscreen import SHADINGS
+
 DEFAULT_MESH = Path(__file__).resolve().parents[1] / "scenes" / "small_house" / "scene.glb"
 
 BASELINE = {"prepare": False, "msaa": 4, "cluster": 0.0, "shading": "pbr"}
@@ -46,8 +48,7 @@ def worker(mesh: str, gl: str, views: int, image_size: int, seed: int,
         start = time.perf_counter()
         n = 0
         for row, col in pick:
-            pos = (s.origin[0] + (col + 0.5) * s.cell, s.origin[1] + (row + 0.5) * s.cell,
-                   s.floor_z + 1.25)
+            pos = s.cell_centre(row, col, 1.25)
             for d in VIEW_DIRECTIONS:
                 r.render(pos, d)
                 n += 1
@@ -91,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cluster", type=float, default=0.02,
                     help="vertex clustering cell in metres (0.02; 0 = off)")
     ap.add_argument("--msaa", type=int, default=0, help="samples per pixel (0 = one)")
-    ap.add_argument("--shading", default="diffuse", choices=["diffuse", "pbr"])
+    ap.add_argument("--shading", default="diffuse", choices=SHADINGS)
     ap.add_argument("--lp-threads", type=int, default=1,
                     help="LP_NUM_THREADS, llvmpipe's raster threads per process when "
                          "several run at once (1; 0 = Mesa's default, one per core)")

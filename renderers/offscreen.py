@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 from planners.grid import ACTIONS
-from renderers.meshprep import merge_coloured, prepare_parts  # noqa: F401 (re-exported)
+from renderers.meshprep import prepare_parts
 
 GL_PLATFORMS = ("egl", "osmesa")
 SHADINGS = ("diffuse", "pbr")

@@ -55,8 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     pick = cells[np.random.default_rng(args.seed).choice(len(cells), min(args.cells,
                                                                          len(cells)),
                                                          replace=False)]
-    positions = [(grid.origin[0] + (c + 0.5) * grid.cell, grid.origin[1] + (r + 0.5) * grid.cell,
-                  grid.floor_z + args.camera_height) for r, c in pick]
+    positions = [grid.cell_centre(r, c, args.camera_height) for r, c in pick]
     views = render_cells(mesh.parts, positions, args.image_size, args.gl)
     rows = [views]
     if args.compare:

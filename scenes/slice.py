@@ -34,6 +34,11 @@ class SceneSlice:
     cell: float
     floor_z: float
 
+    def cell_centre(self, row: int, col: int, height: float) -> tuple[float, float, float]:
+        """World (x, y, z) above the centre of cell (row, col), ``height`` m over the floor."""
+        return (self.origin[0] + (col + 0.5) * self.cell, self.origin[1] + (row + 0.5) * self.cell,
+                self.floor_z + height)
+
     def save(self, path: str | Path) -> None:
         save_npz(path, {"navigable": self.navigable, "obstacle": self.obstacle,
                         "origin": np.array(self.origin, np.float64),

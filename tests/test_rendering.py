@@ -164,7 +164,7 @@ def test_training_after_rendering_does_not_crash(tmp_path):
 
 
 def test_coloured_parts_are_merged_for_speed(renderer_parts, tmp_path):
-    from renderers.offscreen import merge_coloured
+    from renderers.meshprep import merge_coloured
     from scenes import generate
     from scenes.mesh import load_mesh
 
