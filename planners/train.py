@@ -61,6 +61,8 @@ class TrainConfig:
     save_every: int = 200  # steps between resume states
     log_every: int = 50
     max_minutes: float = 0.0  # stop (resumably) after this much wall time; 0 = no limit
+    augment: str = "none"  # none | dihedral (a random flip/transpose of each batch)
+    init: str = ""  # start from this checkpoint's weights (same model); fresh optimiser
     seed: int = 0
     threads: int = 0  # torch CPU threads; 0 = torch's default
     device: str = "auto"
@@ -170,6 +172,27 @@ class Logs:
             self.tb.close()
 
 
+#: The 8 symmetries of the square grid: (transpose, flip rows, flip columns). Each maps a
+#: planning problem to another with the same action distances moved along (on a torus too).
+DIHEDRAL = [(t, r, c) for t in (False, True) for r in (False, True) for c in (False, True)]
+
+
+def dihedral(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
+             which: tuple[bool, bool, bool]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Apply one grid symmetry to a batch of (B,M,M) maps/distances and (B,2) goals."""
+    transpose, flip_rows, flip_cols = which
+    m = maps.shape[-1]
+    if transpose:
+        maps, dists, goals = maps.transpose(1, 2), dists.transpose(1, 2), goals.flip(1)
+    if flip_rows:
+        maps, dists = maps.flip(1), dists.flip(1)
+        goals = torch.stack([m - 1 - goals[:, 0], goals[:, 1]], 1)
+    if flip_cols:
+        maps, dists = maps.flip(2), dists.flip(2)
+        goals = torch.stack([goals[:, 0], m - 1 - goals[:, 1]], 1)
+    return maps.contiguous(), goals.contiguous(), dists.contiguous()
+
+
 def _as_tensors(data: dict, device: torch.device, limit: int = 0):
     n = limit or len(data["maps"])
     return (torch.from_numpy(data["maps"][:n]).to(device),
@@ -212,6 +235,18 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     vmaps, vgoals, vdist = _as_tensors(val_data, device, val_limit)
     vmaps_np = val_data["maps"][:val_limit]
 
+    if cfg.augment not in ("none", "dihedral"):
+        raise ValueError(f"unknown --augment '{cfg.augment}' (expected none or dihedral)")
+    init_info = {}
+    if cfg.init:
+        from planners.checkpoints import load_model
+
+        start, init_info = load_model(cfg.init, expect=cfg.model)
+        if start.config != model.config:
+            raise ValueError(f"{cfg.init}: settings {start.config} differ from this run's "
+                             f"{model.config}")
+        model.load_state_dict(start.state_dict())
+
     out = Path(cfg.out)
     run_dir = Path(cfg.run_dir or Path("runs") / out.name)
     resume = run_dir / "resume"
@@ -253,6 +288,9 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                     "device": str(device), "threads": torch.get_num_threads()},
     }
+    if init_info:  # what the starting weights had been through
+        info_common["init"] = {k: init_info.get(k) for k in
+                               ("training", "validation", "init", "git_commit")}
     bar = tqdm(total=total, initial=step, unit="step", disable=not progress or rank != 0,
                desc=f"{cfg.model} {out.name}", mininterval=0.1 if sys.stderr.isatty() else 60)
     t_start, running, seen = time.perf_counter() - elapsed, 0.0, 0
@@ -267,7 +305,12 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         lr = cfg.lr * lr_factor(cfg, step, steps_per_epoch)
         for group in opt.param_groups:
             group["lr"] = lr
-        loss = ((ddp(maps[idx], goals[idx]) - dists[idx]) ** 2).mean()
+        bm, bg, bd = maps[idx], goals[idx], dists[idx]
+        if cfg.augment == "dihedral":  # one symmetry per batch, reproducible from seed+step
+            pick = torch.randint(8, (1,), generator=torch.Generator().manual_seed(
+                cfg.seed * 7919 + step)).item()
+            bm, bg, bd = dihedral(bm, bg, bd, DIHEDRAL[pick])
+        loss = ((ddp(bm, bg) - bd) ** 2).mean()
         opt.zero_grad(set_to_none=True)
         loss.backward()
         if cfg.grad_clip:

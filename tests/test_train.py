@@ -93,3 +93,42 @@ def test_torchrun_two_processes(tiny_sets, tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     info = json.loads(out.with_suffix(".json").read_text())
     assert info["world_size"] == 2 and info["model"] == "vin" and info["config"]["k"] == 4
+
+
+@pytest.mark.parametrize("torus", [False, True])
+def test_dihedral_symmetries_keep_exact_distances(torus):
+    from planners.exact import action_distances
+    from planners.train import DIHEDRAL, dihedral
+
+    data = generate(DatasetSpec("manip" if torus else "nav", 9, 6, seed=5), progress=False)
+    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"]).long()
+    dists = torch.from_numpy(data["dist"].astype("float32"))
+    seen = set()
+    for which in DIHEDRAL:
+        m, g, d = dihedral(maps, goals, dists, which)
+        assert (m[torch.arange(len(m)), g[:, 0], g[:, 1]] == 0).all()  # goal still free
+        exact = action_distances(m.numpy(), g.numpy(), torus=torus)
+        assert (exact == d.numpy()).all(), which
+        seen.add(m.numpy().tobytes())
+    assert len(seen) == 8  # the eight symmetries give eight different batches
+
+
+def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
+    first = config(tiny_sets, tmp_path / "a", epochs=2)
+    train(first, progress=False)
+    warm = config(tiny_sets, tmp_path / "b", epochs=1, init=first.out, augment="dihedral")
+    train(warm, progress=False)
+    info = json.loads((tmp_path / "b" / "ck" / "spt_tiny.json").read_text())
+    assert info["init"]["training"]["epochs"] == 2 and info["training"]["augment"] == "dihedral"
+    # the warm-started run's first validation beats a cold start's after the same single epoch
+    cold = train(config(tiny_sets, tmp_path / "c", epochs=1, lr=0.0), progress=False)
+    warm_zero = train(config(tiny_sets, tmp_path / "d", epochs=1, lr=0.0, init=first.out),
+                      progress=False)
+    start = json.loads((tmp_path / "a" / "ck" / "spt_tiny.json").read_text())["validation"]
+    assert warm_zero["val_loss"] == pytest.approx(start["val_loss"], rel=1e-5)
+    assert warm_zero["val_loss"] != pytest.approx(cold["val_loss"], rel=1e-3)
+    other = config(tiny_sets, tmp_path / "e", init=first.out, model_args={**TINY_SPT, "d": 8})
+    with pytest.raises(ValueError, match="differ"):
+        train(other, progress=False)
+    with pytest.raises(ValueError, match="augment"):
+        train(config(tiny_sets, tmp_path / "f", augment="rotate"), progress=False)
