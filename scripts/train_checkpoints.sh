@@ -13,10 +13,33 @@ mk manip18_val   --domain manip --size 18 --count 5000 --seed 201
 case "${1:-all}" in
 spt_nav15|all)
     # AdamW + cosine instead of the paper's SGD lr 1.0, which diverges here (README).
+    # Stage 1: 4 epochs (the checkpoint shipped until stage 2 replaced it).
     $PY -m planners.train --model spt --data data/nav15_train.npz --val data/nav15_val.npz \
-        --out checkpoints/spt_nav15 --run-dir runs/spt_nav15 --epochs 4 --batch-size 32 \
-        --optimizer adamw --lr 7e-4 --schedule cosine --warmup-steps 500 --grad-clip 1.0 \
-        --val-every 1000 --val-maps 2000 --save-every 250 --log-every 100 --threads 2 --seed 0
+        --out checkpoints/stages/spt_nav15_stage1 --run-dir runs/spt_nav15 --epochs 4 \
+        --batch-size 32 --optimizer adamw --lr 7e-4 --schedule cosine --warmup-steps 500 \
+        --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250 --log-every 100 \
+        --threads 2 --seed 0
+    # Stage 2: 4 more epochs from stage 1, a second cosine from 4e-4, with and without
+    # dihedral augmentation (two 1-thread jobs at once); the one with the better accuracy on a
+    # separate More Obstacles *selection* set (seed 105, never a test set) is shipped.
+    mk nav15_more_val --domain nav --size 15 --count 2000 --seed 105 --obstacles 15 20
+    for run in long:none aug:dihedral; do
+        $PY -m planners.train --model spt --data data/nav15_train.npz --val data/nav15_val.npz \
+            --out "runs/cand/spt_nav15_${run%%:*}" --run-dir "runs/spt_nav15_${run%%:*}" \
+            --init checkpoints/stages/spt_nav15_stage1 --augment "${run#*:}" --epochs 4 \
+            --batch-size 32 --optimizer adamw --lr 4e-4 --schedule cosine --warmup-steps 200 \
+            --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250 --log-every 100 \
+            --threads 1 --seed 1 &
+    done
+    wait
+    mkdir -p results/selection
+    for run in long aug; do
+        $PY -m planners.evaluate --checkpoint "runs/cand/spt_nav15_$run" \
+            --data data/nav15_more_val.npz --json "results/selection/spt_nav15_${run}_more_val.json"
+    done
+    # aug (dihedral) won, 93.94% vs 93.86%:
+    cp runs/cand/spt_nav15_aug.safetensors checkpoints/spt_nav15.safetensors
+    cp runs/cand/spt_nav15_aug.json checkpoints/spt_nav15.json
     ;;&
 vin_nav15|all)
     # K = 30, the better on validation of K = 30 / 60 after the same 2 epochs
