@@ -79,7 +79,23 @@ def score(pred: np.ndarray, data: dict) -> dict:
         "mse": mse(pred, data["dist"]),
         "mse_reachable": mse(pred[reach], data["dist"][reach]),
         "mse_by_distance": {str(k): v for k, v in mse_by_distance(pred, data["dist"]).items()},
+        **({"by_source": by_source(pred, data)} if "source_index" in data else {}),
     }
+
+
+def by_source(pred: np.ndarray, data: dict) -> list[dict]:
+    """Accuracy per source map of a real-world set (crops carry ``source_index``)."""
+    sources = data["meta"].get("sources", [])
+    rows = []
+    for s in np.unique(data["source_index"]):
+        pick = data["source_index"] == s
+        acc, cells = action_accuracy(pred[pick], data["dist"][pick], data["maps"][pick],
+                                     torus=is_torus(data["meta"]))
+        source = sources[s] if s < len(sources) else {}
+        rows.append({"source": source.get("path", str(s)) if isinstance(source, dict)
+                     else str(source), "maps": int(pick.sum()), "accuracy": acc,
+                     "cells": cells})
+    return rows
 
 
 def evaluate(planner: Planner, data: dict, warmup: bool = True) -> dict:

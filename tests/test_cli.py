@@ -31,7 +31,20 @@ def test_real_world_set_scores_one(tmp_path, shared_maps):
     assert make_dataset.main(["--domain", "real", "--size", "15", "--count", "200", "--out",
                               str(out), "--quiet", "--source", *sources]) == 0
     assert evaluate.main(["--data", str(out), "--json", str(tmp_path / "e.json")]) == 0
-    assert json.loads((tmp_path / "e.json").read_text())["accuracy"] == 1.0
+    result = json.loads((tmp_path / "e.json").read_text())
+    assert result["accuracy"] == 1.0
+    rows = result["by_source"]
+    assert [r["source"].split("/")[-1] for r in rows] == ["area_3.yaml", "den520d.map"]
+    assert sum(r["maps"] for r in rows) == 200 and all(r["accuracy"] == 1.0 for r in rows)
+    # wrong predictions on the first source's maps only show up in its row
+    from planners.datasets import load_dataset
+
+    data = load_dataset(out)
+    pred = data["dist"].astype("float32").copy()
+    first = data["source_index"] == data["source_index"].min()
+    pred[first] = -pred[first]
+    rows = evaluate.score(pred, data)["by_source"]
+    assert rows[0]["accuracy"] < 0.5 and rows[1]["accuracy"] == 1.0
 
 
 def test_bad_input_leaves_no_file(tmp_path, capsys):
