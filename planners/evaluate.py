@@ -79,22 +79,20 @@ def score(pred: np.ndarray, data: dict) -> dict:
         "mse": mse(pred, data["dist"]),
         "mse_reachable": mse(pred[reach], data["dist"][reach]),
         "mse_by_distance": {str(k): v for k, v in mse_by_distance(pred, data["dist"]).items()},
-        **({"by_source": by_source(pred, data)} if "source_index" in data else {}),
+        **({"by_source": by_source(pred, data, torus)} if "source_index" in data else {}),
     }
 
 
-def by_source(pred: np.ndarray, data: dict) -> list[dict]:
+def by_source(pred: np.ndarray, data: dict, torus: bool) -> list[dict]:
     """Accuracy per source map of a real-world set (crops carry ``source_index``)."""
-    sources = data["meta"].get("sources", [])
+    paths = [source["path"] for source in data["meta"].get("sources", [])]
     rows = []
     for s in np.unique(data["source_index"]):
         pick = data["source_index"] == s
         acc, cells = action_accuracy(pred[pick], data["dist"][pick], data["maps"][pick],
-                                     torus=is_torus(data["meta"]))
-        source = sources[s] if s < len(sources) else {}
-        rows.append({"source": source.get("path", str(s)) if isinstance(source, dict)
-                     else str(source), "maps": int(pick.sum()), "accuracy": acc,
-                     "cells": cells})
+                                     torus=torus)
+        rows.append({"source": paths[s] if s < len(paths) else str(s),
+                     "maps": int(pick.sum()), "accuracy": acc, "cells": cells})
     return rows
 
 

@@ -220,6 +220,8 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         raise ValueError(f"unknown model '{cfg.model}' (expected one of {sorted(MODELS)})")
     if cfg.batch_size % world:
         raise ValueError(f"batch size {cfg.batch_size} does not split over {world} processes")
+    if cfg.augment not in ("none", "dihedral"):
+        raise ValueError(f"unknown --augment '{cfg.augment}' (expected none or dihedral)")
 
     train_data, val_data = load_dataset(cfg.data), load_dataset(cfg.val)
     torus = is_torus(train_data["meta"])
@@ -235,8 +237,6 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     vmaps, vgoals, vdist = _as_tensors(val_data, device, val_limit)
     vmaps_np = val_data["maps"][:val_limit]
 
-    if cfg.augment not in ("none", "dihedral"):
-        raise ValueError(f"unknown --augment '{cfg.augment}' (expected none or dihedral)")
     init_info = {}
     if cfg.init:
         from planners.checkpoints import load_model

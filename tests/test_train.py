@@ -120,7 +120,7 @@ def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
     train(warm, progress=False)
     info = json.loads((tmp_path / "b" / "ck" / "spt_tiny.json").read_text())
     assert info["init"]["training"]["epochs"] == 2 and info["training"]["augment"] == "dihedral"
-    # the warm-started run's first validation beats a cold start's after the same single epoch
+    # with lr 0 a warm start validates exactly as the checkpoint it starts from, a cold one not
     cold = train(config(tiny_sets, tmp_path / "c", epochs=1, lr=0.0), progress=False)
     warm_zero = train(config(tiny_sets, tmp_path / "d", epochs=1, lr=0.0, init=first.out),
                       progress=False)
