@@ -10,7 +10,8 @@ every n-th scene (sorted by path) starting at i, to split scenes over machines.
 Layout: ``DIR/<scene>/grid.npz`` (the slice and ``cells``, the navigable cells in view
 order), ``views_NNN.npz`` (``views`` uint8 (n, 4, S, S, 3) for up to ``--chunk`` cells),
 ``crops.npz`` (maps, goals, dist, cell_index, window, rotation), ``scene.json``; and
-``DIR/summary.json`` over all finished scenes.
+``DIR/summary.json`` over all finished scenes. Views are stored PNG-encoded by default
+(``--encoding png|jpeg|raw``; the layout of a views file is in ``e2e.views``).
 """
 
 from __future__ import annotations
@@ -25,13 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
+from e2e.views import ENCODINGS, encode_views
 from planners.npz import atomic_write, save_npz
 from renderers.offscreen import SHADINGS
 from scenes.crops import sample_crops
 from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
 from scenes.slice import slice_mesh
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: views encoded image by image (e2e.views); 1: raw arrays
 
 
 def find_meshes(root: str | Path) -> list[Path]:
@@ -83,7 +85,8 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
                 for k, d in enumerate(VIEW_DIRECTIONS):
                     views[i, k] = renderer.render(pos, d)
                 bar.update(1)
-            save_npz(tmp / f"views_{start // args.chunk:03d}.npz", {"views": views})
+            save_npz(tmp / f"views_{start // args.chunk:03d}.npz",
+                     encode_views(views, args.encoding, args.jpeg_quality))
         bar.close()
         gl = renderer.gl
     save_npz(tmp / "crops.npz", {"maps": crops.maps, "goals": crops.goals, "dist": crops.dist,
@@ -94,6 +97,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             "image_size": args.image_size, "hfov": args.hfov, "camera_height": args.camera_height,
             "cell": args.cell, "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
             "cluster": args.cluster, "msaa": args.msaa, "shading": args.shading,
+            "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
             "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
     (tmp / "scene.json").write_text(json.dumps(info, indent=2))
@@ -156,6 +160,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="multisamples per pixel (0 = one sample; pyrender's own is 4)")
     ap.add_argument("--shading", choices=SHADINGS, default="diffuse",
                     help="diffuse (fast on software GL) or pyrender's PBR")
+    ap.add_argument("--encoding", choices=ENCODINGS, default="png",
+                    help="how views are stored: png (lossless, default), jpeg, raw arrays")
+    ap.add_argument("--jpeg-quality", type=int, default=90, help="with --encoding jpeg (90)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     try:

@@ -140,15 +140,17 @@ def validate(model: GridPlanner, maps: torch.Tensor, goals: torch.Tensor, dist_:
 
 
 class Logs:
-    """CSV rows (and TensorBoard scalars where tensorboard is installed), rank 0 only."""
+    """CSV rows (and TensorBoard scalars where tensorboard is installed), rank 0 only.
+    ``fields`` are the CSV columns; every numeric one but step and seconds is also a scalar."""
 
-    FIELDS = ["step", "epoch", "lr", "train_loss", "val_loss", "val_accuracy", "seconds"]
+    FIELDS = ("step", "epoch", "lr", "train_loss", "val_loss", "val_accuracy", "seconds")
 
-    def __init__(self, run_dir: Path) -> None:
+    def __init__(self, run_dir: Path, fields: tuple[str, ...] = FIELDS) -> None:
         self.path = run_dir / "log.csv"
+        self.fields = fields
         new = not self.path.exists()
         self.file = self.path.open("a", newline="")
-        self.csv = csv.DictWriter(self.file, self.FIELDS, extrasaction="ignore")
+        self.csv = csv.DictWriter(self.file, list(fields), extrasaction="ignore")
         if new:
             self.csv.writeheader()
         try:
@@ -162,8 +164,8 @@ class Logs:
         self.csv.writerow(row)
         self.file.flush()
         if self.tb is not None:
-            for k in ("lr", "train_loss", "val_loss", "val_accuracy"):
-                if row.get(k) not in (None, ""):
+            for k in self.fields:
+                if k not in ("step", "epoch", "seconds") and row.get(k) not in (None, ""):
                     self.tb.add_scalar(k, row[k], row["step"])
 
     def close(self) -> None:
@@ -193,6 +195,28 @@ def dihedral(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
     return maps.contiguous(), goals.contiguous(), dists.contiguous()
 
 
+def init_distributed(device: str, threads: int = 0) -> tuple[int, int, str]:
+    """(world size, rank, device) of this process; under torchrun, joins the process group
+    (gloo on CPU, nccl on GPU). ``device`` 'auto' picks cuda when there is one."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    if device == "auto":
+        device = "cuda" if torch.cuda.is_available() else "cpu"
+    if world > 1:
+        dist.init_process_group("nccl" if device.startswith("cuda") else "gloo")
+        if device == "cuda":
+            device = f"cuda:{int(os.environ.get('LOCAL_RANK', '0'))}"
+    if threads:
+        torch.set_num_threads(threads)
+    return world, rank, device
+
+
+def machine_info(device: torch.device | str) -> dict:
+    """Where a run ran, for its checkpoint JSON."""
+    return {"platform": platform.platform(), "cpus": os.cpu_count(), "device": str(device),
+            "threads": torch.get_num_threads()}
+
+
 def _as_tensors(data: dict, device: torch.device, limit: int = 0):
     n = limit or len(data["maps"])
     return (torch.from_numpy(data["maps"][:n]).to(device),
@@ -204,18 +228,8 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     """Run (or resume) a training run; returns the best validation metrics."""
     from tqdm import tqdm
 
-    world = int(os.environ.get("WORLD_SIZE", "1"))
-    rank = int(os.environ.get("RANK", "0"))
-    if cfg.device == "auto":
-        cfg.device = "cuda" if torch.cuda.is_available() else "cpu"
-    if world > 1:
-        backend = "nccl" if cfg.device.startswith("cuda") else "gloo"
-        dist.init_process_group(backend)
-        if cfg.device == "cuda":
-            cfg.device = f"cuda:{int(os.environ.get('LOCAL_RANK', '0'))}"
+    world, rank, cfg.device = init_distributed(cfg.device, cfg.threads)
     device = torch.device(cfg.device)
-    if cfg.threads:
-        torch.set_num_threads(cfg.threads)
     if cfg.model not in MODELS:
         raise ValueError(f"unknown model '{cfg.model}' (expected one of {sorted(MODELS)})")
     if cfg.batch_size % world:
@@ -285,8 +299,7 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         "training": asdict(cfg), "world_size": world, "seed": cfg.seed,
         "train_meta": train_data["meta"], "val_meta": val_data["meta"],
         "git_commit": git_commit(), "torch": torch.__version__,
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
-                    "device": str(device), "threads": torch.get_num_threads()},
+        "machine": machine_info(device),
     }
     if init_info:  # what the starting weights had been through
         info_common["init"] = {k: init_info.get(k) for k in

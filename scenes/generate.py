@@ -1,10 +1,15 @@
 """Procedural indoor scenes: ``python -m scenes.generate --count N --out scenes/generated/``.
 
 Each scene is a building of W x D metres split recursively into rooms (a split may
-leave a corridor between its halves), with a doorway in every inner wall, furniture
-boxes against the walls and in the middle of rooms, a textured floor, and a colour per
-wall and piece of furniture. Meshes are GLB in metres, Z up, like the project's real
-scenes, so they load, slice and render the same way. One seed decides everything.
+leave a corridor, 0.9-2 m wide, between its halves), with a doorway in every inner wall,
+furniture against the walls and in the middle of rooms, and clutter of many heights.
+A scene's *style* varies what a mapper could otherwise learn by heart: open plans (large
+rooms with pillars) or many small rooms; textured or flat-coloured floors and walls
+(flat only in about one scene in four, like meshes with vertex colours); pale or saturated
+palettes; rugs (flat, never obstacles) and wall shelves above head height (visible, not
+obstacles) beside boxes, tables, beds and low clutter that are. Meshes are GLB in metres,
+Z up, like the project's real scenes, so they load, slice and render the same way. One
+seed decides everything.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -30,9 +35,39 @@ class Room:
     y0: float
     x1: float
     y1: float
+    corridor: bool = False
 
 
-def _box(lo, hi, rgb):
+@dataclass
+class Style:
+    """Per-scene appearance and layout choices, drawn from the scene's seed."""
+
+    open_plan: bool
+    textured_floor: bool
+    textured_walls: bool
+    saturated: bool
+    corridor: float  # corridor width in metres
+    clutter: int  # small objects per room, at most
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator) -> Style:
+        flat = rng.random() < 0.25  # a flat-coloured scene, floor and walls
+        return cls(open_plan=bool(rng.random() < 0.3), textured_floor=not flat,
+                   textured_walls=bool(not flat and rng.random() < 0.5),
+                   saturated=bool(rng.random() < 0.4), corridor=float(rng.uniform(0.9, 2.0)),
+                   clutter=int(rng.integers(0, 6)))
+
+    def colour(self, rng: np.random.Generator, lo: int = 120) -> np.ndarray:
+        """A wall or furniture colour: pale (all channels >= lo) or saturated."""
+        if not self.saturated:
+            return rng.integers(lo, 250, 3)
+        c = rng.integers(20, 250, 3)
+        c[rng.integers(3)] = rng.integers(0, 60)
+        return c
+
+
+def _flat(lo, hi, rgb):
+    """An axis-aligned box of one flat colour."""
     import trimesh
 
     b = trimesh.creation.box(extents=np.subtract(hi, lo))
@@ -41,29 +76,63 @@ def _box(lo, hi, rgb):
     return b
 
 
-def _floor(x1: float, y1: float, rng: np.random.Generator):
-    """A floor slab (top at z = 0) with a procedural tile or plank texture."""
-    import trimesh
+def _texture(rng: np.random.Generator, base: np.ndarray, kinds: tuple[str, ...]):
+    """A 64 px procedural texture: tiles, planks, stripes, plaster noise or bricks."""
     from PIL import Image
 
     px = 64
-    base = rng.integers(90, 220, 3)
     other = np.clip(base + rng.integers(-60, 60, 3), 0, 255)
     i, j = np.mgrid[:px, :px]
-    if rng.random() < 0.5:  # tiles
-        pattern = ((i // 16 + j // 16) % 2)[..., None]
-    else:  # planks with grain
+    kind = kinds[rng.integers(len(kinds))]
+    if kind == "tiles":
+        n = int(rng.choice([8, 16, 32]))
+        pattern = ((i // n + j // n) % 2)[..., None].astype(float)
+    elif kind == "planks":
         pattern = ((j // 8) % 2)[..., None] * 0.6 + 0.4 * (np.sin(i / 3.0 + j) > 0)[..., None]
-    tex = (base * (1 - pattern) + other * pattern).astype(np.uint8)
+    elif kind == "stripes":
+        pattern = ((j // int(rng.choice([4, 8, 16]))) % 2)[..., None] * 0.5
+    elif kind == "bricks":
+        row = i // 8
+        pattern = (((j + 8 * (row % 2)) % 16 == 0) | (i % 8 == 0))[..., None] * 0.8
+    else:  # plaster: smooth noise
+        pattern = np.kron(rng.random((8, 8)), np.ones((8, 8)))[..., None] * 0.4
+    tex = base * (1 - pattern) + other * pattern
     noise = rng.integers(-12, 12, tex.shape)
-    image = Image.fromarray(np.clip(tex.astype(int) + noise, 0, 255).astype(np.uint8))
+    return Image.fromarray(np.clip(tex.astype(int) + noise, 0, 255).astype(np.uint8))
+
+
+def _textured_box(lo, hi, material):
+    """A box whose faces carry ``material``, one texture tile per metre."""
+    import trimesh
+
+    b = trimesh.creation.box(extents=np.subtract(hi, lo))
+    b.apply_translation(np.add(lo, hi) / 2)
+    b.unmerge_vertices()
+    normals = np.abs(b.face_normals).argmax(1)  # the axis each face looks along
+    uv = np.zeros((len(b.vertices), 2))
+    for f, axis in zip(b.faces, normals, strict=True):
+        keep = [a for a in range(3) if a != axis]
+        uv[f] = b.vertices[f][:, keep]
+    b.visual = trimesh.visual.TextureVisuals(uv=uv, material=material)
+    return b
+
+
+def _floor(x1: float, y1: float, rng: np.random.Generator, style: Style):
+    """A floor slab (top at z = 0): a procedural tile / plank texture or a flat colour."""
+    import trimesh
+
+    base = rng.integers(90, 220, 3)
     v = np.array([[0, 0, 0], [x1, 0, 0], [x1, y1, 0], [0, y1, 0]], float)
     faces = np.array([[0, 1, 2], [0, 2, 3]])
-    uv = v[:, :2] / 1.0  # one texture tile per metre
     mesh = trimesh.Trimesh(v, faces, process=False)
-    mesh.visual = trimesh.visual.TextureVisuals(
-        uv=uv, material=trimesh.visual.material.SimpleMaterial(image=image))
-    slab = _box((0, 0, -0.1), (x1, y1, -0.005), (80, 80, 80))  # underside, below the floor
+    if style.textured_floor:
+        image = _texture(rng, base, ("tiles", "planks", "plaster"))
+        mesh.visual = trimesh.visual.TextureVisuals(
+            uv=v[:, :2] / 1.0,  # one texture tile per metre
+            material=trimesh.visual.material.SimpleMaterial(image=image))
+    else:
+        mesh.visual.face_colors = np.array([*base, 255], np.uint8)
+    slab = _flat((0, 0, -0.1), (x1, y1, -0.005), (80, 80, 80))  # underside, below the floor
     return [mesh, slab]
 
 
@@ -88,14 +157,19 @@ def _split(room: Room, rng: np.random.Generator, min_side: float,
                                                                      room.x1, room.y1)
     if gap:
         rooms.append(Room(*((cut - gap / 2, room.y0, cut + gap / 2, room.y1) if vertical
-                            else (room.x0, cut - gap / 2, room.x1, cut + gap / 2))))
+                            else (room.x0, cut - gap / 2, room.x1, cut + gap / 2)),
+                          corridor=True))
     _split(a, rng, min_side, rooms, walls, corridor)
     _split(b, rng, min_side, rooms, walls, corridor)
 
 
 def _wall_with_doors(axis: str, at: float, span: tuple[float, float], doors: list[float],
-                     rgb, door_width: float) -> list:
-    """Wall segments along ``span`` at x = at (axis 'x') or y = at, cut by doorways."""
+                     rgb, door_width: float, material=None) -> list:
+    """Wall segments along ``span`` at x = at (axis 'x') or y = at, cut by doorways;
+    textured with ``material`` when one is given, else flat ``rgb``."""
+    def _box(lo, hi, rgb):
+        return _textured_box(lo, hi, material) if material is not None else _flat(lo, hi, rgb)
+
     pieces, start = [], span[0]
     for c in sorted(doors) + [None]:
         end = span[1] if c is None else c - door_width / 2
@@ -134,26 +208,78 @@ def _furniture(room: Room, rng: np.random.Generator, keep_clear: list[tuple]) ->
             continue
         rgb = rng.integers(30, 240, 3)
         if kind == "table":  # a top on four legs: free space underneath
-            out.append(_box((x, y, h - 0.05), (x + sx, y + sy, h), rgb))
+            out.append(_flat((x, y, h - 0.05), (x + sx, y + sy, h), rgb))
             for lx, ly in ((x, y), (x + sx - 0.06, y), (x, y + sy - 0.06),
                            (x + sx - 0.06, y + sy - 0.06)):
-                out.append(_box((lx, ly, 0), (lx + 0.06, ly + 0.06, h - 0.05), rgb))
+                out.append(_flat((lx, ly, 0), (lx + 0.06, ly + 0.06, h - 0.05), rgb))
         else:
-            out.append(_box((x, y, 0), (x + sx, y + sy, h), rgb))
+            out.append(_flat((x, y, 0), (x + sx, y + sy, h), rgb))
+    return out
+
+
+def _clutter(room: Room, rng: np.random.Generator, keep_clear: list[tuple],
+             style: Style) -> list:
+    """Small objects of many heights (boxes 0.15-1.2 m, obstacles), rugs (2 cm, free) and
+    wall shelves above 1.6 m (free below), kept off the doorways' approach."""
+    out = []
+    w, d = room.x1 - room.x0, room.y1 - room.y0
+    for _ in range(rng.integers(0, style.clutter + 1)):
+        kind = rng.choice(["box", "box", "rug", "high_shelf"])
+        if kind == "rug":
+            sx, sy, z0, z1 = rng.uniform(0.8, 2.5), rng.uniform(0.6, 2.0), 0.0, 0.02
+        elif kind == "high_shelf":
+            sx, sy = rng.uniform(0.6, 1.6), 0.3
+            z0 = rng.uniform(1.65, 2.0)
+            z1 = z0 + 0.05
+        else:
+            sx, sy, z0, z1 = rng.uniform(0.2, 0.6), rng.uniform(0.2, 0.6), 0.0, \
+                rng.uniform(0.15, 1.2)
+        if rng.random() < 0.5:
+            sx, sy = sy, sx
+        if w < sx + 0.4 or d < sy + 0.4:
+            continue
+        x = rng.uniform(room.x0 + 0.1, room.x1 - 0.1 - sx)
+        y = rng.uniform(room.y0 + 0.1, room.y1 - 0.1 - sy)
+        if kind != "rug" and any(x - 0.8 < cx < x + sx + 0.8 and y - 0.8 < cy < y + sy + 0.8
+                                 for cx, cy in keep_clear):
+            continue
+        out.append(_flat((x, y, z0), (x + sx, y + sy, z1), style.colour(rng, lo=30)))
+    return out
+
+
+def _pillars(room: Room, rng: np.random.Generator, keep_clear: list[tuple],
+             rgb) -> list:
+    """A grid of square pillars through a large open room."""
+    out = []
+    step = rng.uniform(2.5, 4.0)
+    side = rng.uniform(0.25, 0.5)
+    for x in np.arange(room.x0 + step, room.x1 - 1.0, step):
+        for y in np.arange(room.y0 + step, room.y1 - 1.0, step):
+            if any(abs(x - cx) < 1.0 and abs(y - cy) < 1.0 for cx, cy in keep_clear):
+                continue
+            out.append(_flat((x - side / 2, y - side / 2, 0),
+                             (x + side / 2, y + side / 2, WALL_HEIGHT), rgb))
     return out
 
 
 def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
-                   min_room: float = 2.5, corridor: float = 1.5):
-    """A trimesh.Scene and a description of its layout."""
+                   min_room: float = 2.5):
+    """A trimesh.Scene and a description of its layout (with its ``style``)."""
     import trimesh
+    from trimesh.visual.material import SimpleMaterial
 
     rng = np.random.default_rng(seed)
+    style = Style.draw(rng)
     w, d = (float(np.round(rng.uniform(*size) * 4) / 4) for _ in range(2))
     rooms: list[Room] = []
     walls: list[tuple] = []
-    _split(Room(0.0, 0.0, w, d), rng, min_room, rooms, walls, corridor)
-    parts = _floor(w, d, rng)
+    min_side = rng.uniform(4.0, 6.0) if style.open_plan else min_room
+    _split(Room(0.0, 0.0, w, d), rng, min_side, rooms, walls, style.corridor)
+    parts = _floor(w, d, rng, style)
+    # a few wall materials per scene (the renderer draws one mesh per material)
+    materials = [SimpleMaterial(image=_texture(rng, style.colour(rng), ("stripes", "bricks",
+                                                                         "plaster", "tiles")))
+                 for _ in range(2)] if style.textured_walls else []
     doors_at = []
     for axis, at, span in walls:
         width = rng.uniform(*DOOR_WIDTH)
@@ -161,19 +287,24 @@ def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
         n_doors = 1 if length < 6 else 2
         centres = sorted(rng.uniform(span[0] + width, span[1] - width, n_doors)) \
             if length > 2 * width + 0.2 else [span[0] + length / 2]
-        parts += _wall_with_doors(axis, at, span, centres, rng.integers(120, 250, 3), width)
+        material = materials[rng.integers(len(materials))] if materials else None
+        parts += _wall_with_doors(axis, at, span, centres, style.colour(rng), width, material)
         doors_at += [(at, c) if axis == "x" else (c, at) for c in centres]
-    outer = rng.integers(120, 250, 3)
+    outer = style.colour(rng)
     t = WALL_THICKNESS
     top = WALL_HEIGHT
     for lo, hi in (((-t, -t, 0), (0, d + t, top)), ((w, -t, 0), (w + t, d + t, top)),
                    ((0, -t, 0), (w, 0, top)), ((0, d, 0), (w, d + t, top))):
-        parts.append(_box(lo, hi, outer))
+        parts.append(_textured_box(lo, hi, materials[0]) if materials else _flat(lo, hi, outer))
     for room in rooms:
         parts += _furniture(room, rng, doors_at)
+        if not room.corridor:
+            parts += _clutter(room, rng, doors_at, style)
+            if style.open_plan and min(room.x1 - room.x0, room.y1 - room.y0) > 5.0:
+                parts += _pillars(room, rng, doors_at, outer)
     scene = trimesh.Scene(parts)
     layout = {"seed": seed, "size_m": [w, d], "rooms": len(rooms), "walls": len(walls),
-              "doors": len(doors_at), "parts": len(parts)}
+              "doors": len(doors_at), "parts": len(parts), "style": asdict(style)}
     return scene, layout
 
 

@@ -23,7 +23,9 @@ def test_generated_scenes_slice_into_connected_rooms(tmp_path):
         labels, n = ndimage.label(s.navigable)
         largest = np.bincount(labels.ravel())[1:].max()
         assert largest >= 0.9 * s.navigable.sum(), "doorways should join the rooms"
-        assert any(p.visual.kind == "texture" for p in mesh.parts)  # the textured floor
+        textured = any(p.visual.kind == "texture" for p in mesh.parts)
+        style = layout["style"]
+        assert textured == (style["textured_floor"] or style["textured_walls"])
 
 
 def test_same_seed_same_scenes(tmp_path):
@@ -49,3 +51,12 @@ def test_generated_scene_renders(tmp_path):
     with ViewRenderer(mesh.parts, image_size=32) as renderer:
         views = [renderer.render(pos, d) for d in VIEW_DIRECTIONS]
     assert all(v.std() > 3 for v in views)
+
+
+def test_styles_vary_across_scenes():
+    """Flat-coloured and textured scenes, open plans and rooms, several corridor widths."""
+    styles = [generate.generate_scene(int(s))[1]["style"] for s in range(24)]
+    for key in ("open_plan", "textured_floor", "textured_walls", "saturated"):
+        assert {st[key] for st in styles} == {True, False}, key
+    widths = [st["corridor"] for st in styles]
+    assert min(widths) < 1.2 and max(widths) > 1.7

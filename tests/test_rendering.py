@@ -174,6 +174,9 @@ def test_coloured_parts_are_merged_for_speed(renderer_parts, tmp_path):
     assert len(merged[0].faces) == sum(len(p.faces) for p in renderer_parts)
     assert [p.visual for p in renderer_parts] == visuals  # the caller's meshes are left alone
     generate.main(["--count", "1", "--out", str(tmp_path), "--seed", "1"])
+    style = json.loads((tmp_path / "generated_0000" / "layout.json").read_text())["style"]
     parts = load_mesh(tmp_path / "generated_0000" / "scene.glb").parts
     kinds = [p.visual.kind for p in merge_coloured(parts)]
-    assert kinds.count("texture") == 1 and len(kinds) == 2  # the textured floor stays apart
+    textured = sum(p.visual.kind == "texture" for p in parts)
+    assert style["textured_floor"] and kinds.count("texture") == textured
+    assert len(kinds) == textured + 1  # textured parts stay apart, the coloured ones merge

@@ -1,0 +1,92 @@
+"""Score an end-to-end navigation model (or a baseline) on rendered crops.
+
+    python -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --data DIR --json OUT.json
+    python -m e2e.evaluate --baseline oracle --planner spt --data DIR --json OUT.json
+    python -m e2e.evaluate --baseline trivial --planner spt --data DIR --json OUT.json
+
+Fields: ``map_accuracy`` (per crop, the fraction of its M^2 cells whose prediction, obstacle
+iff p >= 0.5, matches the true map; averaged over crops), ``plan_accuracy`` (the paper's
+action metric of the planner's distances from the predicted map against the true distances,
+counted as ``planners.evaluate`` counts them, over all cells of all crops), ``mse``, ``maps``,
+``cells``, ``ms_per_map`` (wall time per crop, decoding and encoding views included), and
+``by_scene``. Baselines: ``oracle``, the planner given the true map; ``trivial``, a cell is
+free when a navigable cell of the crop faces it, else an obstacle (no learning). A rendered
+folder whose view settings (image size, cell, field of view, camera height, crop size)
+differ from the checkpoint's training data is refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from e2e.dataset import RenderedDataError, RenderedScenes
+from e2e.model import evaluate_scenes, load_e2e, load_planner
+from planners.checkpoints import CheckpointError
+from planners.npz import atomic_write
+
+
+def run(args: argparse.Namespace) -> dict:
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    if args.checkpoint:
+        mapper, planner, info = load_e2e(args.checkpoint, args.device)
+        expect = dict(info["view_settings"])
+        data = RenderedScenes(args.data, scenes=args.scenes, expect=expect,
+                              image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
+        what = {"checkpoint": str(args.checkpoint), "planner": info["planner"],
+                "mapper": info["mapper"]}
+    else:
+        planner, pinfo = load_planner(args.planner, args.planner_checkpoint)
+        planner = planner.to(args.device)
+        mapper = args.baseline
+        data = RenderedScenes(args.data, scenes=args.scenes, cache_gb=args.cache_gb)
+        what = {"baseline": args.baseline, "planner": pinfo}
+    t0 = time.perf_counter()
+    out = evaluate_scenes(mapper, planner, data, args.max_maps, args.batch_size,
+                          bf16=args.bf16, progress=True)
+    return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
+            "threads": torch.get_num_threads(), "bf16": args.bf16}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m e2e.evaluate", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    what = ap.add_mutually_exclusive_group(required=True)
+    what.add_argument("--checkpoint", help="an e2e.train checkpoint")
+    what.add_argument("--baseline", choices=("oracle", "trivial"))
+    ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default="spt",
+                    help="with --baseline: the planner (checkpoints/<planner>_nav15)")
+    ap.add_argument("--planner-checkpoint", default=None)
+    ap.add_argument("--data", required=True, nargs="+", help="rendered folder(s)")
+    ap.add_argument("--scenes", nargs="*", default=None, help="only these scenes")
+    ap.add_argument("--json", default=None, help="write the results here")
+    ap.add_argument("--max-maps", type=int, default=0, help="crops per scene (0 = all)")
+    ap.add_argument("--batch-size", type=int, default=64)
+    ap.add_argument("--bf16", action="store_true", help="bf16 autocast for the mapper")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--cache-gb", type=float, default=2.0)
+    args = ap.parse_args(argv)
+    try:
+        res = run(args)
+    except (RenderedDataError, CheckpointError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"map accuracy {res['map_accuracy']:.4f}, plan accuracy {res['plan_accuracy']:.4f}, "
+          f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop)")
+    for name, r in res["by_scene"].items():
+        print(f"  {name}: map {r['map_accuracy']:.4f}, plan {r['plan_accuracy']:.4f} "
+              f"({r['maps']} crops)")
+    if args.json:
+        atomic_write(Path(args.json), lambda t: Path(t).write_text(json.dumps(res, indent=2)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,140 @@
+"""The navigation mapper (paper Section 3.2, Appendix C): views -> obstacle map.
+
+Each view (an RGB image of a navigable cell looking toward one neighbour) goes through a
+ResNet18 convolutional trunk and fully connected layers 512 -> 256 -> 128 -> 1 with a
+sigmoid: the probability that the cell *in front of it* is an obstacle. A cell's map value is
+the max over the views of its in-crop neighbours that face it (up to 4). Cells that are not
+navigable have all-zero images; that image always gives the same prediction, computed once.
+
+The trunk is torchvision's ``resnet18(weights=None)``. With ``norm="batch"`` (the default,
+torchvision's BatchNorm) a view's training-mode prediction depends a little on the other views
+of its batch; ``norm="group"`` (GroupNorm, 32 groups) makes it depend on the view alone, so
+``e2e.train``'s encode-once gradient is then exact, at about 1.5x the CPU time per view
+(measured: 107 vs 77 training, 511 vs 295 inference images/s at 64 px, bf16, one thread).
+The all-zero image's prediction always goes through BatchNorm's running statistics (as in
+evaluation): alone in a batch, its batch statistics would be degenerate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from planners.grid import ACTIONS
+from scenes.crops import rotated_view_order
+
+#: ImageNet statistics, the usual input normalisation for a ResNet (no weights are loaded).
+MEAN, STD = (0.485, 0.456, 0.406), (0.229, 0.224, 0.225)
+
+
+@dataclass
+class MapperConfig:
+    image_size: int = 128  # views are resized to this side before the trunk
+    norm: str = "batch"  # batch (torchvision's BatchNorm) | group (GroupNorm, 32 groups)
+    hidden: tuple[int, ...] = (256, 128)  # fully connected layers after the 512-d trunk
+
+
+def _norm_layer(kind: str):
+    if kind == "group":
+        return lambda channels: nn.GroupNorm(32, channels)
+    if kind == "batch":
+        return nn.BatchNorm2d
+    raise ValueError(f"unknown mapper norm '{kind}' (group or batch)")
+
+
+class NavMapper(nn.Module):
+    """``view_logits(images)``: one logit per view; ``forward(views, observed, rotation)``:
+    the (B, M, M) map in [0, 1] from a batch of crops' views."""
+
+    def __init__(self, image_size: int = 128, norm: str = "batch",
+                 hidden: tuple[int, ...] | list[int] = (256, 128)) -> None:
+        super().__init__()
+        from torchvision.models import resnet18
+
+        self.cfg = MapperConfig(image_size, norm, tuple(hidden))
+        self.config = asdict(self.cfg)
+        trunk = resnet18(weights=None, norm_layer=_norm_layer(norm))
+        trunk.fc = nn.Identity()
+        self.trunk = trunk.to(memory_format=torch.channels_last) if norm == "batch" else trunk
+        layers: list[nn.Module] = []
+        width = 512
+        for h in self.cfg.hidden:
+            layers += [nn.Linear(width, h), nn.ReLU()]
+            width = h
+        self.head = nn.Sequential(*layers, nn.Linear(width, 1))
+        self.register_buffer("mean", torch.tensor(MEAN).view(1, 3, 1, 1), persistent=False)
+        self.register_buffer("std", torch.tensor(STD).view(1, 3, 1, 1), persistent=False)
+
+    def view_logits(self, images: torch.Tensor) -> torch.Tensor:
+        """(N,) logits for uint8 images (N, S, S, 3), S = ``image_size``."""
+        if images.shape[-3:] != (self.cfg.image_size, self.cfg.image_size, 3):
+            raise ValueError(f"views are {tuple(images.shape[-3:])}, the mapper takes "
+                             f"{self.cfg.image_size}x{self.cfg.image_size}x3")
+        x = images.permute(0, 3, 1, 2).float().div_(255.0)
+        x = (x - self.mean) / self.std
+        # channels_last speeds BatchNorm nets up on CPU; GroupNorm runs faster without it
+        x = x.contiguous(memory_format=torch.channels_last if self.cfg.norm == "batch"
+                         else torch.contiguous_format)
+        return self.head(self.trunk(x)).view(-1).float()
+
+    def zero_logit(self) -> torch.Tensor:
+        """The logit of the all-zero image (cells that are not navigable), a scalar, with
+        BatchNorm on its running statistics in training too."""
+        s = self.cfg.image_size
+        norms = [m for m in self.trunk.modules() if isinstance(m, nn.BatchNorm2d)]
+        modes = [m.training for m in norms]
+        for m in norms:
+            m.eval()
+        try:
+            return self.view_logits(torch.zeros(1, s, s, 3, dtype=torch.uint8,
+                                                device=self.mean.device))[0]
+        finally:
+            for m, mode in zip(norms, modes, strict=True):
+                m.train(mode)
+
+    def forward(self, views: torch.Tensor, observed: torch.Tensor) -> torch.Tensor:
+        """Maps (B, M, M) from views uint8 (B, M, M, 4, S, S, 3) already in crop order
+        (view k faces the crop's action k) and ``observed`` (B, M, M) bool, the cells that
+        have views (the others are all-zero images and get the zero image's prediction)."""
+        b, m = views.shape[:2]
+        probs = torch.sigmoid(self.view_logits(views[observed].flatten(0, 1))).view(-1, 4)
+        zero = torch.sigmoid(self.zero_logit())
+        index = torch.full((b, m, m), -1, dtype=torch.long, device=views.device)
+        index[observed] = torch.arange(len(probs), device=views.device)
+        identity = torch.zeros(b, dtype=torch.long, device=views.device)
+        return crop_maps(probs, zero, index, identity)
+
+
+def crop_maps(probs: torch.Tensor, zero: torch.Tensor, cell_index: torch.Tensor,
+              rotation: torch.Tensor) -> torch.Tensor:
+    """(B, M, M) maps from per-view obstacle probabilities.
+
+    ``probs`` (N, 4): view k of cell n in the *scene's* order (view k faces the scene's
+    action k); ``zero``: the all-zero image's probability; ``cell_index`` (B, M, M) indexes
+    ``probs`` (-1: no views); ``rotation`` (B,): crop b was rotated by ``np.rot90(., k)``,
+    so its view v is the scene's view ``rotated_view_order(k)[v]``. The map value at (r, c)
+    is the max over the neighbours n = (r, c) - a_v inside the crop of n's view v, the one
+    that faces (r, c).
+    """
+    n = len(probs)
+    table = torch.cat([probs.reshape(-1), zero.reshape(1)])  # last entry: the zero image
+    orders = torch.as_tensor(np.stack([rotated_view_order(k) for k in range(4)]),
+                             device=probs.device)
+    order = orders[rotation.long()]  # (B, 4)
+    flat = cell_index[..., None] * 4 + order[:, None, None, :]  # (B, M, M, 4)
+    flat = torch.where(cell_index[..., None] >= 0, flat, torch.full_like(flat, 4 * n))
+    crop_probs = table[flat]  # (B, M, M, 4), view v in crop order
+    return aggregate(crop_probs)
+
+
+def aggregate(view_probs: torch.Tensor) -> torch.Tensor:
+    """(B, M, M) from (B, M, M, 4): out[r, c] = max_v view_probs[(r, c) - a_v, v] over the
+    neighbours inside the map (probabilities are > 0, so the zero padding never wins)."""
+    b, m, w, _ = view_probs.shape
+    padded = torch.nn.functional.pad(view_probs.permute(0, 3, 1, 2), (1, 1, 1, 1))
+    faced = [padded[:, v, 1 - dr: 1 - dr + m, 1 - dc: 1 - dc + w]
+             for v, (dr, dc) in enumerate(ACTIONS)]
+    return torch.stack(faced, 0).amax(0)

@@ -1,0 +1,173 @@
+"""The end-to-end navigation model: a mapper in front of a (pretrained) planner, its
+checkpoints, and the scene-at-a-time evaluation that ``e2e.train`` and ``e2e.evaluate`` share.
+
+A checkpoint ``NAME.safetensors`` holds ``mapper.*`` and ``planner.*`` weights (the planner's
+too, so a fine-tuned one is kept and a frozen one needs no second file); ``NAME.json`` holds
+the mapper settings, the planner's model, settings, source checkpoint and its SHA-256, the
+rendered data's view settings, training settings, seed, metrics and git commit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from e2e.dataset import VIEW_SETTINGS, RenderedScenes
+from e2e.mapper import NavMapper, crop_maps
+from planners.checkpoints import CheckpointError, load_model, read_pair, stem, write_pair
+from planners.metrics import action_correct
+from planners.models import MODELS, GridPlanner
+
+KIND = "e2e_nav"
+CHECKPOINTS = Path(__file__).resolve().parents[1] / "checkpoints"
+
+
+def default_planner_checkpoint(planner: str) -> Path:
+    return CHECKPOINTS / f"{planner}_nav15"
+
+
+def sha256(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def load_planner(name: str, checkpoint: str | Path | None) -> tuple[GridPlanner, dict]:
+    """A shipped (or given) planner checkpoint, with its provenance for the e2e JSON."""
+    path = stem(checkpoint or default_planner_checkpoint(name))
+    planner, info = load_model(path, expect=name)
+    if info.get("train_meta", {}).get("torus"):
+        raise CheckpointError(f"{path}.safetensors: trained on wrap-around maps; navigation "
+                              "crops are bounded")
+    return planner, {"model": name, "config": planner.config, "checkpoint": str(path),
+                     "sha256": sha256(path.with_suffix(".safetensors"))}
+
+
+def save_e2e(path: str | Path, mapper: NavMapper, planner: GridPlanner, info: dict) -> None:
+    tensors = {f"mapper.{k}": v for k, v in mapper.state_dict().items()}
+    tensors |= {f"planner.{k}": v for k, v in planner.state_dict().items()}
+    write_pair(path, tensors, {"kind": KIND, "mapper": mapper.config, **info})
+
+
+def load_e2e(path: str | Path, map_location: str = "cpu"
+             ) -> tuple[NavMapper, GridPlanner, dict]:
+    tensors, info = read_pair(path)
+    weights = stem(path).with_suffix(".safetensors")
+    if info.get("kind") != KIND:
+        raise CheckpointError(f"{weights}: not an end-to-end navigation checkpoint (kind "
+                              f"{info.get('kind')!r}; planner checkpoints load with "
+                              "planners.evaluate)")
+    p = info["planner"]
+    if p.get("model") not in MODELS:
+        raise CheckpointError(f"{weights}: unknown planner '{p.get('model')}'")
+    mapper = NavMapper(**info["mapper"])
+    planner = MODELS[p["model"]](**p["config"])
+    try:
+        mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
+        planner.load_state_dict({k[8:]: v for k, v in tensors.items()
+                                 if k.startswith("planner.")})
+    except RuntimeError as e:
+        raise CheckpointError(f"{weights}: weights do not fit the settings in its JSON: "
+                              f"{str(e).splitlines()[0]}") from e
+    return mapper.to(map_location).eval(), planner.to(map_location).eval(), info
+
+
+def view_settings(data: RenderedScenes) -> dict:
+    return {k: data.settings[k] for k in VIEW_SETTINGS}
+
+
+@torch.no_grad()
+def encode_views(mapper: NavMapper, images: torch.Tensor, chunk: int = 256,
+                 bf16: bool = False) -> torch.Tensor:
+    """Obstacle probabilities (N,) of uint8 images (N, S, S, 3), ``chunk`` at a time."""
+    out = []
+    for i in range(0, len(images), chunk):
+        with torch.autocast(images.device.type, torch.bfloat16, enabled=bf16):
+            out.append(torch.sigmoid(mapper.view_logits(images[i: i + chunk])))
+    return torch.cat(out) if out else torch.zeros(0)
+
+
+def used_cells(cell_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The scene cells a set of crops uses, and the crops' index remapped into them."""
+    cells, inverse = np.unique(cell_index, return_inverse=True)
+    local = inverse.reshape(cell_index.shape) - (1 if cells[0] < 0 else 0)
+    local[cell_index < 0] = -1
+    return cells[cells >= 0], local
+
+
+class Scorer:
+    """Running totals of the e2e metrics over crops, per scene and in all."""
+
+    def __init__(self) -> None:
+        self.rows: dict[str, list] = {}
+
+    def add(self, scene: str, pred_map, true_map, pred, dist) -> None:
+        correct, counted = action_correct(pred, dist, true_map)
+        r = self.rows.setdefault(scene, [0.0, 0, 0, 0.0, 0])
+        r[0] += float(((pred_map >= 0.5) == (true_map == 1)).mean((1, 2)).sum())
+        r[1] += int(correct.sum())
+        r[2] += int(counted.sum())
+        r[3] += float(((pred.astype(np.float64) - dist) ** 2).sum())
+        r[4] += len(pred)
+
+    @staticmethod
+    def _metrics(r: list, cells_per_map: int) -> dict:
+        return {"map_accuracy": r[0] / r[4], "plan_accuracy": r[1] / r[2] if r[2] else
+                float("nan"), "mse": r[3] / (r[4] * cells_per_map), "maps": r[4],
+                "cells": r[2]}
+
+    def result(self, m: int) -> dict:
+        total = [sum(r[i] for r in self.rows.values()) for i in range(5)]
+        return {**self._metrics(total, m * m),
+                "by_scene": {s: self._metrics(r, m * m) for s, r in self.rows.items()}}
+
+
+def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: RenderedScenes,
+                    max_maps: int = 0, batch: int = 64, chunk: int = 256, bf16: bool = False,
+                    progress: bool = False) -> dict:
+    """Score crops scene by scene: every view a scene's crops use is encoded once.
+
+    ``mapper`` may also be ``"oracle"`` (the true map goes to the planner) or ``"trivial"``
+    (a cell is free when a navigable cell inside the crop faces it, else an obstacle).
+    Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
+    ms_per_map (all time, views decoded and encoded included, over all maps), by_scene.
+    """
+    from tqdm import tqdm
+
+    device = next(planner.parameters()).device
+    planner.eval()
+    if isinstance(mapper, NavMapper):
+        mapper.eval()
+    scorer, t0 = Scorer(), time.perf_counter()
+    m = 0
+    for s in tqdm(range(len(data)), disable=not progress, desc="scenes", unit="scene"):
+        crops = data.crops[s]
+        n = min(len(crops["goals"]), max_maps or len(crops["goals"]))
+        cells, local = used_cells(crops["cell_index"][:n])
+        if mapper == "trivial":
+            probs, zero = torch.zeros(len(cells), 4), torch.ones(())
+        elif isinstance(mapper, NavMapper):
+            images = torch.from_numpy(data.views(s, cells)).to(device)
+            probs = encode_views(mapper, images.flatten(0, 1), chunk, bf16).view(-1, 4)
+            with torch.no_grad():
+                zero = torch.sigmoid(mapper.zero_logit())
+        for i in range(0, n, batch):
+            sl = slice(i, min(i + batch, n))
+            true_map = crops["maps"][sl]
+            goals = torch.from_numpy(crops["goals"][sl]).long().to(device)
+            with torch.no_grad():
+                if mapper == "oracle":
+                    pred_map = torch.from_numpy(true_map).float().to(device)
+                else:
+                    pred_map = crop_maps(probs.to(device), zero.to(device),
+                                         torch.from_numpy(local[sl]).to(device),
+                                         torch.from_numpy(crops["rotation"][sl]).to(device))
+                pred = planner(pred_map, goals).float()
+            scorer.add(data.names[s], pred_map.cpu().numpy(), true_map, pred.cpu().numpy(),
+                       crops["dist"][sl])
+            m = true_map.shape[-1]
+    out = scorer.result(m)
+    out["ms_per_map"] = 1000 * (time.perf_counter() - t0) / max(out["maps"], 1)
+    return out

@@ -1,0 +1,352 @@
+"""Train the navigation mapper through a pretrained planner, from action distances only.
+
+    python -m e2e.train --planner spt --freeze --data DIR --val DIR --out checkpoints/e2e_spt_nav15
+
+DIR: folders written by ``e2e.render_dataset`` (``--data`` takes several). The planner is the
+shipped ``checkpoints/<planner>_nav15`` unless ``--planner-checkpoint`` names another;
+``--freeze`` keeps its weights fixed and it in eval mode, otherwise it is fine-tuned jointly.
+The loss is the planner-training MSE between predicted and true action distances (-1 on
+obstacles and unreachable cells); the true map is never read.
+
+One step takes a scene and a group of up to ``--crops-per-step`` of its crops whose windows lie
+within ``--slack`` cells of a random anchor crop's, so they share most of their cells. It
+encodes each view those crops use once, without gradient; plans every crop from the views'
+predictions; back-propagates the loss to the per-view predictions; then re-encodes, with
+gradient, only the views whose prediction the loss depends on (the max over facing views
+passes gradient to one view per cell) and back-propagates into the mapper. The gradient is the
+one plain per-crop training would compute for the same crops, at a fraction of the images
+(``python -m e2e.benchmark`` measures both). An epoch is ceil(crops / --crops-per-step) steps.
+
+Logs (CSV, TensorBoard) and the resume state go to ``--run-dir`` (default ``runs/NAME``);
+rerun the same command after a kill to resume. ``torchrun --nproc_per_node N -m e2e.train``
+trains data-parallel: each process takes its own group, gradients are averaged.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch import nn
+
+from e2e.dataset import RenderedDataError, RenderedScenes
+from e2e.mapper import NavMapper, crop_maps
+from e2e.model import evaluate_scenes, load_planner, save_e2e, used_cells, view_settings
+from planners.checkpoints import CheckpointError, read_pair, write_pair
+from planners.train import (
+    Logs,
+    git_commit,
+    init_distributed,
+    machine_info,
+    optimizer_state,
+    restore_optimizer,
+)
+
+LOG_FIELDS = ("step", "epoch", "lr", "train_loss", "crops", "images", "val_loss",
+              "val_map_accuracy", "val_plan_accuracy", "seconds")
+
+
+@dataclass
+class E2EConfig:
+    data: list[str]
+    val: str
+    out: str
+    planner: str = "spt"
+    planner_checkpoint: str = ""  # default checkpoints/<planner>_nav15
+    freeze: bool = False
+    run_dir: str | None = None
+    image_size: int = 128  # views are resized to this (rendered size if equal)
+    norm: str = "batch"  # batch | group (exact encode-once gradient, slower on CPU)
+    epochs: float = 10.0
+    crops_per_step: int = 32
+    slack: int = 6  # crops of a step lie within this many cells of the anchor's window
+    lr: float = 3e-4
+    weight_decay: float = 1e-4
+    warmup_steps: int = 50
+    grad_clip: float = 1.0  # 0 = off
+    augment: list[str] = field(default_factory=lambda: ["flip", "jitter"])
+    bf16: bool = True  # bf16 autocast for the mapper (CPU and GPU)
+    chunk: int = 128  # images per mapper forward
+    cache_gb: float = 6.0  # decoded training views kept in memory
+    val_every: int = 0  # steps; 0 = once per epoch
+    val_maps: int = 0  # validation crops per scene; 0 = all
+    save_every: int = 20
+    log_every: int = 10
+    max_minutes: float = 0.0
+    seed: int = 0
+    threads: int = 0
+    device: str = "auto"
+
+
+def lr_at(cfg: E2EConfig, step: int, total: int) -> float:
+    """Linear warm-up, then cosine to zero."""
+    warm = min(1.0, (step + 1) / cfg.warmup_steps) if cfg.warmup_steps else 1.0
+    return cfg.lr * warm * 0.5 * (1 + math.cos(math.pi * min(step, total) / total))
+
+
+def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
+                 slack: int) -> tuple[int, np.ndarray]:
+    """A scene (chosen in proportion to its crops) and up to ``count`` of its crops whose
+    window corners lie within ``slack`` cells of a random anchor crop's (anchor first)."""
+    sizes = np.array([len(c["goals"]) for c in data.crops])
+    s = int(rng.choice(len(sizes), p=sizes / sizes.sum()))
+    window = data.crops[s]["window"]
+    anchor = int(rng.integers(len(window)))
+    near = np.flatnonzero(np.abs(window - window[anchor]).max(1) <= slack)
+    near = near[near != anchor]
+    rest = rng.choice(near, size=min(len(near), count - 1), replace=False)
+    return s, np.concatenate([[anchor], np.sort(rest)]).astype(np.int64)
+
+
+def augment_views(images: torch.Tensor, kinds: list[str], rng: np.random.Generator
+                  ) -> torch.Tensor:
+    """Per-view random horizontal flips (the cell in front stays in front) and brightness /
+    contrast jitter (x0.7-1.3 each) of uint8 images (N, S, S, 3)."""
+    if "flip" in kinds:
+        flip = torch.from_numpy(rng.random(len(images)) < 0.5)
+        images = torch.where(flip[:, None, None, None], images.flip(2), images)
+    if "jitter" in kinds:
+        n = len(images)
+        gain = torch.from_numpy(rng.uniform(0.7, 1.3, n).astype(np.float32))
+        contrast = torch.from_numpy(rng.uniform(0.7, 1.3, n).astype(np.float32))
+        x = images.float()
+        mean = x.mean((1, 2, 3), keepdim=True)
+        x = (x - mean) * contrast[:, None, None, None] + mean * gain[:, None, None, None]
+        images = x.clamp_(0, 255).to(torch.uint8)
+    return images
+
+
+def group_batch(data: RenderedScenes, s: int, pick: np.ndarray, cfg: E2EConfig,
+                rng: np.random.Generator) -> dict:
+    """The views, index, rotations, goals and distances of one step's crops. The crops' true
+    maps are not read."""
+    crops = data.crops[s]
+    cells, local = used_cells(crops["cell_index"][pick])
+    images = torch.from_numpy(data.views(s, cells)).flatten(0, 1)  # (4 U, S, S, 3)
+    if cfg.augment:
+        images = augment_views(images, cfg.augment, rng)
+    return {"images": images, "local": torch.from_numpy(local),
+            "rotation": torch.from_numpy(crops["rotation"][pick]),
+            "goals": torch.from_numpy(crops["goals"][pick]).long(),
+            "dist": torch.from_numpy(crops["dist"][pick]).float()}
+
+
+def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EConfig,
+                   device: torch.device) -> tuple[float, int]:
+    """Accumulate the step's gradients in the mapper (and a trainable planner) by the
+    two-pass scheme; returns the loss and the number of images encoded with gradient."""
+    images = batch["images"].to(device)
+    amp = dict(device_type=device.type, dtype=torch.bfloat16, enabled=cfg.bf16)
+    with torch.no_grad():  # pass 1: every view once, no graph
+        logits = []
+        for i in range(0, len(images), cfg.chunk):
+            with torch.autocast(**amp):
+                logits.append(mapper.view_logits(images[i: i + cfg.chunk]))
+        probs = torch.sigmoid(torch.cat(logits)).view(-1, 4)
+    probs.requires_grad_(True)
+    with torch.autocast(**amp):
+        zero = torch.sigmoid(mapper.zero_logit())
+    maps = crop_maps(probs, zero.float(), batch["local"].to(device),
+                     batch["rotation"].to(device))
+    pred = planner(maps, batch["goals"].to(device))
+    loss = ((pred.float() - batch["dist"].to(device)) ** 2).mean()
+    loss.backward()  # into probs, the zero image's path and a trainable planner
+    grad = probs.grad.reshape(-1)
+    used = torch.nonzero(grad).view(-1)  # views whose prediction the loss depends on
+    norms = [m for m in mapper.modules() if isinstance(m, nn.BatchNorm2d)]
+    momenta = [m.momentum for m in norms]
+    for m in norms:  # running statistics come from pass 1, which saw every view
+        m.momentum = 0.0
+    for i in range(0, len(used), cfg.chunk):  # pass 2: those views again, with gradient
+        idx = used[i: i + cfg.chunk]
+        with torch.autocast(**amp):
+            p = torch.sigmoid(mapper.view_logits(images[idx]))
+        (p.float() * grad[idx]).sum().backward()
+    for m, momentum in zip(norms, momenta, strict=True):
+        m.momentum = momentum
+    return float(loss.detach()), len(used)
+
+
+def build(cfg: E2EConfig, device: torch.device):
+    """The datasets, mapper, planner and optimiser of a run."""
+    data = RenderedScenes(cfg.data, image_size=cfg.image_size, cache_gb=cfg.cache_gb)
+    val = RenderedScenes(cfg.val, image_size=cfg.image_size, expect=view_settings(data),
+                         cache_gb=min(cfg.cache_gb, 1.0))
+    planner, planner_info = load_planner(cfg.planner, cfg.planner_checkpoint or None)
+    planner = planner.to(device)
+    torch.manual_seed(cfg.seed)
+    mapper = NavMapper(cfg.image_size, cfg.norm).to(device)
+    trainable = list(mapper.parameters())
+    if cfg.freeze:
+        planner.eval().requires_grad_(False)
+    else:
+        trainable += list(planner.parameters())
+    opt = torch.optim.AdamW(trainable, lr=cfg.lr, weight_decay=cfg.weight_decay)
+    return data, val, mapper, planner, {**planner_info, "frozen": cfg.freeze}, trainable, opt
+
+
+def train(cfg: E2EConfig, progress: bool = True) -> dict:
+    """Run (or resume) an end-to-end run; returns the best validation metrics."""
+    from tqdm import tqdm
+
+    world, rank, cfg.device = init_distributed(cfg.device, cfg.threads)
+    device = torch.device(cfg.device)
+    data, val, mapper, planner, planner_info, trainable, opt = build(cfg, device)
+    out = Path(cfg.out)
+    run_dir = Path(cfg.run_dir or Path("runs") / out.name)
+    resume = run_dir / "resume"
+    state = {"step": 0, "best": {}, "seconds": 0.0}
+    if resume.with_suffix(".json").exists():
+        tensors, info = read_pair(resume)
+        if info["config"]["data"] != cfg.data or info["config"]["planner"] != cfg.planner:
+            raise ValueError(f"{resume}.json belongs to another run; use another --run-dir")
+        mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
+        planner.load_state_dict({k[8:]: v for k, v in tensors.items()
+                                 if k.startswith("planner.")})
+        restore_optimizer(opt, tensors, info["optimizer"])
+        state = {k: info[k] for k in state}
+    steps_per_epoch = max(1, math.ceil(data.maps / cfg.crops_per_step / world))
+    total = max(1, round(cfg.epochs * steps_per_epoch))
+    val_every = cfg.val_every or steps_per_epoch
+    logs = None
+    if rank == 0:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
+        logs = Logs(run_dir, LOG_FIELDS)
+    common = {"planner": planner_info, "data": data.summary(), "val_data": val.summary(),
+              "view_settings": view_settings(data), "training": asdict(cfg), "seed": cfg.seed,
+              "world_size": world, "git_commit": git_commit(), "torch": torch.__version__,
+              "machine": machine_info(device)}
+
+    def save_resume() -> None:
+        if rank == 0:
+            opt_tensors, opt_info = optimizer_state(opt)
+            tensors = {f"mapper.{k}": v for k, v in mapper.state_dict().items()}
+            tensors |= {f"planner.{k}": v for k, v in planner.state_dict().items()}
+            write_pair(resume, tensors | opt_tensors,
+                       {"config": asdict(cfg), "optimizer": opt_info, **state})
+
+    def validate(row: dict) -> None:
+        metrics = evaluate_scenes(mapper, planner, val, cfg.val_maps, chunk=cfg.chunk,
+                                  bf16=cfg.bf16)
+        mapper.train()
+        planner.train(not cfg.freeze)
+        row = {**row, "val_loss": metrics["mse"], "val_map_accuracy": metrics["map_accuracy"],
+               "val_plan_accuracy": metrics["plan_accuracy"]}
+        logs.write(row)
+        bar.write(f"step {row['step']}: val map accuracy {metrics['map_accuracy']:.4f}, "
+                  f"plan accuracy {metrics['plan_accuracy']:.4f}, mse {metrics['mse']:.3f}")
+        best = state["best"]
+        if not best or metrics["plan_accuracy"] > best["plan_accuracy"]:
+            state["best"] = {k: v for k, v in metrics.items()} | {
+                "step": row["step"], "epoch": row["epoch"], "seconds": row["seconds"]}
+            save_e2e(out, mapper, planner, {**common, "validation": state["best"]})
+
+    mapper.train()
+    planner.train(not cfg.freeze)
+    bar = tqdm(total=total, initial=state["step"], unit="step", disable=not progress or rank,
+               desc=f"e2e {cfg.planner} {out.name}",
+               mininterval=0.1 if sys.stderr.isatty() else 60)
+    t_start = time.perf_counter() - state["seconds"]
+    running = [0.0, 0, 0, 0]  # loss sum, steps, crops, images with gradient
+    stop = torch.zeros(1)
+    while state["step"] < total:
+        step = state["step"]
+        rng = np.random.default_rng([cfg.seed, step, rank])
+        s, pick = sample_group(data, rng, cfg.crops_per_step, cfg.slack)
+        batch = group_batch(data, s, pick, cfg, rng)
+        for g in opt.param_groups:
+            g["lr"] = lr = lr_at(cfg, step, total)
+        opt.zero_grad(set_to_none=True)
+        loss, images = step_gradients(mapper, planner, batch, cfg, device)
+        if world > 1:
+            for p in trainable:
+                if p.grad is not None:
+                    dist.all_reduce(p.grad)
+                    p.grad /= world
+        if cfg.grad_clip:
+            nn.utils.clip_grad_norm_(trainable, cfg.grad_clip)
+        opt.step()
+        state["step"] = step = step + 1
+        state["seconds"] = time.perf_counter() - t_start
+        running = [running[0] + loss, running[1] + 1, running[2] + len(pick),
+                   running[3] + images]
+        bar.update(1)
+        row = {"step": step, "epoch": step / steps_per_epoch, "lr": lr,
+               "seconds": state["seconds"]}
+        if rank == 0 and step % cfg.log_every == 0:
+            logs.write({**row, "train_loss": running[0] / running[1], "crops": running[2],
+                        "images": running[3]})
+            bar.set_postfix(loss=f"{running[0] / running[1]:.3f}")
+            running = [0.0, 0, 0, 0]
+        if step % val_every == 0 or step == total:
+            if rank == 0:
+                validate(row)
+            if world > 1:
+                dist.barrier()
+        if cfg.max_minutes and state["seconds"] > 60 * cfg.max_minutes:
+            stop[0] = 1
+        if world > 1:
+            dist.broadcast(stop, 0)
+        if step % cfg.save_every == 0 or step == total or stop[0]:
+            save_resume()
+        if stop[0]:
+            bar.write(f"stopping after {state['seconds'] / 60:.1f} min at step {step}; rerun "
+                      "the same command to resume")
+            break
+    bar.close()
+    if logs is not None:
+        logs.close()
+    if world > 1:
+        dist.destroy_process_group()
+    return state["best"]
+
+
+def parse_args(argv: list[str] | None = None) -> E2EConfig:
+    ap = argparse.ArgumentParser(prog="python -m e2e.train", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    defaults = E2EConfig([], "", "")
+    ap.add_argument("--data", required=True, nargs="+", help="rendered training folder(s)")
+    ap.add_argument("--val", required=True, help="rendered validation folder")
+    ap.add_argument("--out", required=True, help="checkpoint path without suffix")
+    ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default=defaults.planner)
+    ap.add_argument("--augment", nargs="*", choices=("flip", "jitter"),
+                    default=defaults.augment, help="view augmentations (flip jitter); none: "
+                    "give the flag alone")
+    for f in E2EConfig.__dataclass_fields__.values():
+        if f.name in ("data", "val", "out", "planner", "augment"):
+            continue
+        default = getattr(defaults, f.name)
+        flag = "--" + f.name.replace("_", "-")
+        if isinstance(default, bool):
+            ap.add_argument(flag, action=argparse.BooleanOptionalAction, default=default)
+        else:
+            ap.add_argument(flag, type=type(default) if default is not None else str,
+                            default=default, help=f"default {default}")
+    return E2EConfig(**vars(ap.parse_args(argv)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    cfg = parse_args(argv)
+    try:
+        best = train(cfg)
+    except (RenderedDataError, CheckpointError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if best:
+        print(f"best validation plan accuracy {best['plan_accuracy']:.4f} (map accuracy "
+              f"{best['map_accuracy']:.4f}) at step {best['step']}; checkpoint "
+              f"{cfg.out}.safetensors")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

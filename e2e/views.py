@@ -1,0 +1,79 @@
+"""How a rendered dataset stores its views: PNG or JPEG bytes (opencv) inside an ``.npz``.
+
+A ``views_NNN.npz`` holds either ``views`` uint8 (n, 4, S, S, 3) as rendered (format 1,
+``--encoding raw``) or, encoded image by image (format 2): ``encoded`` uint8, all images'
+bytes end to end, ``offsets`` int64 (4n + 1) where image i is
+``encoded[offsets[i]:offsets[i + 1]]``, ``shape`` int64 (n, 4, S, S, 3) and ``codec``. Images
+are RGB; the codec sees them as BGR only inside this module. Nothing is pickled.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+ENCODINGS = ("png", "jpeg", "raw")
+
+
+class ViewsFileError(ValueError):
+    """A views file that cannot be read; the message names the file."""
+
+
+def encode_views(views: np.ndarray, encoding: str = "png", quality: int = 90) -> dict:
+    """The npz entries that store ``views`` uint8 (n, 4, S, S, 3)."""
+    if encoding == "raw":
+        return {"views": views}
+    import cv2
+
+    if encoding not in ENCODINGS:
+        raise ValueError(f"unknown view encoding '{encoding}' (expected one of {ENCODINGS})")
+    ext, params = (".png", [cv2.IMWRITE_PNG_COMPRESSION, 3]) if encoding == "png" else \
+        (".jpg", [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    flat = views.reshape(-1, *views.shape[-3:])
+    blobs = []
+    for im in flat:
+        ok, buf = cv2.imencode(ext, np.ascontiguousarray(im[..., ::-1]), params)
+        if not ok:
+            raise RuntimeError(f"opencv could not encode a {im.shape} view as {encoding}")
+        blobs.append(buf.reshape(-1))
+    offsets = np.zeros(len(blobs) + 1, np.int64)
+    offsets[1:] = np.cumsum([len(b) for b in blobs])
+    return {"encoded": np.concatenate(blobs) if blobs else np.zeros(0, np.uint8),
+            "offsets": offsets, "shape": np.array(views.shape, np.int64),
+            "codec": np.array(encoding)}
+
+
+def decode_views(entries: dict, source: str | Path = "views") -> np.ndarray:
+    """Views uint8 (n, 4, S, S, 3) from the entries of a views file (either format)."""
+    if "views" in entries:
+        return np.asarray(entries["views"])
+    import cv2
+
+    try:
+        data, offsets = entries["encoded"], entries["offsets"]
+        shape = tuple(int(x) for x in entries["shape"])
+    except KeyError as e:
+        raise ViewsFileError(f"{source}: no 'views' and no encoded views ({e} missing)") from e
+    n_images = int(np.prod(shape[:-3]))
+    if len(offsets) != n_images + 1 or offsets[-1] != len(data):
+        raise ViewsFileError(f"{source}: {len(offsets) - 1} encoded images for shape {shape}")
+    out = np.empty((n_images, *shape[-3:]), np.uint8)
+    for i in range(n_images):
+        im = cv2.imdecode(data[offsets[i]: offsets[i + 1]], cv2.IMREAD_COLOR)
+        if im is None or im.shape != shape[-3:]:
+            raise ViewsFileError(f"{source}: image {i} does not decode to {shape[-3:]}")
+        out[i] = im[..., ::-1]
+    return out.reshape(shape)
+
+
+def load_views_file(path: str | Path) -> np.ndarray:
+    """Read one ``views_NNN.npz``; a missing or damaged file is named in the error."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            entries = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        raise ViewsFileError(f"{path}: not a readable views file: {e}") from e
+    return decode_views(entries, path)

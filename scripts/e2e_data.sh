@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The end-to-end navigation datasets: generated + real training scenes, real validation
+# scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
+# are skipped. Usage: bash scripts/e2e_data.sh [train|val|test|all] (default all).
+# Views are rendered at 128x128 (the paper's size) and stored as PNG; training at 64 px
+# resizes them on load.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+SHARED=${SHARED:-../shared/data/meshes}
+D=data/e2e
+WORKERS=${WORKERS:-2}
+what=${1:-all}
+
+link() {  # link MESH as FOLDER/NAME.glb
+    mkdir -p "$2"; ln -sfn "$(realpath "$1")" "$2/$3.glb"
+}
+
+if [[ $what == train || $what == all ]]; then
+    $PY -m scenes.generate --count 40 --seed 1000 --out $D/generated_train >/dev/null
+    for g in $D/generated_train/generated_*/; do link "$g/scene.glb" $D/scenes_train "$(basename "$g")"; done
+    link scenes/small_house/scene.glb $D/scenes_train small_house
+    for s in fetch_test_zone fetchit_warehouse rmf_hotel_rooms rmf_hotel_lobby; do
+        link $SHARED/$s/scene.glb $D/scenes_train $s
+    done
+    $PY -m e2e.render_dataset $D/scenes_train --out $D/train --maps-per-scene 500 --seed 10 --workers $WORKERS
+fi
+if [[ $what == val || $what == all ]]; then
+    $PY -m scenes.generate --count 4 --seed 2000 --out $D/generated_val >/dev/null
+    for g in $D/generated_val/generated_*/; do link "$g/scene.glb" $D/scenes_val "val_$(basename "$g")"; done
+    for s in husarion_office pal_home rmf_office; do link $SHARED/$s/scene.glb $D/scenes_val $s; done
+    $PY -m e2e.render_dataset $D/scenes_val --out $D/val --maps-per-scene 100 --seed 11 --workers $WORKERS
+fi
+if [[ $what == test || $what == all ]]; then  # held out: touched for the final table only
+    link scenes/bookstore/scene.glb $D/scenes_test bookstore
+    link scenes/cafe/scene.glb $D/scenes_test cafe
+    $PY -m e2e.render_dataset $D/scenes_test --out $D/test --maps-per-scene 500 --seed 12 --workers $WORKERS
+fi

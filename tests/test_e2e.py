@@ -1,0 +1,262 @@
+"""The end-to-end navigation mapper: aggregation, the encode-once gradient against plain
+autograd, training through a frozen planner without map labels, resume, evaluation."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+
+import numpy as np
+import pytest
+import torch
+from conftest import REPO, SHARED
+from safetensors.torch import load_file
+from test_rendering import write_room
+
+from e2e import render_dataset
+from e2e.dataset import RenderedDataError, RenderedDataset, RenderedScenes
+from e2e.mapper import NavMapper, crop_maps
+from e2e.model import evaluate_scenes, load_e2e, load_planner
+from e2e.train import E2EConfig, group_batch, sample_group, step_gradients, train
+from planners.checkpoints import CheckpointError
+from planners.grid import ACTIONS
+
+torch.set_num_threads(1)
+MESHES = SHARED / "data" / "meshes"
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    """Two small rooms rendered at 16 px, 8x8 crops."""
+    root = tmp_path_factory.mktemp("e2e")
+    scenes = root / "scenes"
+    scenes.mkdir()
+    write_room(scenes / "a.glb", 4.0, seed=1)
+    write_room(scenes / "b.glb", 4.5, seed=2)
+    assert render_dataset.main([str(scenes), "--out", str(root / "r16"), "--size", "8",
+                                "--maps-per-scene", "6", "--image-size", "16"]) == 0
+    return root
+
+
+def config(rendered, tmp_path, **kw) -> E2EConfig:
+    base = dict(data=[str(rendered / "r16")], val=str(rendered / "r16"),
+                out=str(tmp_path / "ck" / "e2e"), run_dir=str(tmp_path / "run"),
+                image_size=16, freeze=True, epochs=2, crops_per_step=4, slack=3,
+                warmup_steps=1, save_every=2, log_every=1, val_every=3, threads=1, seed=5,
+                bf16=False)
+    return E2EConfig(**{**base, **kw})
+
+
+def test_aggregation_puts_each_view_on_the_cell_it_faces_in_every_rotation():
+    m = 6
+    index = np.arange(m * m).reshape(m, m)
+    rng = np.random.default_rng(0)
+    for n, k in [(0, 1), (14, 0), (14, 3), (35, 2), (20, 1)]:
+        probs = torch.full((m * m, 4), 0.01)
+        probs[n, k] = 0.9
+        r, c = divmod(n, m)
+        expected = np.zeros((m, m), bool)
+        dr, dc = ACTIONS[k]
+        if 0 <= r + dr < m and 0 <= c + dc < m:  # facing out of the crop: not shown
+            expected[r + dr, c + dc] = True
+        for rot in range(4):
+            out = crop_maps(probs, torch.tensor(0.001), torch.from_numpy(
+                np.rot90(index, rot).copy())[None], torch.tensor([rot]))[0].numpy()
+            np.testing.assert_array_equal(out > 0.5, np.rot90(expected, rot))
+            assert np.allclose(out[~np.rot90(expected, rot)], 0.01)
+    # cells faced only by cells without views get the all-zero image's prediction
+    index = np.where(rng.random((m, m)) < 0.5, index, -1)
+    observed = np.pad(index >= 0, 1)
+    faced = np.zeros((m, m), bool)  # some in-crop neighbour has views
+    for dr, dc in ACTIONS:
+        faced |= observed[1 - dr: 1 - dr + m, 1 - dc: 1 - dc + m]
+    assert faced.any() and not faced.all()
+    out = crop_maps(torch.full((m * m, 4), 0.9), torch.tensor(0.1),
+                    torch.from_numpy(index)[None], torch.tensor([0]))[0].numpy()
+    np.testing.assert_allclose(out, np.where(faced, 0.9, 0.1), rtol=1e-6)
+
+
+def test_mapper_forward_on_dataset_items_matches_the_scene_path(rendered):
+    torch.manual_seed(0)
+    mapper = NavMapper(16).eval()
+    ds = RenderedDataset(rendered / "r16")
+    data = RenderedScenes(rendered / "r16")
+    for i in (0, 7):
+        item = ds[i]
+        with torch.no_grad():
+            a = mapper(item["views"][None], item["observed"][None])[0]
+        s, j = ds.index[i]
+        cells = data.crops[s]["cell_index"][j]
+        with torch.no_grad():
+            probs = torch.sigmoid(mapper.view_logits(
+                torch.from_numpy(data.views(s)).flatten(0, 1))).view(-1, 4)
+            b = crop_maps(probs, torch.sigmoid(mapper.zero_logit()),
+                          torch.from_numpy(cells)[None],
+                          torch.tensor([int(data.crops[s]["rotation"][j])]))[0]
+        torch.testing.assert_close(a, b, atol=1e-5, rtol=1e-4)
+        assert (item["observed"].numpy() == (item["maps"].numpy() == 0)).all()
+
+
+def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered):
+    """With GroupNorm in fp32 the two-pass step computes exactly the per-crop gradient."""
+    cfg = config(rendered, rendered, norm="group", augment=[])
+    data = RenderedScenes(rendered / "r16")
+    planner, _ = load_planner("spt", None)
+    planner.eval().requires_grad_(False)
+    torch.manual_seed(1)
+    mapper = NavMapper(16, "group")
+    s, pick = sample_group(data, np.random.default_rng(3), 4, 3)
+    batch = group_batch(data, s, pick, cfg, np.random.default_rng(3))
+    loss, images = step_gradients(mapper, planner, batch, cfg, torch.device("cpu"))
+    ours = {k: p.grad.clone() for k, p in mapper.named_parameters()}
+    assert 0 < images < len(batch["images"])  # only views the loss depends on are re-encoded
+    mapper.zero_grad()
+    ds = RenderedDataset(rendered / "r16")
+    first = sum(len(c["goals"]) for c in data.crops[:s])
+    items = [ds[first + int(j)] for j in pick]
+    maps = mapper(torch.stack([it["views"] for it in items]),
+                  torch.stack([it["observed"] for it in items]))
+    pred = planner(maps, torch.stack([it["goals"] for it in items]))
+    plain = ((pred - torch.stack([it["dist"] for it in items])) ** 2).mean()
+    plain.backward()
+    assert loss == pytest.approx(plain.item(), rel=1e-5)
+    for k, p in mapper.named_parameters():  # fp32 sums in another order: 1e-5 apart
+        assert (ours[k] - p.grad).abs().max() <= 1e-4 * p.grad.abs().max(), k
+
+
+def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_path):
+    best = train(config(rendered, tmp_path), progress=False)
+    assert 0 <= best["map_accuracy"] <= 1 and 0 <= best["plan_accuracy"] <= 1
+    mapper, planner, info = load_e2e(tmp_path / "ck" / "e2e")
+    shipped, pinfo = load_planner("spt", None)
+    for k, v in shipped.state_dict().items():
+        assert torch.equal(planner.state_dict()[k], v), k
+    assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    assert info["view_settings"]["image_size"] == 16 and info["seed"] == 5
+    assert info["data"]["maps"] == 12 and info["git_commit"]
+    torch.manual_seed(5)  # the run's seed: the same initial weights
+    fresh = NavMapper(16)
+    assert any(not torch.equal(a, b) for a, b in zip(fresh.state_dict().values(),
+                                                      mapper.state_dict().values(),
+                                                      strict=True))
+    rows = (tmp_path / "run" / "log.csv").read_text().splitlines()
+    assert rows[0].startswith("step,epoch,lr,train_loss") and len(rows) > 3
+
+
+def test_fine_tuning_changes_the_planner(rendered, tmp_path):
+    train(config(rendered, tmp_path, freeze=False, epochs=1), progress=False)
+    _, planner, info = load_e2e(tmp_path / "ck" / "e2e")
+    shipped, _ = load_planner("spt", None)
+    assert not info["planner"]["frozen"]
+    assert any(not torch.equal(planner.state_dict()[k], v)
+               for k, v in shipped.state_dict().items())
+
+
+def test_true_maps_never_reach_the_loss(rendered, tmp_path):
+    noisy = tmp_path / "noisy"
+    shutil.copytree(rendered / "r16", noisy)
+    rng = np.random.default_rng(0)
+    for crops in noisy.glob("*/crops.npz"):
+        with np.load(crops) as z:
+            entries = {k: z[k] for k in z.files}
+        entries["maps"] = rng.integers(0, 2, entries["maps"].shape).astype(np.uint8)
+        np.savez(crops, **entries)
+    train(config(rendered, tmp_path / "a", epochs=1, val_every=100), progress=False)
+    train(config(rendered, tmp_path / "b", epochs=1, val_every=100, data=[str(noisy)]),
+          progress=False)
+    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
+    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+
+def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path):
+    train(config(rendered, tmp_path / "a", epochs=1), progress=False)
+    train(config(rendered, tmp_path / "b", epochs=1, max_minutes=1e-9), progress=False)
+    assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 1
+    train(config(rendered, tmp_path / "b", epochs=1), progress=False)
+    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
+    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+
+def test_evaluate_refuses_mismatched_or_incomplete_folders(rendered, tmp_path):
+    from e2e import evaluate
+
+    train(config(rendered, tmp_path, epochs=0.5, val_every=100), progress=False)
+    ck = str(tmp_path / "ck" / "e2e.safetensors")
+    scenes = rendered / "scenes"
+    for flags, problem in ((["--image-size", "24"], "image_size is 24, expected 16"),
+                           (["--image-size", "16", "--cell", "0.3"], "cell is 0.3")):
+        out = tmp_path / f"other{len(flags)}"
+        assert render_dataset.main([str(scenes / "a.glb"), "--out", str(out), "--size", "8",
+                                    "--maps-per-scene", "2", *flags]) == 0
+        with pytest.raises(RenderedDataError, match=problem) as e:
+            evaluate.run(evaluate_args(ck, out))
+        assert str(out / "a") in str(e.value)
+    broken = tmp_path / "broken"
+    shutil.copytree(rendered / "r16", broken)
+    (broken / "b" / "views_000.npz").unlink()
+    with pytest.raises(RenderedDataError, match="no views") as e:
+        evaluate.run(evaluate_args(ck, broken))
+    assert str(broken / "b") in str(e.value)
+    assert evaluate.main(["--checkpoint", ck, "--data", str(broken)]) == 2
+    with pytest.raises(CheckpointError, match="not an end-to-end"):
+        load_e2e(REPO / "checkpoints" / "spt_nav15")
+
+
+def evaluate_args(checkpoint, data, **kw):
+    import argparse
+
+    base = dict(checkpoint=checkpoint, baseline=None, planner="spt", planner_checkpoint=None,
+                data=[str(data)], scenes=None, json=None, max_maps=0, batch_size=64,
+                bf16=False, device="cpu", threads=0, cache_gb=1.0)
+    return argparse.Namespace(**{**base, **kw})
+
+
+def test_evaluate_json_and_baselines(rendered, tmp_path):
+    from e2e import evaluate
+    from planners.metrics import action_accuracy
+
+    out = tmp_path / "oracle.json"
+    assert evaluate.main(["--baseline", "oracle", "--data", str(rendered / "r16"), "--json",
+                          str(out)]) == 0
+    res = json.loads(out.read_text())
+    for k in ("map_accuracy", "plan_accuracy", "mse", "maps", "ms_per_map", "by_scene"):
+        assert k in res
+    assert res["map_accuracy"] == 1.0 and set(res["by_scene"]) == {"a", "b"}
+    data = RenderedScenes(rendered / "r16")
+    planner, _ = load_planner("spt", None)
+    maps = np.concatenate([c["maps"] for c in data.crops])
+    goals = np.concatenate([c["goals"] for c in data.crops])
+    dist = np.concatenate([c["dist"] for c in data.crops])
+    with torch.no_grad():
+        pred = planner(torch.from_numpy(maps), torch.from_numpy(goals)).numpy()
+    assert res["plan_accuracy"] == pytest.approx(action_accuracy(pred, dist, maps)[0])
+    trivial = evaluate_scenes("trivial", planner, data)
+    assert 0.5 < trivial["map_accuracy"] < 1.0  # walls in front of free cells are missed
+
+
+@pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
+def test_tiny_overfit_on_simple_room(tmp_path):
+    """Two crops of simple_room at 32 px: the mapper learns their maps through the frozen
+    SPT from action distances alone."""
+    out = tmp_path / "room"
+    # M = 15, the size the shipped SPT was trained at (it plans badly at other sizes)
+    assert render_dataset.main([str(MESHES / "simple_room"), "--out", str(out), "--size", "15",
+                                "--maps-per-scene", "2", "--image-size", "32", "--cell", "0.5",
+                                "--seed", "3"]) == 0
+    t0 = time.perf_counter()
+    cfg = E2EConfig(data=[str(out)], val=str(out), out=str(tmp_path / "ck"),
+                    run_dir=str(tmp_path / "run"), image_size=32, freeze=True, epochs=15,
+                    crops_per_step=2, slack=100, lr=3e-4, warmup_steps=5, augment=[],
+                    val_every=1000, save_every=1000, threads=2, seed=0, bf16=False)
+    train(cfg, progress=False)
+    mapper, planner, _ = load_e2e(tmp_path / "ck")
+    res = evaluate_scenes(mapper, planner, RenderedScenes(out))
+    assert time.perf_counter() - t0 < 120
+    trivial = evaluate_scenes("trivial", planner, RenderedScenes(out))
+    assert res["map_accuracy"] >= 0.9, (res, trivial)
