@@ -28,9 +28,20 @@ demo: setup
 	done
 	$(PY) -m renderers.sheet scenes/small_house/scene.glb --out $(DEMO)/small_house_views.png
 	$(PY) -m e2e.render_dataset scenes/small_house --out $(DEMO)/rendered --maps-per-scene 100
-	$(PY) -m scenes.generate --count 2 --seed 0 --out $(DEMO)/generated
+	$(PY) -m scenes.generate --count 3 --seed 0 --out $(DEMO)/generated
 	$(PY) -m e2e.render_dataset $(DEMO)/generated --out $(DEMO)/rendered_generated \
 		--maps-per-scene 20 --image-size 64 --workers 2
+	# end to end: baselines on the small house, then a minute of mapper training through
+	# the frozen shipped SPT (two generated scenes; the third validates)
+	$(PY) -m e2e.evaluate --baseline oracle --data $(DEMO)/rendered --json $(DEMO)/e2e_oracle.json
+	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/rendered --json $(DEMO)/e2e_trivial.json
+	mkdir -p $(DEMO)/e2e_split/train $(DEMO)/e2e_split/val
+	ln -sfn ../../rendered_generated/generated_0000 $(DEMO)/e2e_split/train/generated_0000
+	ln -sfn ../../rendered_generated/generated_0001 $(DEMO)/e2e_split/train/generated_0001
+	ln -sfn ../../rendered_generated/generated_0002 $(DEMO)/e2e_split/val/generated_0002
+	$(PY) -m e2e.train --planner spt --freeze --data $(DEMO)/e2e_split/train \
+		--val $(DEMO)/e2e_split/val --image-size 64 --epochs 1 --crops-per-step 8 \
+		--val-every 5 --max-minutes 1 --out $(DEMO)/e2e_spt_demo --run-dir $(DEMO)/e2e_spt_demo_run
 
 test: setup
 	$(PY) -m pytest

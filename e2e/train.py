@@ -43,11 +43,13 @@ from e2e.model import evaluate_scenes, load_planner, save_e2e, used_cells, view_
 from planners.checkpoints import CheckpointError, read_pair, write_pair
 from planners.train import (
     Logs,
+    close_run,
     git_commit,
     init_distributed,
     machine_info,
     optimizer_state,
     restore_optimizer,
+    time_is_up,
 )
 
 LOG_FIELDS = ("step", "epoch", "lr", "train_loss", "crops", "images", "val_loss",
@@ -193,6 +195,22 @@ def build(cfg: E2EConfig, device: torch.device):
     return data, val, mapper, planner, {**planner_info, "frozen": cfg.freeze}, trainable, opt
 
 
+def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Module,
+                opt: torch.optim.Optimizer) -> dict:
+    """Restore weights and optimiser from a run's resume state; its step, best, seconds."""
+    state = {"step": 0, "best": {}, "seconds": 0.0}
+    if not resume.with_suffix(".json").exists():
+        return state
+    tensors, info = read_pair(resume)
+    if info["config"]["data"] != cfg.data or info["config"]["planner"] != cfg.planner:
+        raise ValueError(f"{resume}.json belongs to another run ({info['config']['planner']} "
+                         f"on {info['config']['data']}); use another --run-dir")
+    mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
+    planner.load_state_dict({k[8:]: v for k, v in tensors.items() if k.startswith("planner.")})
+    restore_optimizer(opt, tensors, info["optimizer"])
+    return {k: info[k] for k in state}
+
+
 def train(cfg: E2EConfig, progress: bool = True) -> dict:
     """Run (or resume) an end-to-end run; returns the best validation metrics."""
     from tqdm import tqdm
@@ -203,16 +221,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     out = Path(cfg.out)
     run_dir = Path(cfg.run_dir or Path("runs") / out.name)
     resume = run_dir / "resume"
-    state = {"step": 0, "best": {}, "seconds": 0.0}
-    if resume.with_suffix(".json").exists():
-        tensors, info = read_pair(resume)
-        if info["config"]["data"] != cfg.data or info["config"]["planner"] != cfg.planner:
-            raise ValueError(f"{resume}.json belongs to another run; use another --run-dir")
-        mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
-        planner.load_state_dict({k[8:]: v for k, v in tensors.items()
-                                 if k.startswith("planner.")})
-        restore_optimizer(opt, tensors, info["optimizer"])
-        state = {k: info[k] for k in state}
+    state = load_resume(resume, cfg, mapper, planner, opt)
     steps_per_epoch = max(1, math.ceil(data.maps / cfg.crops_per_step / world))
     total = max(1, round(cfg.epochs * steps_per_epoch))
     val_every = cfg.val_every or steps_per_epoch
@@ -257,7 +266,6 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
                mininterval=0.1 if sys.stderr.isatty() else 60)
     t_start = time.perf_counter() - state["seconds"]
     running = [0.0, 0, 0, 0]  # loss sum, steps, crops, images with gradient
-    stop = torch.zeros(1)
     while state["step"] < total:
         step = state["step"]
         rng = np.random.default_rng([cfg.seed, step, rank])
@@ -292,21 +300,14 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
                 validate(row)
             if world > 1:
                 dist.barrier()
-        if cfg.max_minutes and state["seconds"] > 60 * cfg.max_minutes:
-            stop[0] = 1
-        if world > 1:
-            dist.broadcast(stop, 0)
-        if step % cfg.save_every == 0 or step == total or stop[0]:
+        stop = time_is_up(cfg.max_minutes, state["seconds"], world)
+        if step % cfg.save_every == 0 or step == total or stop:
             save_resume()
-        if stop[0]:
+        if stop:
             bar.write(f"stopping after {state['seconds'] / 60:.1f} min at step {step}; rerun "
                       "the same command to resume")
             break
-    bar.close()
-    if logs is not None:
-        logs.close()
-    if world > 1:
-        dist.destroy_process_group()
+    close_run(bar, logs, world)
     return state["best"]
 
 

@@ -70,9 +70,10 @@ def results_table(found: dict[tuple[str, str], dict]) -> str:
     return "\n".join(lines)
 
 
-def rewrite_readme(readme: Path, table: str) -> bool:
+def rewrite_readme(readme: Path, table: str, marker: str = "results") -> bool:
+    """Replace what stands between ``<!-- MARKER:start -->`` and ``<!-- MARKER:end -->``."""
     text = readme.read_text()
-    pattern = re.compile(r"(<!-- results:start -->\n).*?(<!-- results:end -->)", re.S)
+    pattern = re.compile(rf"(<!-- {marker}:start -->\n).*?(<!-- {marker}:end -->)", re.S)
     if not pattern.search(text):
         return False
     readme.write_text(pattern.sub(lambda m: m.group(1) + table + "\n" + m.group(2), text))

@@ -308,7 +308,6 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
                desc=f"{cfg.model} {out.name}", mininterval=0.1 if sys.stderr.isatty() else 60)
     t_start, running, seen = time.perf_counter() - elapsed, 0.0, 0
     per_rank = cfg.batch_size // world
-    stop = torch.zeros(1)
     while step < total:
         epoch, i = divmod(step, steps_per_epoch)
         perm = torch.randperm(len(maps), generator=torch.Generator().manual_seed(
@@ -352,23 +351,33 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
                     save_model(out, model, {**info_common, "validation": best})
             if world > 1:
                 dist.barrier()
-        if cfg.max_minutes and elapsed > 60 * cfg.max_minutes:
-            stop[0] = 1
-        if world > 1:
-            dist.broadcast(stop, 0)
-        if step % cfg.save_every == 0 or step == total or stop[0]:
+        stop = time_is_up(cfg.max_minutes, elapsed, world)
+        if step % cfg.save_every == 0 or step == total or stop:
             save_resume()
-        if stop[0]:
+        if stop:
             if rank == 0:
                 bar.write(f"stopping after {elapsed / 60:.1f} min at step {step}; rerun the "
                           "same command to resume")
             break
+    close_run(bar, logs, world)
+    return best
+
+
+def time_is_up(max_minutes: float, elapsed: float, world: int) -> bool:
+    """Whether a ``--max-minutes`` run should stop now (rank 0's clock decides for all)."""
+    stop = torch.tensor([float(bool(max_minutes) and elapsed > 60 * max_minutes)])
+    if world > 1:
+        dist.broadcast(stop, 0)
+    return bool(stop[0])
+
+
+def close_run(bar, logs: Logs | None, world: int) -> None:
+    """Close a run's progress bar, logs and process group."""
     bar.close()
     if logs is not None:
         logs.close()
     if world > 1:
         dist.destroy_process_group()
-    return best
 
 
 def parse_args(argv: list[str] | None = None) -> TrainConfig:

@@ -1,0 +1,125 @@
+"""The end-to-end navigation table and figure: ``python -m e2e.report``.
+
+Reads ``RESULTS/<row>_<split>.json`` (written by ``e2e.evaluate --json``; rows ``trivial``,
+``classical``, ``vin``, ``gppn``, ``spt``, ``oracle_spt``), rewrites the README's table between
+``<!-- e2e:start -->`` and ``<!-- e2e:end -->`` (map / plan accuracy in %, all test crops and
+per scene, the paper's Table 3 navigation numbers in brackets), and with ``--figure`` draws
+three test crops through a checkpoint: a strip of views, true map, predicted map, the
+planner's distances and the ground truth.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from planners.report import rewrite_readme
+
+#: (file stem, label, paper's (map, plan) accuracy % from Table 3, navigation)
+ROWS = (
+    ("trivial", "Trivial map (free where a navigable cell faces it; no learning) + SPT", None),
+    ("classical", "Classical (depth network -> map -> BFS)", (64.43, 45.20)),
+    ("vin", "VIN (mapper through frozen VIN)", (60.92, 47.77)),
+    ("gppn", "GPPN (mapper through frozen GPPN)", (69.06, 45.70)),
+    ("spt", "SPT (mapper through frozen SPT)", (82.58, 66.16)),
+    ("oracle_spt", "Oracle: true map + SPT", None),
+)
+
+
+def table(results: Path, split: str) -> str:
+    found = {stem: json.loads((results / f"{stem}_{split}.json").read_text())
+             for stem, _, _ in ROWS if (results / f"{stem}_{split}.json").exists()}
+    scenes = sorted({s for r in found.values() for s in r["by_scene"]})
+    head = "| Method | map / plan accuracy (%) | " + " | ".join(scenes) + " | paper |"
+    lines = [head, "|---" * (len(scenes) + 3) + "|"]
+    for stem, label, paper in ROWS:
+        r = found.get(stem)
+        if r is None:
+            continue
+        cells = [f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"]
+        cells += [f"{100 * r['by_scene'][s]['map_accuracy']:.2f} / "
+                  f"{100 * r['by_scene'][s]['plan_accuracy']:.2f}" if s in r["by_scene"]
+                  else "-" for s in scenes]
+        cells.append(f"{paper[0]:.2f} / {paper[1]:.2f}" if paper else "-")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 0) -> None:
+    """Three crops: four views of one cell, true map, predicted map, the planner's distances
+    from the predicted map, and the true distances."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import torch
+
+    from e2e.dataset import RenderedDataset
+    from e2e.model import load_e2e
+
+    mapper, planner, info = load_e2e(checkpoint)
+    ds = RenderedDataset(data, image_size=mapper.cfg.image_size)
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(ds), size=crops, replace=False)
+    fig, axes = plt.subplots(crops, 8, figsize=(16, 2.2 * crops))
+    for row, i in zip(np.atleast_2d(axes), pick, strict=True):
+        item = ds[int(i)]
+        with torch.no_grad():
+            pred_map = mapper(item["views"][None], item["observed"][None])
+            pred = planner(pred_map, item["goals"][None])[0].numpy()
+        obs = np.argwhere(item["observed"].numpy())
+        r, c = obs[len(obs) // 2]
+        for k in range(4):
+            row[k].imshow(item["views"][r, c, k].numpy())
+            row[k].set_title(f"cell ({r},{c}) view {k}", fontsize=8)
+        g = item["goals"].numpy()
+        vmax = float(item["dist"].max())
+        for ax, img, title, kw in (
+                (row[4], item["maps"].numpy(), "true map", dict(cmap="gray_r", vmin=0, vmax=1)),
+                (row[5], pred_map[0].numpy(), "predicted map", dict(cmap="gray_r", vmin=0,
+                                                                     vmax=1)),
+                (row[6], pred, "planner distances", dict(cmap="viridis", vmin=-1, vmax=vmax)),
+                (row[7], item["dist"].numpy(), "ground truth", dict(cmap="viridis", vmin=-1,
+                                                                      vmax=vmax))):
+            ax.imshow(img, **kw)
+            ax.plot(g[1], g[0], "r*", ms=10)
+            if ax in (row[4], row[5]):
+                ax.plot(c, r, "bs", ms=4, mfc="none")
+            ax.set_title(title, fontsize=8)
+        for ax in row:
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.suptitle(f"{Path(checkpoint).stem} on {Path(data).name} (red star: goal; blue square: "
+                 "the cell whose views are shown)", fontsize=9)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m e2e.report", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--results", default="results/e2e")
+    ap.add_argument("--split", default="test")
+    ap.add_argument("--readme", default="README.md")
+    ap.add_argument("--figure", nargs=2, metavar=("CHECKPOINT", "DATA"), default=None)
+    ap.add_argument("--figure-out", default="docs/e2e_examples.png")
+    args = ap.parse_args(argv)
+    text = table(Path(args.results), args.split)
+    print(text)
+    if not rewrite_readme(Path(args.readme), text, marker="e2e"):
+        print(f"{args.readme}: no <!-- e2e:start --> / <!-- e2e:end --> markers; table not "
+              "written", file=sys.stderr)
+    if args.figure:
+        figure(Path(args.figure[0]), Path(args.figure[1]), Path(args.figure_out))
+        print(f"wrote {args.figure_out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
