@@ -26,6 +26,7 @@ from pathlib import Path
 import torch
 
 from e2e.dataset import RenderedDataError, RenderedScenes
+from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
 from planners.checkpoints import CheckpointError
 from planners.npz import atomic_write
@@ -49,9 +50,9 @@ def run(args: argparse.Namespace) -> dict:
         what = {"baseline": args.baseline, "planner": pinfo}
     t0 = time.perf_counter()
     out = evaluate_scenes(mapper, planner, data, args.max_maps, args.batch_size,
-                          bf16=args.bf16, progress=True)
+                          bf16=args.bf16, progress=True, unseen=args.unseen)
     return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
-            "threads": torch.get_num_threads(), "bf16": args.bf16}
+            "threads": torch.get_num_threads(), "bf16": args.bf16, "unseen": args.unseen}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,6 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-maps", type=int, default=0, help="crops per scene (0 = all)")
     ap.add_argument("--batch-size", type=int, default=64)
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast for the mapper")
+    ap.add_argument("--unseen", choices=UNSEEN, default=None,
+                    help="override the mapper's rule for cells no navigable neighbour faces")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--cache-gb", type=float, default=2.0)

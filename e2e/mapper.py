@@ -26,6 +26,15 @@ from torch import nn
 from planners.grid import ACTIONS
 from scenes.crops import rotated_view_order
 
+UNSEEN = ("zero_view", "obstacle")
+
+
+def unseen_value(rule: str) -> float | None:
+    """What ``crop_maps`` puts on cells no navigable neighbour faces: None = the zero image's
+    prediction (through the max), 1.0 = obstacle."""
+    return None if rule == "zero_view" else 1.0
+
+
 #: ImageNet statistics, the usual input normalisation for a ResNet (no weights are loaded).
 MEAN, STD = (0.485, 0.456, 0.406), (0.229, 0.224, 0.225)
 
@@ -35,6 +44,10 @@ class MapperConfig:
     image_size: int = 128  # views are resized to this side before the trunk
     norm: str = "batch"  # batch (torchvision's BatchNorm) | group (GroupNorm, 32 groups)
     hidden: tuple[int, ...] = (256, 128)  # fully connected layers after the 512-d trunk
+    # cells that no navigable in-crop neighbour faces: "zero_view" (the all-zero image's
+    # prediction takes part in the max, as in the paper) or "obstacle" (zero images are left
+    # out of the max; such cells are obstacles)
+    unseen: str = "zero_view"
 
 
 def _norm_layer(kind: str):
@@ -50,11 +63,14 @@ class NavMapper(nn.Module):
     the (B, M, M) map in [0, 1] from a batch of crops' views."""
 
     def __init__(self, image_size: int = 128, norm: str = "batch",
-                 hidden: tuple[int, ...] | list[int] = (256, 128)) -> None:
+                 hidden: tuple[int, ...] | list[int] = (256, 128),
+                 unseen: str = "zero_view") -> None:
         super().__init__()
         from torchvision.models import resnet18
 
-        self.cfg = MapperConfig(image_size, norm, tuple(hidden))
+        if unseen not in UNSEEN:
+            raise ValueError(f"unknown unseen rule '{unseen}' (expected one of {UNSEEN})")
+        self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen)
         self.config = asdict(self.cfg)
         trunk = resnet18(weights=None, norm_layer=_norm_layer(norm))
         trunk.fc = nn.Identity()
@@ -105,11 +121,11 @@ class NavMapper(nn.Module):
         index = torch.full((b, m, m), -1, dtype=torch.long, device=views.device)
         index[observed] = torch.arange(len(probs), device=views.device)
         identity = torch.zeros(b, dtype=torch.long, device=views.device)
-        return crop_maps(probs, zero, index, identity)
+        return crop_maps(probs, zero, index, identity, unseen_value(self.cfg.unseen))
 
 
 def crop_maps(probs: torch.Tensor, zero: torch.Tensor, cell_index: torch.Tensor,
-              rotation: torch.Tensor) -> torch.Tensor:
+              rotation: torch.Tensor, unseen: float | None = None) -> torch.Tensor:
     """(B, M, M) maps from per-view obstacle probabilities.
 
     ``probs`` (N, 4): view k of cell n in the *scene's* order (view k faces the scene's
@@ -117,9 +133,12 @@ def crop_maps(probs: torch.Tensor, zero: torch.Tensor, cell_index: torch.Tensor,
     ``probs`` (-1: no views); ``rotation`` (B,): crop b was rotated by ``np.rot90(., k)``,
     so its view v is the scene's view ``rotated_view_order(k)[v]``. The map value at (r, c)
     is the max over the neighbours n = (r, c) - a_v inside the crop of n's view v, the one
-    that faces (r, c).
+    that faces (r, c). With ``unseen`` given, the zero images are left out of the max and
+    cells with no navigable neighbour in the crop get ``unseen``.
     """
     n = len(probs)
+    if unseen is not None:
+        zero = torch.zeros_like(zero)  # probabilities are > 0: a 0 never wins the max
     table = torch.cat([probs.reshape(-1), zero.reshape(1)])  # last entry: the zero image
     orders = torch.as_tensor(np.stack([rotated_view_order(k) for k in range(4)]),
                              device=probs.device)
@@ -127,12 +146,16 @@ def crop_maps(probs: torch.Tensor, zero: torch.Tensor, cell_index: torch.Tensor,
     flat = cell_index[..., None] * 4 + order[:, None, None, :]  # (B, M, M, 4)
     flat = torch.where(cell_index[..., None] >= 0, flat, torch.full_like(flat, 4 * n))
     crop_probs = table[flat]  # (B, M, M, 4), view v in crop order
-    return aggregate(crop_probs)
+    out = aggregate(crop_probs)
+    if unseen is None:
+        return out
+    seen = (cell_index >= 0)[..., None].expand(*cell_index.shape, 4).to(probs.dtype)
+    return torch.where(aggregate(seen) > 0, out, torch.full_like(out, unseen))
 
 
 def aggregate(view_probs: torch.Tensor) -> torch.Tensor:
     """(B, M, M) from (B, M, M, 4): out[r, c] = max_v view_probs[(r, c) - a_v, v] over the
-    neighbours inside the map (probabilities are > 0, so the zero padding never wins)."""
+    neighbours inside the map (values are >= 0, so the zero padding never wins)."""
     b, m, w, _ = view_probs.shape
     padded = torch.nn.functional.pad(view_probs.permute(0, 3, 1, 2), (1, 1, 1, 1))
     faced = [padded[:, v, 1 - dr: 1 - dr + m, 1 - dc: 1 - dc + w]

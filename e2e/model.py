@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from e2e.dataset import VIEW_SETTINGS, RenderedScenes
-from e2e.mapper import NavMapper, crop_maps
+from e2e.mapper import NavMapper, crop_maps, unseen_value
 from planners.checkpoints import CheckpointError, load_model, read_pair, stem, write_pair
 from planners.metrics import action_correct
 from planners.models import MODELS, GridPlanner
@@ -126,11 +126,12 @@ class Scorer:
 
 def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: RenderedScenes,
                     max_maps: int = 0, batch: int = 64, chunk: int = 256, bf16: bool = False,
-                    progress: bool = False) -> dict:
+                    progress: bool = False, unseen: str | None = None) -> dict:
     """Score crops scene by scene: every view a scene's crops use is encoded once.
 
     ``mapper`` may also be ``"oracle"`` (the true map goes to the planner) or ``"trivial"``
     (a cell is free when a navigable cell inside the crop faces it, else an obstacle).
+    ``unseen`` overrides the mapper's rule for cells no navigable neighbour faces.
     Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
     ms_per_map (all time, views decoded and encoded included, over all maps), by_scene.
     """
@@ -140,14 +141,16 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     planner.eval()
     if isinstance(mapper, NavMapper):
         mapper.eval()
+    rule = unseen or (mapper.cfg.unseen if isinstance(mapper, NavMapper) else "obstacle")
+    unseen = unseen_value(rule)
     scorer, t0 = Scorer(), time.perf_counter()
     m = 0
     for s in tqdm(range(len(data)), disable=not progress, desc="scenes", unit="scene"):
         crops = data.crops[s]
         n = min(len(crops["goals"]), max_maps or len(crops["goals"]))
         cells, local = used_cells(crops["cell_index"][:n])
-        if mapper == "trivial":
-            probs, zero = torch.zeros(len(cells), 4), torch.ones(())
+        if mapper == "trivial":  # every view says "free"; unseen cells are obstacles
+            probs, zero = torch.zeros(len(cells), 4), torch.zeros(())
         elif isinstance(mapper, NavMapper):
             images = torch.from_numpy(data.views(s, cells)).to(device)
             probs = encode_views(mapper, images.flatten(0, 1), chunk, bf16).view(-1, 4)
@@ -163,7 +166,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                 else:
                     pred_map = crop_maps(probs.to(device), zero.to(device),
                                          torch.from_numpy(local[sl]).to(device),
-                                         torch.from_numpy(crops["rotation"][sl]).to(device))
+                                         torch.from_numpy(crops["rotation"][sl]).to(device),
+                                         unseen)
                 pred = planner(pred_map, goals).float()
             scorer.add(data.names[s], pred_map.cpu().numpy(), true_map, pred.cpu().numpy(),
                        crops["dist"][sl])

@@ -38,7 +38,7 @@ import torch.distributed as dist
 from torch import nn
 
 from e2e.dataset import RenderedDataError, RenderedScenes
-from e2e.mapper import NavMapper, crop_maps
+from e2e.mapper import NavMapper, crop_maps, unseen_value
 from e2e.model import evaluate_scenes, load_planner, save_e2e, used_cells, view_settings
 from planners.checkpoints import CheckpointError, read_pair, write_pair
 from planners.train import (
@@ -67,6 +67,9 @@ class E2EConfig:
     run_dir: str | None = None
     image_size: int = 128  # views are resized to this (rendered size if equal)
     norm: str = "batch"  # batch | group (exact encode-once gradient, slower on CPU)
+    unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle
+    logit_penalty: float = 1.0  # weight of sum(relu(|logit| - margin)^2) / (crops M^2)
+    logit_margin: float = 3.0  # |logit| allowed free of penalty (p in 0.047..0.953)
     epochs: float = 10.0
     crops_per_step: int = 32
     slack: int = 6  # crops of a step lie within this many cells of the anchor's window
@@ -152,17 +155,25 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
         for i in range(0, len(images), cfg.chunk):
             with torch.autocast(**amp):
                 logits.append(mapper.view_logits(images[i: i + cfg.chunk]))
-        probs = torch.sigmoid(torch.cat(logits)).view(-1, 4)
+        logits = torch.cat(logits)
+        probs = torch.sigmoid(logits).view(-1, 4)
     probs.requires_grad_(True)
     with torch.autocast(**amp):
         zero = torch.sigmoid(mapper.zero_logit())
     maps = crop_maps(probs, zero.float(), batch["local"].to(device),
-                     batch["rotation"].to(device))
+                     batch["rotation"].to(device), unseen_value(mapper.cfg.unseen))
     pred = planner(maps, batch["goals"].to(device))
     loss = ((pred.float() - batch["dist"].to(device)) ** 2).mean()
     loss.backward()  # into probs, the zero image's path and a trainable planner
-    grad = probs.grad.reshape(-1)
-    used = torch.nonzero(grad).view(-1)  # views whose prediction the loss depends on
+    # d(loss)/d(logit): through the sigmoid, plus the logit bound (a label-free penalty on
+    # logits beyond +-margin, which would otherwise saturate and stop learning)
+    p1 = probs.detach().reshape(-1)
+    grad = probs.grad.reshape(-1) * p1 * (1 - p1)
+    if cfg.logit_penalty:
+        over = (logits.abs() - cfg.logit_margin).clamp(min=0) * logits.sign()
+        loss = loss + cfg.logit_penalty * float((over ** 2).sum()) / batch["dist"].numel()
+        grad = grad + 2 * cfg.logit_penalty * over / batch["dist"].numel()
+    used = torch.nonzero(grad).view(-1)  # views the objective depends on
     norms = [m for m in mapper.modules() if isinstance(m, nn.BatchNorm2d)]
     momenta = [m.momentum for m in norms]
     for m in norms:  # running statistics come from pass 1, which saw every view
@@ -170,8 +181,8 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     for i in range(0, len(used), cfg.chunk):  # pass 2: those views again, with gradient
         idx = used[i: i + cfg.chunk]
         with torch.autocast(**amp):
-            p = torch.sigmoid(mapper.view_logits(images[idx]))
-        (p.float() * grad[idx]).sum().backward()
+            logit = mapper.view_logits(images[idx])
+        (logit.float() * grad[idx]).sum().backward()
     for m, momentum in zip(norms, momenta, strict=True):
         m.momentum = momentum
     return float(loss.detach()), len(used)
@@ -185,7 +196,7 @@ def build(cfg: E2EConfig, device: torch.device):
     planner, planner_info = load_planner(cfg.planner, cfg.planner_checkpoint or None)
     planner = planner.to(device)
     torch.manual_seed(cfg.seed)
-    mapper = NavMapper(cfg.image_size, cfg.norm).to(device)
+    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen).to(device)
     trainable = list(mapper.parameters())
     if cfg.freeze:
         planner.eval().requires_grad_(False)

@@ -11,5 +11,9 @@ case ${1:?name} in
     e2e_spt_nav15_64)  # SPT frozen, 64 px views, 1 epoch (704 steps)
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --epochs 1 --threads ${THREADS:-2} \
             --out runs/cand/e2e_spt_nav15_64 --run-dir runs/e2e_spt_nav15_64 ;;
+    e2e_spt_nav15_64b)  # as _64 with the logit bound (the _64 run collapsed to "all free" by
+        # step 100: every logit near -15, no gradient left) and lr 2e-4
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64b --run-dir runs/e2e_spt_nav15_64b ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

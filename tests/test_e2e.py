@@ -75,6 +75,11 @@ def test_aggregation_puts_each_view_on_the_cell_it_faces_in_every_rotation():
     out = crop_maps(torch.full((m * m, 4), 0.9), torch.tensor(0.1),
                     torch.from_numpy(index)[None], torch.tensor([0]))[0].numpy()
     np.testing.assert_allclose(out, np.where(faced, 0.9, 0.1), rtol=1e-6)
+    # unseen="obstacle": zero images leave the max, cells that nothing navigable faces are 1
+    probs = torch.full((m * m, 4), 0.2)
+    out = crop_maps(probs, torch.tensor(0.7), torch.from_numpy(index)[None], torch.tensor([0]),
+                    unseen=1.0)[0].numpy()
+    np.testing.assert_allclose(out, np.where(faced, 0.2, 1.0), rtol=1e-6)
 
 
 def test_mapper_forward_on_dataset_items_matches_the_scene_path(rendered):
@@ -100,7 +105,7 @@ def test_mapper_forward_on_dataset_items_matches_the_scene_path(rendered):
 
 def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered):
     """With GroupNorm in fp32 the two-pass step computes exactly the per-crop gradient."""
-    cfg = config(rendered, rendered, norm="group", augment=[])
+    cfg = config(rendered, rendered, norm="group", augment=[], logit_penalty=0.0)
     data = RenderedScenes(rendered / "r16")
     planner, _ = load_planner("spt", None)
     planner.eval().requires_grad_(False)
@@ -213,7 +218,7 @@ def evaluate_args(checkpoint, data, **kw):
 
     base = dict(checkpoint=checkpoint, baseline=None, planner="spt", planner_checkpoint=None,
                 data=[str(data)], scenes=None, json=None, max_maps=0, batch_size=64,
-                bf16=False, device="cpu", threads=0, cache_gb=1.0)
+                bf16=False, device="cpu", threads=0, cache_gb=1.0, unseen=None)
     return argparse.Namespace(**{**base, **kw})
 
 
