@@ -68,6 +68,7 @@ class E2EConfig:
     image_size: int = 128  # views are resized to this (rendered size if equal)
     norm: str = "batch"  # batch | group (exact encode-once gradient, slower on CPU)
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle
+    init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
     logit_penalty: float = 1.0  # weight of sum(relu(|logit| - margin)^2) / (crops M^2)
     logit_margin: float = 3.0  # |logit| allowed free of penalty (p in 0.047..0.953)
     epochs: float = 10.0
@@ -196,7 +197,10 @@ def build(cfg: E2EConfig, device: torch.device):
     planner, planner_info = load_planner(cfg.planner, cfg.planner_checkpoint or None)
     planner = planner.to(device)
     torch.manual_seed(cfg.seed)
-    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen).to(device)
+    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen)
+    with torch.no_grad():
+        mapper.head[-1].bias.fill_(cfg.init_logit)
+    mapper = mapper.to(device)
     trainable = list(mapper.parameters())
     if cfg.freeze:
         planner.eval().requires_grad_(False)

@@ -15,5 +15,10 @@ case ${1:?name} in
         # step 100: every logit near -15, no gradient left) and lr 2e-4
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64b --run-dir runs/e2e_spt_nav15_64b ;;
+    e2e_spt_nav15_64c)  # cells no navigable neighbour faces are obstacles (--unseen obstacle),
+        # the last layer starts at p = 0.05 (--init-logit -3), so the first map is the trivial one
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.85 \
+            --unseen obstacle --init-logit -3 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64c --run-dir runs/e2e_spt_nav15_64c ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

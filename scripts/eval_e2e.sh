@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Score the end-to-end checkpoints and the baselines on the held-out test scenes, then
+# rewrite the README's table. Usage: bash scripts/eval_e2e.sh [CHECKPOINT] (default
+# checkpoints/e2e_spt_nav15). The test set (data/e2e/test) comes from scripts/e2e_data.sh.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+CK=${1:-checkpoints/e2e_spt_nav15}
+R=results/e2e
+T=data/e2e/test
+mkdir -p $R
+$PY -m e2e.evaluate --baseline trivial --data $T --json $R/trivial_test.json
+$PY -m e2e.evaluate --baseline oracle --planner spt --data $T --json $R/oracle_spt_test.json
+$PY -m e2e.evaluate --checkpoint "$CK" --data $T --bf16 --json $R/spt_test.json
+$PY -m e2e.report --results $R --split test --figure "$CK" $T
