@@ -17,8 +17,8 @@ case ${1:?name} in
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64b --run-dir runs/e2e_spt_nav15_64b ;;
     e2e_spt_nav15_64c)  # cells no navigable neighbour faces are obstacles (--unseen obstacle),
         # the last layer starts at p = 0.05 (--init-logit -3), so the first map is the trivial one
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.85 \
-            --unseen obstacle --init-logit -3 \
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.75 \
+            --unseen obstacle --init-logit -3 --logit-margin 4 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64c --run-dir runs/e2e_spt_nav15_64c ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac
