@@ -8,11 +8,12 @@ Fields: ``map_accuracy`` (per crop, the fraction of its M^2 cells whose predicti
 iff p >= 0.5, matches the true map; averaged over crops), ``plan_accuracy`` (the paper's
 action metric of the planner's distances from the predicted map against the true distances,
 counted as ``planners.evaluate`` counts them, over all cells of all crops), ``mse``, ``maps``,
-``cells``, ``ms_per_map`` (wall time per crop, decoding and encoding views included), and
-``by_scene``. Baselines: ``oracle``, the planner given the true map; ``trivial``, a cell is
-free when a navigable cell of the crop faces it, else an obstacle (no learning). A rendered
-folder whose view settings (image size, cell, field of view, camera height, crop size)
-differ from the checkpoint's training data is refused.
+``cells``, ``ms_per_map`` (wall time per crop, decoding and encoding views included),
+``map_accuracy_faced`` (over the cells some navigable cell of the crop faces: the ones a
+mapper can see) and ``by_scene``. Baselines: ``oracle``, the planner given the true map;
+``trivial``, a cell is free when a navigable cell of the crop faces it, else an obstacle
+(no learning). A rendered folder whose view settings (image size, cell, field of view,
+camera height, crop size) differ from the checkpoint's training data is refused.
 """
 
 from __future__ import annotations
@@ -81,7 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     except (RenderedDataError, CheckpointError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(f"map accuracy {res['map_accuracy']:.4f}, plan accuracy {res['plan_accuracy']:.4f}, "
+    print(f"map accuracy {res['map_accuracy']:.4f} (faced cells "
+          f"{res['map_accuracy_faced']:.4f}), plan accuracy {res['plan_accuracy']:.4f}, "
           f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop)")
     for name, r in res["by_scene"].items():
         print(f"  {name}: map {r['map_accuracy']:.4f}, plan {r['plan_accuracy']:.4f} "

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from e2e.dataset import VIEW_SETTINGS, RenderedScenes
-from e2e.mapper import NavMapper, crop_maps, unseen_value
+from e2e.mapper import NavMapper, aggregate, crop_maps, unseen_value
 from planners.checkpoints import CheckpointError, load_model, read_pair, stem, write_pair
 from planners.metrics import action_correct
 from planners.models import MODELS, GridPlanner
@@ -103,23 +103,27 @@ class Scorer:
     def __init__(self) -> None:
         self.rows: dict[str, list] = {}
 
-    def add(self, scene: str, pred_map, true_map, pred, dist) -> None:
+    def add(self, scene: str, pred_map, true_map, pred, dist, faced) -> None:
+        """``faced``: the cells some navigable cell of the crop faces (all a mapper sees)."""
         correct, counted = action_correct(pred, dist, true_map)
-        r = self.rows.setdefault(scene, [0.0, 0, 0, 0.0, 0])
-        r[0] += float(((pred_map >= 0.5) == (true_map == 1)).mean((1, 2)).sum())
+        right = (pred_map >= 0.5) == (true_map == 1)
+        r = self.rows.setdefault(scene, [0.0, 0, 0, 0.0, 0, 0, 0])
+        r[0] += float(right.mean((1, 2)).sum())
         r[1] += int(correct.sum())
         r[2] += int(counted.sum())
         r[3] += float(((pred.astype(np.float64) - dist) ** 2).sum())
         r[4] += len(pred)
+        r[5] += int((right & faced).sum())
+        r[6] += int(faced.sum())
 
     @staticmethod
     def _metrics(r: list, cells_per_map: int) -> dict:
         return {"map_accuracy": r[0] / r[4], "plan_accuracy": r[1] / r[2] if r[2] else
                 float("nan"), "mse": r[3] / (r[4] * cells_per_map), "maps": r[4],
-                "cells": r[2]}
+                "cells": r[2], "map_accuracy_faced": r[5] / r[6] if r[6] else float("nan")}
 
     def result(self, m: int) -> dict:
-        total = [sum(r[i] for r in self.rows.values()) for i in range(5)]
+        total = [sum(r[i] for r in self.rows.values()) for i in range(7)]
         return {**self._metrics(total, m * m),
                 "by_scene": {s: self._metrics(r, m * m) for s, r in self.rows.items()}}
 
@@ -133,7 +137,9 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     (a cell is free when a navigable cell inside the crop faces it, else an obstacle).
     ``unseen`` overrides the mapper's rule for cells no navigable neighbour faces.
     Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
-    ms_per_map (all time, views decoded and encoded included, over all maps), by_scene.
+    ms_per_map (all time, views decoded and encoded included, over all maps), by_scene, and
+    map_accuracy_faced: over the cells that some navigable cell of the crop faces only (all
+    others are settled by the unseen rule), pooled over crops.
     """
     from tqdm import tqdm
 
@@ -169,8 +175,9 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                                          torch.from_numpy(crops["rotation"][sl]).to(device),
                                          unseen)
                 pred = planner(pred_map, goals).float()
+            seen = torch.from_numpy(local[sl] >= 0)[..., None].expand(-1, -1, -1, 4).float()
             scorer.add(data.names[s], pred_map.cpu().numpy(), true_map, pred.cpu().numpy(),
-                       crops["dist"][sl])
+                       crops["dist"][sl], aggregate(seen).numpy() > 0)
             m = true_map.shape[-1]
     out = scorer.result(m)
     out["ms_per_map"] = 1000 * (time.perf_counter() - t0) / max(out["maps"], 1)

@@ -243,6 +243,18 @@ def test_evaluate_json_and_baselines(rendered, tmp_path):
     assert res["plan_accuracy"] == pytest.approx(action_accuracy(pred, dist, maps)[0])
     trivial = evaluate_scenes("trivial", planner, data)
     assert 0.5 < trivial["map_accuracy"] < 1.0  # walls in front of free cells are missed
+    # on faced cells the trivial map says "free": right exactly where the true map is free
+    faced_free = faced_total = 0
+    for c in data.crops:
+        seen = np.pad(c["maps"] == 0, ((0, 0), (1, 1), (1, 1)))
+        m = c["maps"].shape[-1]
+        faced = np.zeros(c["maps"].shape, bool)
+        for dr, dc in ACTIONS:
+            faced |= seen[:, 1 - dr: 1 - dr + m, 1 - dc: 1 - dc + m]
+        faced_free += int((faced & (c["maps"] == 0)).sum())
+        faced_total += int(faced.sum())
+    assert trivial["map_accuracy_faced"] == pytest.approx(faced_free / faced_total)
+    assert res["map_accuracy_faced"] == 1.0
 
 
 @pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
