@@ -36,12 +36,14 @@ demo: setup
 	$(PY) -m e2e.evaluate --baseline oracle --data $(DEMO)/rendered --json $(DEMO)/e2e_oracle.json
 	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/rendered --json $(DEMO)/e2e_trivial.json
 	mkdir -p $(DEMO)/e2e_split/train $(DEMO)/e2e_split/val
-	ln -sfn ../../rendered_generated/generated_0000 $(DEMO)/e2e_split/train/generated_0000
-	ln -sfn ../../rendered_generated/generated_0001 $(DEMO)/e2e_split/train/generated_0001
-	ln -sfn ../../rendered_generated/generated_0002 $(DEMO)/e2e_split/val/generated_0002
+	ln -sfn ../../rendered_generated/generated_0000__scene $(DEMO)/e2e_split/train/generated_0000
+	ln -sfn ../../rendered_generated/generated_0001__scene $(DEMO)/e2e_split/train/generated_0001
+	ln -sfn ../../rendered_generated/generated_0002__scene $(DEMO)/e2e_split/val/generated_0002
 	$(PY) -m e2e.train --planner spt --freeze --data $(DEMO)/e2e_split/train \
-		--val $(DEMO)/e2e_split/val --image-size 64 --epochs 1 --crops-per-step 8 \
-		--val-every 5 --max-minutes 1 --out $(DEMO)/e2e_spt_demo --run-dir $(DEMO)/e2e_spt_demo_run
+		--val $(DEMO)/e2e_split/val --image-size 64 --epochs 2 --crops-per-step 8 \
+		--unseen obstacle --init-logit -3 --val-every 5 --max-minutes 1 \
+		--out $(DEMO)/e2e_spt_demo --run-dir $(DEMO)/e2e_spt_demo_run
+	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/e2e_split/val
 
 test: setup
 	$(PY) -m pytest
