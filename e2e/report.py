@@ -112,7 +112,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     text = table(Path(args.results), args.split)
     print(text)
-    if not rewrite_readme(Path(args.readme), text, marker="e2e"):
+    if not Path(args.readme).is_file():
+        print(f"{args.readme}: not found; table not written", file=sys.stderr)
+    elif not rewrite_readme(Path(args.readme), text, marker="e2e"):
         print(f"{args.readme}: no <!-- e2e:start --> / <!-- e2e:end --> markers; table not "
               "written", file=sys.stderr)
     if args.figure:
