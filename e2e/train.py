@@ -244,7 +244,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     if rank == 0:
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
-        logs = Logs(run_dir, LOG_FIELDS)
+        logs = Logs(run_dir, LOG_FIELDS, resumed_at=state["step"])
     common = {"planner": planner_info, "data": data.summary(), "val_data": val.summary(),
               "view_settings": view_settings(data), "training": asdict(cfg), "seed": cfg.seed,
               "world_size": world, "git_commit": git_commit(), "torch": torch.__version__,

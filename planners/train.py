@@ -145,9 +145,17 @@ class Logs:
 
     FIELDS = ("step", "epoch", "lr", "train_loss", "val_loss", "val_accuracy", "seconds")
 
-    def __init__(self, run_dir: Path, fields: tuple[str, ...] = FIELDS) -> None:
+    def __init__(self, run_dir: Path, fields: tuple[str, ...] = FIELDS,
+                 resumed_at: int = 0) -> None:
         self.path = run_dir / "log.csv"
         self.fields = fields
+        if resumed_at and self.path.exists():  # drop rows of steps the resumed run repeats
+            with self.path.open(newline="") as f:
+                rows = [r for r in csv.DictReader(f) if int(r["step"]) <= resumed_at]
+            with self.path.open("w", newline="") as f:
+                writer = csv.DictWriter(f, list(fields), extrasaction="ignore")
+                writer.writeheader()
+                writer.writerows(rows)
         new = not self.path.exists()
         self.file = self.path.open("a", newline="")
         self.csv = csv.DictWriter(self.file, list(fields), extrasaction="ignore")
@@ -285,7 +293,7 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     if rank == 0:
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
-        logs = Logs(run_dir)
+        logs = Logs(run_dir, resumed_at=step)
 
     def save_resume() -> None:
         if rank != 0:

@@ -181,11 +181,16 @@ def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path):
     train(config(rendered, tmp_path / "a", epochs=1), progress=False)
     train(config(rendered, tmp_path / "b", epochs=1, max_minutes=1e-9), progress=False)
     assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 1
+    # a step logged after the last resume state is not logged twice
+    log = tmp_path / "b" / "run" / "log.csv"
+    log.write_text(log.read_text() + "2,0,0,123456.5,,,,,,0\n")
     train(config(rendered, tmp_path / "b", epochs=1), progress=False)
     a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
     b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
     for k in a:
         assert torch.equal(a[k], b[k]), k
+    steps = [line.split(",")[0] for line in log.read_text().splitlines()[1:]]
+    assert "123456.5" not in log.read_text() and steps == sorted(steps, key=int)
 
 
 def test_evaluate_refuses_mismatched_or_incomplete_folders(rendered, tmp_path):
