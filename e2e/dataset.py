@@ -3,9 +3,8 @@
 ``RenderedScenes`` is the folder: per scene its crops (maps, goals, dist, cell_index, window,
 rotation) and its views, decoded on demand (and resized to the mapper's input), with the
 most recently used scenes kept in memory up to ``cache_gb``. ``RenderedDataset`` serves
-one crop at a time with
-its 4 M^2 views, for inspection and small jobs; ``e2e.train`` reads ``RenderedScenes``
-directly so that a view is decoded and encoded once for many crops.
+one crop at a time with its 4 M^2 views, for inspection and small jobs; ``e2e.train`` reads
+``RenderedScenes`` directly so that a view is decoded and encoded once for many crops.
 """
 
 from __future__ import annotations
@@ -17,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from e2e.views import ViewsFileError, load_views_file
+from e2e.views import ViewsFileError, decode_views, load_views_file, read_views_entries
 from scenes.crops import rotated_view_order
 
 
@@ -105,30 +104,15 @@ class RenderedScenes:
         return views if cells is None else views[cells]
 
     def _decode_cells(self, s: int, cells: np.ndarray) -> np.ndarray:
-        from e2e.views import decode_views
-
         chunk = self.info[s]["chunk"]
         out = np.empty((len(cells), 4, self.image_size, self.image_size, 3), np.uint8)
         for f in np.unique(cells // chunk):
             path = self.dirs[s] / f"views_{f:03d}.npz"
-            try:
-                with np.load(path, allow_pickle=False) as z:
-                    entries = {k: z[k] for k in z.files}
-            except (OSError, ValueError) as e:
-                raise RenderedDataError(f"{path}: cannot read views: {e}") from e
             rows = np.flatnonzero(cells // chunk == f)
-            local = cells[rows] - f * chunk
-            if "views" in entries:
-                v = entries["views"][local]
-            else:
-                off = entries["offsets"]
-                sub = np.concatenate([[0], np.cumsum(np.diff(off).reshape(-1, 4)[local]
-                                                     .reshape(-1))])
-                pieces = [entries["encoded"][off[4 * c + k]: off[4 * c + k + 1]]
-                          for c in local for k in range(4)]
-                shape = np.array([len(local), 4, *entries["shape"][2:]])
-                v = decode_views({"encoded": np.concatenate(pieces), "offsets": sub,
-                                  "shape": shape}, path)
+            try:
+                v = decode_views(read_views_entries(path), path, cells[rows] - f * chunk)
+            except ViewsFileError as e:
+                raise RenderedDataError(str(e)) from e
             out[rows] = v if v.shape[2] == self.image_size else resize_views(v, self.image_size)
         return out
 

@@ -27,6 +27,8 @@ from planners.grid import ACTIONS
 from scenes.crops import rotated_view_order
 
 UNSEEN = ("zero_view", "obstacle")
+#: Row k: the scene's view index of a crop's view v when the crop is rotated by k.
+ROTATED_ORDERS = np.stack([rotated_view_order(k) for k in range(4)])
 
 
 def unseen_value(rule: str) -> float | None:
@@ -96,6 +98,17 @@ class NavMapper(nn.Module):
                          else torch.contiguous_format)
         return self.head(self.trunk(x)).view(-1).float()
 
+    @torch.no_grad()
+    def encode(self, images: torch.Tensor, chunk: int = 256, bf16: bool = False
+               ) -> torch.Tensor:
+        """``view_logits`` without gradient, ``chunk`` images at a time (bf16 autocast if
+        asked)."""
+        out = [torch.zeros(0, device=images.device)]
+        for i in range(0, len(images), chunk):
+            with torch.autocast(images.device.type, torch.bfloat16, enabled=bf16):
+                out.append(self.view_logits(images[i: i + chunk]))
+        return torch.cat(out)
+
     def zero_logit(self) -> torch.Tensor:
         """The logit of the all-zero image (cells that are not navigable), a scalar, with
         BatchNorm on its running statistics in training too."""
@@ -140,17 +153,20 @@ def crop_maps(probs: torch.Tensor, zero: torch.Tensor, cell_index: torch.Tensor,
     if unseen is not None:
         zero = torch.zeros_like(zero)  # probabilities are > 0: a 0 never wins the max
     table = torch.cat([probs.reshape(-1), zero.reshape(1)])  # last entry: the zero image
-    orders = torch.as_tensor(np.stack([rotated_view_order(k) for k in range(4)]),
-                             device=probs.device)
-    order = orders[rotation.long()]  # (B, 4)
+    order = torch.as_tensor(ROTATED_ORDERS, device=probs.device)[rotation.long()]  # (B, 4)
     flat = cell_index[..., None] * 4 + order[:, None, None, :]  # (B, M, M, 4)
     flat = torch.where(cell_index[..., None] >= 0, flat, torch.full_like(flat, 4 * n))
     crop_probs = table[flat]  # (B, M, M, 4), view v in crop order
     out = aggregate(crop_probs)
     if unseen is None:
         return out
-    seen = (cell_index >= 0)[..., None].expand(*cell_index.shape, 4).to(probs.dtype)
-    return torch.where(aggregate(seen) > 0, out, torch.full_like(out, unseen))
+    return torch.where(faced_cells(cell_index), out, torch.full_like(out, unseen))
+
+
+def faced_cells(cell_index: torch.Tensor) -> torch.Tensor:
+    """(B, M, M) bool: the cells that some in-crop neighbour with views faces."""
+    seen = (cell_index >= 0)[..., None].expand(*cell_index.shape, 4).float()
+    return aggregate(seen) > 0
 
 
 def aggregate(view_probs: torch.Tensor) -> torch.Tensor:

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from e2e.dataset import VIEW_SETTINGS, RenderedScenes
-from e2e.mapper import NavMapper, aggregate, crop_maps, unseen_value
+from e2e.dataset import RenderedScenes
+from e2e.mapper import NavMapper, crop_maps, faced_cells, unseen_value
 from planners.checkpoints import CheckpointError, load_model, read_pair, stem, write_pair
 from planners.metrics import action_correct
 from planners.models import MODELS, GridPlanner
@@ -45,10 +45,21 @@ def load_planner(name: str, checkpoint: str | Path | None) -> tuple[GridPlanner,
                      "sha256": sha256(path.with_suffix(".safetensors"))}
 
 
+def e2e_tensors(mapper: NavMapper, planner: GridPlanner) -> dict[str, torch.Tensor]:
+    """Both modules' weights, prefixed ``mapper.`` / ``planner.`` (checkpoints, resume)."""
+    return {f"mapper.{k}": v for k, v in mapper.state_dict().items()} | \
+        {f"planner.{k}": v for k, v in planner.state_dict().items()}
+
+
+def load_e2e_tensors(mapper: NavMapper, planner: GridPlanner, tensors: dict) -> None:
+    """The inverse of ``e2e_tensors`` (other keys, e.g. an optimiser's, are ignored)."""
+    mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
+    planner.load_state_dict({k[8:]: v for k, v in tensors.items() if k.startswith("planner.")})
+
+
 def save_e2e(path: str | Path, mapper: NavMapper, planner: GridPlanner, info: dict) -> None:
-    tensors = {f"mapper.{k}": v for k, v in mapper.state_dict().items()}
-    tensors |= {f"planner.{k}": v for k, v in planner.state_dict().items()}
-    write_pair(path, tensors, {"kind": KIND, "mapper": mapper.config, **info})
+    write_pair(path, e2e_tensors(mapper, planner),
+               {"kind": KIND, "mapper": mapper.config, **info})
 
 
 def load_e2e(path: str | Path, map_location: str = "cpu"
@@ -65,28 +76,11 @@ def load_e2e(path: str | Path, map_location: str = "cpu"
     mapper = NavMapper(**info["mapper"])
     planner = MODELS[p["model"]](**p["config"])
     try:
-        mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
-        planner.load_state_dict({k[8:]: v for k, v in tensors.items()
-                                 if k.startswith("planner.")})
+        load_e2e_tensors(mapper, planner, tensors)
     except RuntimeError as e:
         raise CheckpointError(f"{weights}: weights do not fit the settings in its JSON: "
                               f"{str(e).splitlines()[0]}") from e
     return mapper.to(map_location).eval(), planner.to(map_location).eval(), info
-
-
-def view_settings(data: RenderedScenes) -> dict:
-    return {k: data.settings[k] for k in VIEW_SETTINGS}
-
-
-@torch.no_grad()
-def encode_views(mapper: NavMapper, images: torch.Tensor, chunk: int = 256,
-                 bf16: bool = False) -> torch.Tensor:
-    """Obstacle probabilities (N,) of uint8 images (N, S, S, 3), ``chunk`` at a time."""
-    out = []
-    for i in range(0, len(images), chunk):
-        with torch.autocast(images.device.type, torch.bfloat16, enabled=bf16):
-            out.append(torch.sigmoid(mapper.view_logits(images[i: i + chunk])))
-    return torch.cat(out) if out else torch.zeros(0)
 
 
 def used_cells(cell_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -159,7 +153,7 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
             probs, zero = torch.zeros(len(cells), 4), torch.zeros(())
         elif isinstance(mapper, NavMapper):
             images = torch.from_numpy(data.views(s, cells)).to(device)
-            probs = encode_views(mapper, images.flatten(0, 1), chunk, bf16).view(-1, 4)
+            probs = torch.sigmoid(mapper.encode(images.flatten(0, 1), chunk, bf16)).view(-1, 4)
             with torch.no_grad():
                 zero = torch.sigmoid(mapper.zero_logit())
         for i in range(0, n, batch):
@@ -175,9 +169,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                                          torch.from_numpy(crops["rotation"][sl]).to(device),
                                          unseen)
                 pred = planner(pred_map, goals).float()
-            seen = torch.from_numpy(local[sl] >= 0)[..., None].expand(-1, -1, -1, 4).float()
             scorer.add(data.names[s], pred_map.cpu().numpy(), true_map, pred.cpu().numpy(),
-                       crops["dist"][sl], aggregate(seen).numpy() > 0)
+                       crops["dist"][sl], faced_cells(torch.from_numpy(local[sl])).numpy())
             m = true_map.shape[-1]
     out = scorer.result(m)
     out["ms_per_map"] = 1000 * (time.perf_counter() - t0) / max(out["maps"], 1)

@@ -39,7 +39,14 @@ from torch import nn
 
 from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import NavMapper, crop_maps, unseen_value
-from e2e.model import evaluate_scenes, load_planner, save_e2e, used_cells, view_settings
+from e2e.model import (
+    e2e_tensors,
+    evaluate_scenes,
+    load_e2e_tensors,
+    load_planner,
+    save_e2e,
+    used_cells,
+)
 from planners.checkpoints import CheckpointError, read_pair, write_pair
 from planners.train import (
     Logs,
@@ -50,6 +57,7 @@ from planners.train import (
     optimizer_state,
     restore_optimizer,
     time_is_up,
+    warmup_cosine,
 )
 
 LOG_FIELDS = ("step", "epoch", "lr", "train_loss", "crops", "images", "val_loss",
@@ -90,12 +98,6 @@ class E2EConfig:
     seed: int = 0
     threads: int = 0
     device: str = "auto"
-
-
-def lr_at(cfg: E2EConfig, step: int, total: int) -> float:
-    """Linear warm-up, then cosine to zero."""
-    warm = min(1.0, (step + 1) / cfg.warmup_steps) if cfg.warmup_steps else 1.0
-    return cfg.lr * warm * 0.5 * (1 + math.cos(math.pi * min(step, total) / total))
 
 
 def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
@@ -151,14 +153,8 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     two-pass scheme; returns the loss and the number of images encoded with gradient."""
     images = batch["images"].to(device)
     amp = dict(device_type=device.type, dtype=torch.bfloat16, enabled=cfg.bf16)
-    with torch.no_grad():  # pass 1: every view once, no graph
-        logits = []
-        for i in range(0, len(images), cfg.chunk):
-            with torch.autocast(**amp):
-                logits.append(mapper.view_logits(images[i: i + cfg.chunk]))
-        logits = torch.cat(logits)
-        probs = torch.sigmoid(logits).view(-1, 4)
-    probs.requires_grad_(True)
+    logits = mapper.encode(images, cfg.chunk, cfg.bf16)  # pass 1: every view once, no graph
+    probs = torch.sigmoid(logits).view(-1, 4).requires_grad_(True)
     with torch.autocast(**amp):
         zero = torch.sigmoid(mapper.zero_logit())
     maps = crop_maps(probs, zero.float(), batch["local"].to(device),
@@ -192,7 +188,7 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
 def build(cfg: E2EConfig, device: torch.device):
     """The datasets, mapper, planner and optimiser of a run."""
     data = RenderedScenes(cfg.data, image_size=cfg.image_size, cache_gb=cfg.cache_gb)
-    val = RenderedScenes(cfg.val, image_size=cfg.image_size, expect=view_settings(data),
+    val = RenderedScenes(cfg.val, image_size=cfg.image_size, expect=data.settings,
                          cache_gb=min(cfg.cache_gb, 1.0))
     planner, planner_info = load_planner(cfg.planner, cfg.planner_checkpoint or None)
     planner = planner.to(device)
@@ -220,8 +216,7 @@ def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Mod
     if info["config"]["data"] != cfg.data or info["config"]["planner"] != cfg.planner:
         raise ValueError(f"{resume}.json belongs to another run ({info['config']['planner']} "
                          f"on {info['config']['data']}); use another --run-dir")
-    mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
-    planner.load_state_dict({k[8:]: v for k, v in tensors.items() if k.startswith("planner.")})
+    load_e2e_tensors(mapper, planner, tensors)
     restore_optimizer(opt, tensors, info["optimizer"])
     return {k: info[k] for k in state}
 
@@ -246,16 +241,14 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
         (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
         logs = Logs(run_dir, LOG_FIELDS, resumed_at=state["step"])
     common = {"planner": planner_info, "data": data.summary(), "val_data": val.summary(),
-              "view_settings": view_settings(data), "training": asdict(cfg), "seed": cfg.seed,
+              "view_settings": data.settings, "training": asdict(cfg), "seed": cfg.seed,
               "world_size": world, "git_commit": git_commit(), "torch": torch.__version__,
               "machine": machine_info(device)}
 
     def save_resume() -> None:
         if rank == 0:
             opt_tensors, opt_info = optimizer_state(opt)
-            tensors = {f"mapper.{k}": v for k, v in mapper.state_dict().items()}
-            tensors |= {f"planner.{k}": v for k, v in planner.state_dict().items()}
-            write_pair(resume, tensors | opt_tensors,
+            write_pair(resume, e2e_tensors(mapper, planner) | opt_tensors,
                        {"config": asdict(cfg), "optimizer": opt_info, **state})
 
     def validate(row: dict) -> None:
@@ -287,7 +280,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
         s, pick = sample_group(data, rng, cfg.crops_per_step, cfg.slack)
         batch = group_batch(data, s, pick, cfg, rng)
         for g in opt.param_groups:
-            g["lr"] = lr = lr_at(cfg, step, total)
+            g["lr"] = lr = cfg.lr * warmup_cosine(step, total, cfg.warmup_steps)
         opt.zero_grad(set_to_none=True)
         loss, images = step_gradients(mapper, planner, batch, cfg, device)
         if world > 1:

@@ -45,10 +45,13 @@ def encode_views(views: np.ndarray, encoding: str = "png", quality: int = 90) ->
             "codec": np.array(encoding)}
 
 
-def decode_views(entries: dict, source: str | Path = "views") -> np.ndarray:
-    """Views uint8 (n, 4, S, S, 3) from the entries of a views file (either format)."""
+def decode_views(entries: dict, source: str | Path = "views",
+                 cells: np.ndarray | None = None) -> np.ndarray:
+    """Views uint8 (n, 4, S, S, 3) from the entries of a views file (either format): all
+    its cells, or only those of ``cells`` (indices into the file), in that order."""
     if "views" in entries:
-        return np.asarray(entries["views"])
+        views = np.asarray(entries["views"])
+        return views if cells is None else views[cells]
     import cv2
 
     try:
@@ -56,24 +59,28 @@ def decode_views(entries: dict, source: str | Path = "views") -> np.ndarray:
         shape = tuple(int(x) for x in entries["shape"])
     except KeyError as e:
         raise ViewsFileError(f"{source}: no 'views' and no encoded views ({e} missing)") from e
-    n_images = int(np.prod(shape[:-3]))
-    if len(offsets) != n_images + 1 or offsets[-1] != len(data):
+    if len(offsets) != int(np.prod(shape[:-3])) + 1 or offsets[-1] != len(data):
         raise ViewsFileError(f"{source}: {len(offsets) - 1} encoded images for shape {shape}")
-    out = np.empty((n_images, *shape[-3:]), np.uint8)
-    for i in range(n_images):
+    cells = np.arange(shape[0]) if cells is None else np.asarray(cells)
+    images = (4 * cells[:, None] + np.arange(4)).reshape(-1)
+    out = np.empty((len(images), *shape[-3:]), np.uint8)
+    for j, i in enumerate(images):
         im = cv2.imdecode(data[offsets[i]: offsets[i + 1]], cv2.IMREAD_COLOR)
         if im is None or im.shape != shape[-3:]:
             raise ViewsFileError(f"{source}: image {i} does not decode to {shape[-3:]}")
-        out[i] = im[..., ::-1]
-    return out.reshape(shape)
+        out[j] = im[..., ::-1]
+    return out.reshape(len(cells), *shape[1:])
+
+
+def read_views_entries(path: str | Path) -> dict:
+    """The arrays of one ``views_NNN.npz``; a missing or damaged file is named in the error."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        raise ViewsFileError(f"{path}: not a readable views file: {e}") from e
 
 
 def load_views_file(path: str | Path) -> np.ndarray:
-    """Read one ``views_NNN.npz``; a missing or damaged file is named in the error."""
-    path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            entries = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
-        raise ViewsFileError(f"{path}: not a readable views file: {e}") from e
-    return decode_views(entries, path)
+    """All views of one ``views_NNN.npz``."""
+    return decode_views(read_views_entries(path), path)

@@ -79,13 +79,19 @@ def git_commit() -> str:
         return "unknown"
 
 
+def warmup_cosine(step: int, total: int, warmup_steps: int) -> float:
+    """Linear warm-up over ``warmup_steps``, times a cosine from 1 to 0 over ``total``."""
+    warm = min(1.0, (step + 1) / warmup_steps) if warmup_steps else 1.0
+    return warm * 0.5 * (1 + math.cos(math.pi * min(step, total) / total))
+
+
 def lr_factor(cfg: TrainConfig, step: int, steps_per_epoch: int) -> float:
     total = cfg.epochs * steps_per_epoch
     warm = min(1.0, (step + 1) / cfg.warmup_steps) if cfg.warmup_steps else 1.0
     if cfg.schedule == "step":
         return warm * cfg.lr_decay ** (step // steps_per_epoch)
     if cfg.schedule == "cosine":
-        return warm * 0.5 * (1 + math.cos(math.pi * min(step, total) / total))
+        return warmup_cosine(step, total, cfg.warmup_steps)
     if cfg.schedule == "constant":
         return warm
     raise ValueError(f"unknown schedule '{cfg.schedule}' (step, cosine or constant)")

@@ -103,6 +103,14 @@ def test_mapper_forward_on_dataset_items_matches_the_scene_path(rendered):
         assert (item["observed"].numpy() == (item["maps"].numpy() == 0)).all()
 
 
+def test_scenes_too_large_for_the_cache_decode_only_the_cells_asked(rendered):
+    full = RenderedScenes(rendered / "r16")
+    tiny = RenderedScenes(rendered / "r16", cache_gb=1e-9)
+    cells = np.array([100, 3, 191, 0])
+    np.testing.assert_array_equal(tiny.views(0, cells), full.views(0, cells))
+    assert not tiny._views  # nothing was decoded whole and kept
+
+
 def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered):
     """With GroupNorm in fp32 the two-pass step computes exactly the per-crop gradient."""
     cfg = config(rendered, rendered, norm="group", augment=[], logit_penalty=0.0)
