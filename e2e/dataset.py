@@ -25,7 +25,7 @@ class RenderedDataError(ValueError):
 
 
 #: scene.json settings that a trained mapper depends on.
-VIEW_SETTINGS = ("image_size", "cell", "hfov", "camera_height", "size")
+VIEW_SETTINGS = ("image_size", "cell", "hfov", "camera_height", "pitch", "size")
 
 
 class RenderedScenes:
@@ -52,6 +52,8 @@ class RenderedScenes:
         self.dirs = dirs
         self.names = [d.name for d in dirs]
         self.info = [json.loads((d / "scene.json").read_text()) for d in dirs]
+        for info in self.info:  # folders of format 2 were rendered level
+            info.setdefault("pitch", 0.0)
         self.settings = {k: self.info[0].get(k) for k in VIEW_SETTINGS}
         for d, info in zip(dirs, self.info, strict=True):
             for k in VIEW_SETTINGS:

@@ -33,7 +33,8 @@ from scenes.crops import sample_crops
 from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
 from scenes.slice import slice_mesh
 
-FORMAT_VERSION = 2  # 2: views encoded image by image (e2e.views); 1: raw arrays
+FORMAT_VERSION = 3  # 3: camera pitch recorded; 2: views encoded image by image (e2e.views);
+# 1: raw arrays
 
 
 def find_meshes(root: str | Path) -> list[Path]:
@@ -83,7 +84,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             for i, (r, c) in enumerate(block):
                 pos = grid.cell_centre(r, c, args.camera_height)
                 for k, d in enumerate(VIEW_DIRECTIONS):
-                    views[i, k] = renderer.render(pos, d)
+                    views[i, k] = renderer.render(pos, d, pitch=args.pitch)
                 bar.update(1)
             save_npz(tmp / f"views_{start // args.chunk:03d}.npz",
                      encode_views(views, args.encoding, args.jpeg_quality))
@@ -95,6 +96,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     info = {"scene": out_dir.name, "mesh": str(mesh_path), "navigable_cells": int(len(cells)),
             "views": int(4 * len(cells)), "maps": int(len(crops.maps)), "size": args.size,
             "image_size": args.image_size, "hfov": args.hfov, "camera_height": args.camera_height,
+            "pitch": args.pitch,
             "cell": args.cell, "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
             "cluster": args.cluster, "msaa": args.msaa, "shading": args.shading,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
@@ -145,6 +147,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--image-size", type=int, default=128, help="view side in pixels (128)")
     ap.add_argument("--hfov", type=float, default=90.0, help="horizontal field of view (90)")
     ap.add_argument("--camera-height", type=float, default=1.25, help="metres above floor")
+    ap.add_argument("--pitch", type=float, default=-30.0,
+                    help="camera tilt in degrees, negative looks down (-30: the cell in front "
+                    "is in view; level, a 90-degree camera at 1.25 m misses low obstacles "
+                    "there, see e2e.visibility)")
     ap.add_argument("--cell", type=float, default=0.25, help="metres per cell (0.25)")
     ap.add_argument("--up", choices=("z", "y"), default="z", help="the meshes' up axis (z)")
     ap.add_argument("--assume-floor", type=float, default=None, metavar="Z",

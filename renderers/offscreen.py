@@ -137,16 +137,32 @@ def _program_cache(diffuse: bool):
     return Programs()
 
 
-def camera_pose(position: np.ndarray, direction: tuple[float, float]) -> np.ndarray:
-    """4x4 camera-to-world pose looking horizontally along ``direction`` (x, y), Z up.
-    pyrender cameras look down their -Z axis with +Y up."""
-    f = np.array([direction[0], direction[1], 0.0])
-    f /= np.linalg.norm(f)
-    up = np.array([0.0, 0.0, 1.0])
-    right = np.cross(f, up)
+def camera_pose(position: np.ndarray, direction: tuple[float, float],
+                pitch: float = 0.0) -> np.ndarray:
+    """4x4 camera-to-world pose looking along ``direction`` (x, y), Z up, tilted by ``pitch``
+    degrees (negative looks down). pyrender cameras look down their -Z axis with +Y up."""
+    h = np.array([direction[0], direction[1], 0.0])
+    h /= np.linalg.norm(h)
+    z = np.array([0.0, 0.0, 1.0])
+    right = np.cross(h, z)
+    a = math.radians(pitch)
+    f = math.cos(a) * h + math.sin(a) * z
+    up = np.cross(right, f)
     pose = np.eye(4)
     pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = right, up, -f, position
     return pose
+
+
+def backproject(depth: np.ndarray, pose: np.ndarray, hfov: float = 90.0) -> np.ndarray:
+    """World points (K, 3) of the pixels of ``depth`` (S, S; depth along the camera axis as
+    :meth:`ViewRenderer.render` returns it, 0 = nothing hit) seen from ``pose``
+    (:func:`camera_pose`) with a square ``hfov``-degree camera."""
+    s = depth.shape[0]
+    f = s / 2 / math.tan(math.radians(hfov) / 2)
+    v, u = np.nonzero(depth > 0)
+    z = depth[v, u].astype(np.float64)
+    cam = np.stack([(u + 0.5 - s / 2) / f * z, -(v + 0.5 - s / 2) / f * z, -z], 1)
+    return cam @ pose[:3, :3].T + pose[:3, 3]
 
 
 class ViewRenderer:
@@ -194,12 +210,14 @@ class ViewRenderer:
             self.renderer._renderer._program_cache = _program_cache(shading == "diffuse")
 
     def render(self, position: np.ndarray, direction: tuple[float, float],
-               depth: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-        """RGB uint8 (S,S,3) from ``position`` (x, y, z) along ``direction`` (x, y);
-        with ``depth``, also metric depth float32 (S,S), 0 where nothing was hit."""
+               depth: bool = False, pitch: float = 0.0
+               ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """RGB uint8 (S,S,3) from ``position`` (x, y, z) along ``direction`` (x, y), tilted
+        ``pitch`` degrees (negative: down); with ``depth``, also the depth along the
+        camera axis, float32 (S,S), 0 where nothing was hit."""
         import pyrender
 
-        pose = camera_pose(np.asarray(position, float), direction)
+        pose = camera_pose(np.asarray(position, float), direction, pitch)
         self.scene.set_pose(self.camera, pose)
         self.scene.set_pose(self.light, pose)
         # both sides of every face: Gazebo-made meshes do not wind their faces consistently

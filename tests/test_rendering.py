@@ -96,6 +96,47 @@ def test_four_views_differ_and_are_not_blank(renderer_parts):
     assert red.sum() > 50 and rows.min() > 32 and cols.min() > 32
 
 
+def test_pitch_and_backprojection(renderer_parts):
+    """Points back-projected from a tilted camera's depth land on the room's surfaces, and
+    tilting down brings the floor in front into view."""
+    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer, backproject, camera_pose
+
+    pos = np.array([1.5, 1.9, 1.25])
+    with ViewRenderer(renderer_parts, image_size=64) as r:
+        for pitch in (0.0, -30.0):
+            _, depth = r.render(pos, VIEW_DIRECTIONS[0], depth=True, pitch=pitch)
+            pose = camera_pose(pos, VIEW_DIRECTIONS[0], pitch)
+            np.testing.assert_allclose(-pose[:3, 2], [0, -np.cos(np.radians(pitch)),
+                                                      np.sin(np.radians(pitch))], atol=1e-12)
+            pts = backproject(depth, pose)
+            assert len(pts) == (depth > 0).sum() > 3000
+            on_floor = np.abs(pts[:, 2]) < 0.02  # the floor's top is z = 0
+            on_wall = (np.abs(pts[:, 1] - 0.1) < 0.02) | (np.abs(pts[:, 0] - 0.1) < 0.02) \
+                | (np.abs(pts[:, 0] - 2.9) < 0.02)  # the wall faced (y = 0.1) and the sides
+            in_box = (np.abs(pts[:, 0] - 1.25) <= 0.21) & (np.abs(pts[:, 1] - 1.25) <= 0.21)
+            assert (on_floor | on_wall | in_box).mean() > 0.97
+            nearest_floor = 1.9 - pts[on_floor, 1].max()
+            # level, the lowest ray meets the floor 1.25 m ahead; 30 degrees down, 0.33 m
+            assert nearest_floor == pytest.approx(1.25 if pitch == 0 else 1.25 / np.tan(
+                np.radians(75)), abs=0.06)
+
+
+def test_visibility_of_the_cell_in_front(tmp_path):
+    from e2e.visibility import facing_obstacles, visible_fraction
+    from scenes.mesh import load_mesh
+    from scenes.slice import slice_mesh
+
+    path = write_room(tmp_path / "room.glb")
+    grid = slice_mesh(load_mesh(path), cell=0.25)
+    cases = facing_obstacles(grid)
+    for r, c, k, rr, cc in cases:
+        assert grid.navigable[r, c] and grid.obstacle[rr, cc]
+        assert (rr - r, cc - c) == ACTIONS[k]
+    frac = visible_fraction(path, [0.0, -30.0], samples=60)
+    # the 0.8 m box is out of a level camera's view from the next cell; walls are not
+    assert frac[-30.0] > frac[0.0] and frac[-30.0] >= 0.9
+
+
 def test_render_dataset_end_to_end(tmp_path):
     from e2e import render_dataset
     from e2e.dataset import RenderedDataset
