@@ -185,3 +185,12 @@ def scipy_dijkstra(graph: scipy.sparse.csr_matrix, goal: tuple[int, int], width:
     d = d.reshape(obstacle.shape)
     d[~np.isfinite(d) | obstacle] = -1
     return d.astype(np.int32)
+
+
+def bfs_distance(map_: np.ndarray, goal: tuple[int, int]) -> np.ndarray:
+    """4-connected action distance of one map to ``goal`` (float32; -1 unreachable)."""
+    return action_distances(map_, np.asarray(goal)).astype(np.float32)
+
+
+#: The exact planners as distance fields over one bounded map (``planners.windowed``).
+EXACT_DISTANCES = {"bfs": bfs_distance, "fmm": fmm_distance}

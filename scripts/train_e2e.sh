@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # End-to-end navigation mapper runs (data: scripts/e2e_data.sh). Rerun a line to resume it.
-# Usage: bash scripts/train_e2e.sh NAME
+# Usage: bash scripts/train_e2e.sh NAME. Data: runs up to _64c used level views (data/e2e of
+# format 2, kept as data/e2e_level); _64p on use the 30-degree views of render_dataset 3.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -20,5 +21,14 @@ case ${1:?name} in
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.75 \
             --unseen obstacle --init-logit -3 --logit-margin 4 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64c --run-dir runs/e2e_spt_nav15_64c ;;
+    e2e_spt_nav15_64p)  # as _64c on views rendered 30 degrees down (render_dataset's default
+        # since e2e.visibility showed a level camera misses 20-50% of the obstacles in front)
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 \
+            --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64p --run-dir runs/e2e_spt_nav15_64p ;;
+    e2e_spt_nav15_64q)  # the paper's rule for unseen cells (the all-zero view's prediction)
+        # with the logit bound, as _64b, on the pitched views
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64q --run-dir runs/e2e_spt_nav15_64q ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

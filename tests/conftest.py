@@ -41,5 +41,5 @@ def reference_distances(obstacle: np.ndarray, goal: tuple[int, int], torus: bool
                         d[r][c] = d[nr][nc] + 1
                         changed = True
     out = np.array(d)
-    out[(out >= inf) | obstacle] = -1
+    out[(out >= inf) | np.asarray(obstacle, bool)] = -1
     return out
