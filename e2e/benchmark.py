@@ -27,7 +27,7 @@ from e2e.dataset import RenderedDataset, RenderedScenes
 from e2e.mapper import NavMapper
 from e2e.model import load_planner
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients
-from planners.npz import atomic_write
+from fileio import atomic_write
 
 
 def time_plain(mapper, planner, ds: RenderedDataset, crops: list[int], batch: int,

@@ -29,8 +29,8 @@ import torch
 from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
+from fileio import atomic_write
 from planners.checkpoints import CheckpointError
-from planners.npz import atomic_write
 
 
 def run(args: argparse.Namespace) -> dict:

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from e2e.views import ENCODINGS, encode_views
-from planners.npz import atomic_write, save_npz
-from renderers.offscreen import SHADINGS
+from e2e.views import ENCODINGS, VIEW_DIRECTIONS, encode_views
+from fileio import atomic_write, save_npz
+from renderers.settings import ViewSettings
 from scenes.crops import sample_crops
 from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
 from scenes.slice import slice_mesh
@@ -59,7 +59,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     """Slice, render and crop one scene into ``out_dir`` (which must not exist yet)."""
     from tqdm import tqdm
 
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+    from renderers.offscreen import ViewRenderer
 
     t0 = time.perf_counter()
     mesh = load_mesh(mesh_path, up=args.up)
@@ -73,8 +73,8 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     save_npz(tmp / "grid.npz", {"navigable": grid.navigable, "obstacle": grid.obstacle,
                                 "origin": np.array(grid.origin), "cell": np.float64(grid.cell),
                                 "floor_z": np.float64(grid.floor_z), "cells": cells})
-    with ViewRenderer(mesh.parts, args.image_size, args.hfov, args.gl, cluster=args.cluster,
-                      msaa=args.msaa, shading=args.shading) as renderer:
+    view = ViewSettings.from_args(args)
+    with ViewRenderer(mesh.parts, gl=args.gl, **view.renderer_options()) as renderer:
         bar = tqdm(total=len(cells), unit="cell", disable=not progress,
                    desc=f"{out_dir.name} ({renderer.gl})", leave=False,
                    mininterval=0.1 if sys.stderr.isatty() else 30)
@@ -82,9 +82,9 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             block = cells[start: start + args.chunk]
             views = np.empty((len(block), 4, args.image_size, args.image_size, 3), np.uint8)
             for i, (r, c) in enumerate(block):
-                pos = grid.cell_centre(r, c, args.camera_height)
+                pos = grid.cell_centre(r, c, view.camera_height)
                 for k, d in enumerate(VIEW_DIRECTIONS):
-                    views[i, k] = renderer.render(pos, d, pitch=args.pitch)
+                    views[i, k] = renderer.render(pos, d, pitch=view.pitch)
                 bar.update(1)
             save_npz(tmp / f"views_{start // args.chunk:03d}.npz",
                      encode_views(views, args.encoding, args.jpeg_quality))
@@ -95,10 +95,8 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
                                  "rotation": crops.rotation})
     info = {"scene": out_dir.name, "mesh": str(mesh_path), "navigable_cells": int(len(cells)),
             "views": int(4 * len(cells)), "maps": int(len(crops.maps)), "size": args.size,
-            "image_size": args.image_size, "hfov": args.hfov, "camera_height": args.camera_height,
-            "pitch": args.pitch,
-            "cell": args.cell, "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
-            "cluster": args.cluster, "msaa": args.msaa, "shading": args.shading,
+            **view.record(), "cell": args.cell, "chunk": args.chunk,
+            "renderer": f"pyrender/{gl}", "seed": seed,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
             "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
@@ -144,13 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="dataset folder")
     ap.add_argument("--size", type=int, default=15, help="crop side M (15)")
     ap.add_argument("--maps-per-scene", type=int, default=500, help="crops per scene (500)")
-    ap.add_argument("--image-size", type=int, default=128, help="view side in pixels (128)")
-    ap.add_argument("--hfov", type=float, default=90.0, help="horizontal field of view (90)")
-    ap.add_argument("--camera-height", type=float, default=1.25, help="metres above floor")
-    ap.add_argument("--pitch", type=float, default=-30.0,
-                    help="camera tilt in degrees, negative looks down (-30: the cell in front "
-                    "is in view; level, a 90-degree camera at 1.25 m misses low obstacles "
-                    "there, see e2e.visibility)")
+    ViewSettings.add_arguments(ap, ("image_size", "hfov", "camera_height", "pitch"))
     ap.add_argument("--cell", type=float, default=0.25, help="metres per cell (0.25)")
     ap.add_argument("--up", choices=("z", "y"), default="z", help="the meshes' up axis (z)")
     ap.add_argument("--assume-floor", type=float, default=None, metavar="Z",
@@ -159,13 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="scenes rendered in parallel")
     ap.add_argument("--shard", default="0/1", help="i/n: this machine's share of the scenes")
     ap.add_argument("--chunk", type=int, default=256, help="cells per views file (256)")
-    ap.add_argument("--cluster", type=float, default=0.02,
-                    help="merge mesh vertices closer than this many metres before rendering "
-                         "(0.02; 0 = keep all)")
-    ap.add_argument("--msaa", type=int, default=0, choices=(0, 2, 4, 8),
-                    help="multisamples per pixel (0 = one sample; pyrender's own is 4)")
-    ap.add_argument("--shading", choices=SHADINGS, default="diffuse",
-                    help="diffuse (fast on software GL) or pyrender's PBR")
+    ViewSettings.add_arguments(ap, ("cluster", "msaa", "shading"))
     ap.add_argument("--encoding", choices=ENCODINGS, default="png",
                     help="how views are stored: png (lossless, default), jpeg, raw arrays")
     ap.add_argument("--jpeg-quality", type=int, default=90, help="with --encoding jpeg (90)")

@@ -14,7 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
+from planners.grid import ACTIONS
+
 ENCODINGS = ("png", "jpeg", "raw")
+#: World direction (x, y) that view k of a cell faces: action k moves by (dr, dc), that is
+#: (dc, dr) in (x, y) (rows grow with +y). Passed to the renderer with every view.
+VIEW_DIRECTIONS = tuple((float(dc), float(dr)) for dr, dc in ACTIONS)
 
 
 class ViewsFileError(ValueError):

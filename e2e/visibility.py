@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from e2e.views import VIEW_DIRECTIONS
 from planners.grid import ACTIONS
 from scenes.mesh import load_mesh
 from scenes.slice import SceneSlice, slice_mesh
@@ -44,7 +45,7 @@ def visible_fraction(mesh_path: str | Path, pitches: list[float], samples: int =
                      band: tuple[float, float] = (0.1, 1.5), min_pixels: int = 3,
                      seed: int = 0) -> dict:
     """{pitch: fraction of the sampled facing-obstacle views that see the obstacle}."""
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer, backproject, camera_pose
+    from renderers.offscreen import ViewRenderer, backproject, camera_pose
 
     mesh = load_mesh(mesh_path)
     grid = slice_mesh(mesh, cell=0.25)

@@ -13,8 +13,8 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
+from fileio import atomic_write
 from planners.models import MODELS, GridPlanner
-from planners.npz import atomic_write
 
 
 class CheckpointError(ValueError):

@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from fileio import save_npz
 from planners.exact import action_distances
 from planners.grid import PlanningInputError, as_batch, window_counts
 from planners.maps_io import load_map, resample
-from planners.npz import save_npz
 
 FORMAT_VERSION = 1
 CHUNK = 1000  # maps per chunk; each chunk has its own seed, spawned from the run's seed
@@ -295,7 +295,7 @@ def generate(spec: DatasetSpec, workers: int = 1, progress: bool = True) -> dict
 # ---------------------------------------------------------------- files
 
 def save_dataset(path: str | Path, data: dict[str, np.ndarray]) -> None:
-    """Write a dataset's arrays to a compressed ``.npz`` (see :func:`planners.npz.save_npz`)."""
+    """Write a dataset's arrays to a compressed ``.npz`` (see :func:`fileio.save_npz`)."""
     save_npz(path, data)
 
 

@@ -17,21 +17,33 @@ from pathlib import Path
 
 import numpy as np
 
+from fileio import atomic_write
 from planners.datasets import DatasetError, is_torus, load_dataset
-from planners.exact import action_distances
+from planners.exact import EXACT_DISTANCES, action_distances
 from planners.metrics import action_accuracy, mse, mse_by_distance
-from planners.npz import atomic_write
 
 #: A planner maps (B,M,M) maps and (B,2) goals to (B,M,M) predicted action distances.
 Planner = Callable[[np.ndarray, np.ndarray, bool], np.ndarray]
 
 
-def dijkstra_planner(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.ndarray:
-    """The exact planner (BFS is Dijkstra on unit-cost grids)."""
-    return action_distances(maps, goals, torus=torus).astype(np.float32)
+def exact_planner(name: str) -> Planner:
+    """An exact planner of ``planners.exact.EXACT_DISTANCES`` over batches ("dijkstra" is
+    "bfs": Dijkstra on unit-cost grids; "fmm" plans bounded maps only)."""
+    name = "bfs" if name == "dijkstra" else name
+    if name == "bfs":  # batched and wrap-around aware
+        return lambda maps, goals, torus: action_distances(maps, goals, torus=torus).astype(
+            np.float32)
+    distance = EXACT_DISTANCES[name]
+
+    def plan(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.ndarray:
+        if torus:
+            raise DatasetError(f"the {name} planner does not plan wrap-around maps")
+        return np.stack([distance(m, tuple(g)) for m, g in zip(maps, goals, strict=True)])
+
+    return plan
 
 
-PLANNERS: dict[str, Planner] = {"dijkstra": dijkstra_planner}
+EXACT_NAMES = ("dijkstra", *EXACT_DISTANCES)
 
 
 def model_planner(model, device: str = "cpu", bf16: bool = False, batch: int = 256) -> Planner:
@@ -112,7 +124,7 @@ def evaluate(planner: Planner, data: dict, warmup: bool = True) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m planners.evaluate", description=__doc__)
-    ap.add_argument("--planner", default=None, choices=sorted(PLANNERS),
+    ap.add_argument("--planner", default=None, choices=EXACT_NAMES,
                     help="an exact planner (default dijkstra unless --checkpoint is given)")
     ap.add_argument("--checkpoint", help="a learned planner: NAME.safetensors (+ NAME.json)")
     ap.add_argument("--data", required=True, help="dataset .npz (or folder of shards)")
@@ -141,7 +153,10 @@ def main(argv: list[str] | None = None) -> int:
                      "device": args.device, "bf16": args.bf16, "batch_size": args.batch_size}
         else:
             name = args.planner or "dijkstra"
-            planner = PLANNERS[name]
+            if name == "fmm" and is_torus(data["meta"]):
+                raise DatasetError(f"{args.data}: fmm plans bounded maps only; this set wraps "
+                                   "around")
+            planner = exact_planner(name)
     except (DatasetError, CheckpointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

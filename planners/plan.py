@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+from fileio import atomic_write
 from planners.exact import EXACT_DISTANCES, action_distances, astar, bfs_distance
 from planners.maps_io import MapFileError, OccupancyGrid, load_map, resample
-from planners.npz import atomic_write
 from planners.windowed import Walk, WindowedPlanner
 
 CHECKPOINTS = Path(__file__).resolve().parents[1] / "checkpoints"

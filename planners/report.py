@@ -17,8 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-MODELS = ("vin", "gppn", "spt")
-LABELS = {"vin": "VIN", "gppn": "GPPN", "spt": "SPT"}
+from planners.models import MODELS as REGISTRY
+
+MODELS = tuple(REGISTRY)
+LABELS = {name: cls.label for name, cls in REGISTRY.items()}
 
 #: The evaluation sets of the README table: (file stem, column title, paper key).
 SETS = (

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from renderers.offscreen import SHADINGS
+from renderers.settings import COMPASS, ViewSettings
 
 DEFAULT_MESH = Path(__file__).resolve().parents[1] / "scenes" / "small_house" / "scene.glb"
 
@@ -32,7 +32,7 @@ BASELINE = {"prepare": False, "msaa": 4, "cluster": 0.0, "shading": "pbr"}
 def worker(mesh: str, gl: str, views: int, image_size: int, seed: int,
            settings: dict) -> dict:
     """Render ``views`` views in this process; returns timings (set-up excluded)."""
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+    from renderers.offscreen import ViewRenderer
     from scenes.mesh import load_mesh
     from scenes.slice import slice_mesh
 
@@ -44,13 +44,14 @@ def worker(mesh: str, gl: str, views: int, image_size: int, seed: int,
     cells = np.argwhere(s.navigable)
     pick = cells[np.random.default_rng(seed).integers(len(cells), size=-(-views // 4))]
     with ViewRenderer(m.parts, image_size, gl=gl, **settings) as r:
-        r.render((0.0, 0.0, 1.25), VIEW_DIRECTIONS[0])  # first frame compiles shaders
+        view = ViewSettings()
+        r.render((0.0, 0.0, view.camera_height), COMPASS[0])  # the first compiles shaders
         start = time.perf_counter()
         n = 0
         for row, col in pick:
-            pos = s.cell_centre(row, col, 1.25)
-            for d in VIEW_DIRECTIONS:
-                r.render(pos, d)
+            pos = s.cell_centre(row, col, view.camera_height)
+            for d in COMPASS:
+                r.render(pos, d, pitch=view.pitch)
                 n += 1
         seconds = time.perf_counter() - start
     return {"views": n, "seconds": seconds, "load_s": t1 - t0, "slice_s": t2 - t1,
@@ -87,12 +88,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="views per process for the baseline (default: --views; pyrender "
                          "as loaded on OSMesa grows by megabytes a view)")
     ap.add_argument("--workers", type=int, default=2, help="processes at once (2)")
-    ap.add_argument("--image-size", type=int, default=128)
+    ViewSettings.add_arguments(ap, ("image_size",))
     ap.add_argument("--gl", nargs="+", default=["egl", "osmesa"])
-    ap.add_argument("--cluster", type=float, default=0.02,
-                    help="vertex clustering cell in metres (0.02; 0 = off)")
-    ap.add_argument("--msaa", type=int, default=0, help="samples per pixel (0 = one)")
-    ap.add_argument("--shading", default="diffuse", choices=SHADINGS)
+    ViewSettings.add_arguments(ap, ("cluster", "msaa", "shading"))
     ap.add_argument("--lp-threads", type=int, default=1,
                     help="LP_NUM_THREADS, llvmpipe's raster threads per process when "
                          "several run at once (1; 0 = Mesa's default, one per core)")

@@ -18,15 +18,12 @@ import sys
 
 import numpy as np
 
-from planners.grid import ACTIONS
 from renderers.meshprep import prepare_parts
+from renderers.settings import SHADINGS, ViewSettings
 
 GL_PLATFORMS = ("egl", "osmesa")
-SHADINGS = ("diffuse", "pbr")
 DIFFUSE_SHADER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders",
                               "diffuse.frag")
-#: World direction (x, y) that view k faces: action (dr, dc) moves by (dc, dr) in (x, y).
-VIEW_DIRECTIONS = tuple((float(dc), float(dr)) for dr, dc in ACTIONS)
 
 
 class RendererError(RuntimeError):
@@ -183,9 +180,10 @@ class ViewRenderer:
     keeps pyrender's own shader cache (the benchmark's baseline; see ``_program_cache``).
     """
 
-    def __init__(self, parts: list, image_size: int = 128, hfov: float = 90.0,
-                 gl: str = "auto", ambient: float = 0.45, light: float = 1.6,
-                 cluster: float = 0.02, msaa: int = 0, shading: str = "diffuse",
+    def __init__(self, parts: list, image_size: int = ViewSettings.image_size,
+                 hfov: float = ViewSettings.hfov, gl: str = "auto", ambient: float = 0.45,
+                 light: float = 1.6, cluster: float = ViewSettings.cluster,
+                 msaa: int = ViewSettings.msaa, shading: str = ViewSettings.shading,
                  prepare: bool = True) -> None:
         if shading not in SHADINGS:
             raise RendererError(f"unknown shading '{shading}' (diffuse or pbr)")

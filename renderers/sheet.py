@@ -15,14 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
+from renderers.settings import COMPASS, ViewSettings
 
-def render_cells(parts, positions: list[tuple[float, float, float]], image_size: int,
-                 gl: str, **settings) -> np.ndarray:
-    """(cells, 4, S, S, 3) uint8 views of each position."""
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
 
-    with ViewRenderer(parts, image_size, gl=gl, **settings) as r:
-        return np.stack([np.stack([r.render(p, d) for d in VIEW_DIRECTIONS])
+def render_cells(parts, positions: list[tuple[float, float, float]], view: ViewSettings,
+                 gl: str, **overrides) -> np.ndarray:
+    """(cells, 4, S, S, 3) uint8 views of each position, in the COMPASS order."""
+    from renderers.offscreen import ViewRenderer
+
+    with ViewRenderer(parts, gl=gl, **{**view.renderer_options(), **overrides}) as r:
+        return np.stack([np.stack([r.render(p, d, pitch=view.pitch) for d in COMPASS])
                          for p in positions])
 
 
@@ -31,8 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("mesh")
     ap.add_argument("--out", required=True, help="PNG to write")
     ap.add_argument("--cells", type=int, default=4, help="rows: random navigable cells (4)")
-    ap.add_argument("--image-size", type=int, default=128)
-    ap.add_argument("--camera-height", type=float, default=1.25)
+    ViewSettings.add_arguments(ap)
     ap.add_argument("--gl", choices=("auto", "egl", "osmesa"), default="auto")
     ap.add_argument("--compare", action="store_true",
                     help="add a row of baseline renders under each cell's row")
@@ -55,11 +56,12 @@ def main(argv: list[str] | None = None) -> int:
     pick = cells[np.random.default_rng(args.seed).choice(len(cells), min(args.cells,
                                                                          len(cells)),
                                                          replace=False)]
-    positions = [grid.cell_centre(r, c, args.camera_height) for r, c in pick]
-    views = render_cells(mesh.parts, positions, args.image_size, args.gl)
+    view = ViewSettings.from_args(args)
+    positions = [grid.cell_centre(r, c, view.camera_height) for r, c in pick]
+    views = render_cells(mesh.parts, positions, view, args.gl)
     rows = [views]
     if args.compare:
-        base = render_cells(mesh.parts, positions, args.image_size, args.gl, **BASELINE)
+        base = render_cells(mesh.parts, positions, view, args.gl, **BASELINE)
         diff = np.abs(views.astype(float) - base).mean()
         print(f"mean absolute difference from the baseline: {diff:.2f} grey levels")
         rows = [views, base]

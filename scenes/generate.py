@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.npz import atomic_write
+from fileio import atomic_write
 
 WALL_HEIGHT = 2.6
 WALL_THICKNESS = 0.12

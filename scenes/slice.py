@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.npz import save_npz
+from fileio import save_npz
 from scenes.mesh import MeshFileError, SceneMesh, load_mesh
 
 HORIZONTAL = 0.985  # |cos| of the angle to vertical under which a face counts as flat (10 deg)

@@ -23,7 +23,7 @@ case ${1:?name} in
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64c --run-dir runs/e2e_spt_nav15_64c ;;
     e2e_spt_nav15_64p)  # as _64c on views rendered 30 degrees down (render_dataset's default
         # since e2e.visibility showed a level camera misses 20-50% of the obstacles in front)
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 \
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.5 \
             --unseen obstacle --init-logit -3 --logit-margin 4 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64p --run-dir runs/e2e_spt_nav15_64p ;;
     e2e_spt_nav15_64q)  # the paper's rule for unseen cells (the all-zero view's prediction)

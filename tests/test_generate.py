@@ -41,7 +41,8 @@ def test_same_seed_same_scenes(tmp_path):
 
 
 def test_generated_scene_renders(tmp_path):
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+    from renderers.offscreen import ViewRenderer
+    from renderers.settings import COMPASS
 
     generate.main(["--count", "1", "--out", str(tmp_path), "--seed", "2"])
     mesh = load_mesh(tmp_path / "generated_0000" / "scene.glb")
@@ -49,7 +50,7 @@ def test_generated_scene_renders(tmp_path):
     r, c = np.argwhere(s.navigable)[len(np.argwhere(s.navigable)) // 2]
     pos = (s.origin[0] + (c + 0.5) * s.cell, s.origin[1] + (r + 0.5) * s.cell, 1.25)
     with ViewRenderer(mesh.parts, image_size=32) as renderer:
-        views = [renderer.render(pos, d) for d in VIEW_DIRECTIONS]
+        views = [renderer.render(pos, d) for d in COMPASS]
     assert all(v.std() > 3 for v in views)
 
 

@@ -47,11 +47,12 @@ def textured_scene():
 
 
 def views(parts, **settings):
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+    from renderers.offscreen import ViewRenderer
+    from renderers.settings import COMPASS
 
     with ViewRenderer(parts, image_size=64, msaa=0, **settings) as r:
         return np.stack([r.render((x, y, 1.25), d).astype(float)
-                         for x, y in ((0.8, 0.8), (2.2, 1.7)) for d in VIEW_DIRECTIONS])
+                         for x, y in ((0.8, 0.8), (2.2, 1.7)) for d in COMPASS])
 
 
 def test_clustering_drops_sub_cell_detail_only(textured_scene):

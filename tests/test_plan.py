@@ -12,8 +12,7 @@ from PIL import Image
 from planners.exact import bfs_distance
 from planners.grid import ACTIONS
 from planners.plan import main as plan_main
-from planners.windowed import (WindowedPlanner, move_offsets, project_goal, segment_free,
-                               window)
+from planners.windowed import WindowedPlanner, move_offsets, project_goal, segment_free, window
 
 
 def rooms_map(seed: int, h: int = 40, w: int = 48) -> np.ndarray:
@@ -28,11 +27,11 @@ def rooms_map(seed: int, h: int = 40, w: int = 48) -> np.ndarray:
     for c in cols:
         m[:, c] = 1
     rb, cb = [-1, *rows, h], [-1, *cols, w]
-    for i, r in enumerate(rows):  # a door in every room's wall below row r
+    for r in rows:  # a door in every room's wall below row r
         for a, b in zip(cb[:-1], cb[1:], strict=True):
             if b - a > 2:
                 m[r, rng.integers(a + 1, b)] = 0
-    for j, c in enumerate(cols):
+    for c in cols:
         for a, b in zip(rb[:-1], rb[1:], strict=True):
             if b - a > 2:
                 m[rng.integers(a + 1, b), c] = 0

@@ -77,11 +77,12 @@ def renderer_parts(tmp_path_factory):
 
 
 def test_four_views_differ_and_are_not_blank(renderer_parts):
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer
+    from renderers.offscreen import ViewRenderer
+    from renderers.settings import COMPASS
 
     with ViewRenderer(renderer_parts, image_size=64) as r:
-        views = [r.render((1.5, 1.9, 1.25), d) for d in VIEW_DIRECTIONS]
-        color, depth = r.render((1.5, 1.9, 1.25), VIEW_DIRECTIONS[0], depth=True)
+        views = [r.render((1.5, 1.9, 1.25), d) for d in COMPASS]
+        color, depth = r.render((1.5, 1.9, 1.25), COMPASS[0], depth=True)
     assert all(v.shape == (64, 64, 3) and v.dtype == np.uint8 for v in views)
     assert all(v.std() > 5 for v in views)  # not one flat colour
     for a in range(4):
@@ -99,13 +100,14 @@ def test_four_views_differ_and_are_not_blank(renderer_parts):
 def test_pitch_and_backprojection(renderer_parts):
     """Points back-projected from a tilted camera's depth land on the room's surfaces, and
     tilting down brings the floor in front into view."""
-    from renderers.offscreen import VIEW_DIRECTIONS, ViewRenderer, backproject, camera_pose
+    from renderers.offscreen import ViewRenderer, backproject, camera_pose
+    from renderers.settings import COMPASS
 
     pos = np.array([1.5, 1.9, 1.25])
     with ViewRenderer(renderer_parts, image_size=64) as r:
         for pitch in (0.0, -30.0):
-            _, depth = r.render(pos, VIEW_DIRECTIONS[0], depth=True, pitch=pitch)
-            pose = camera_pose(pos, VIEW_DIRECTIONS[0], pitch)
+            _, depth = r.render(pos, COMPASS[0], depth=True, pitch=pitch)
+            pose = camera_pose(pos, COMPASS[0], pitch)
             np.testing.assert_allclose(-pose[:3, 2], [0, -np.cos(np.radians(pitch)),
                                                       np.sin(np.radians(pitch))], atol=1e-12)
             pts = backproject(depth, pose)
@@ -221,3 +223,13 @@ def test_coloured_parts_are_merged_for_speed(renderer_parts, tmp_path):
     textured = sum(p.visual.kind == "texture" for p in parts)
     assert style["textured_floor"] and kinds.count("texture") == textured
     assert len(kinds) == textured + 1  # textured parts stay apart, the coloured ones merge
+
+
+def test_view_directions_follow_the_actions():
+    """View k of a cell faces the neighbour along action k, in the renderer's own order."""
+    from e2e.views import VIEW_DIRECTIONS
+    from renderers.settings import COMPASS
+
+    assert VIEW_DIRECTIONS == COMPASS
+    for (dr, dc), (x, y) in zip(ACTIONS, VIEW_DIRECTIONS, strict=True):
+        assert (x, y) == (dc, dr)  # rows grow with +y, columns with +x

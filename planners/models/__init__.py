@@ -7,6 +7,8 @@ from planners.models.gppn import GPPN
 from planners.models.spt import SPT
 from planners.models.vin import VIN
 
-MODELS: dict[str, type[GridPlanner]] = {"spt": SPT, "vin": VIN, "gppn": GPPN}
+#: The one registry of learned planners, in the order of the paper's tables; a new planner
+#: is one file here and one entry. Its ``label`` names it in reports.
+MODELS: dict[str, type[GridPlanner]] = {"vin": VIN, "gppn": GPPN, "spt": SPT}
 
 __all__ = ["GPPN", "MODELS", "SPT", "VIN", "GridPlanner"]

@@ -14,6 +14,7 @@ class GridPlanner(nn.Module):
     """
 
     config: dict
+    label: str = "?"  # the name reports print
 
     @staticmethod
     def inputs(maps: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:

@@ -16,6 +16,8 @@ from planners.models.base import GridPlanner
 
 
 class GPPN(GridPlanner):
+    label = "GPPN"
+
     def __init__(self, k: int = 20, kernel: int = 5, hidden: int = 150,
                  torus: bool = False) -> None:
         super().__init__()

@@ -57,6 +57,8 @@ class TransformerLayer(nn.Module):
 
 
 class SPT(GridPlanner):
+    label = "SPT"
+
     def __init__(self, d: int = 64, layers: int = 5, heads: int = 8, d_fc: int = 512,
                  dropout: float = 0.0) -> None:
         super().__init__()

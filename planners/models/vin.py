@@ -15,6 +15,8 @@ from planners.models.base import GridPlanner
 
 
 class VIN(GridPlanner):
+    label = "VIN"
+
     def __init__(self, k: int = 20, kernel: int = 3, hidden: int = 150, q_channels: int = 10,
                  torus: bool = False) -> None:
         super().__init__()

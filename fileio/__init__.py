@@ -1,4 +1,5 @@
-"""Atomic file writing (temp file, then rename) and reproducible ``.npz`` files."""
+"""Atomic file writing (temp file, then rename) and reproducible ``.npz`` files: the one
+module every package may import (it imports nothing of the project)."""
 
 from __future__ import annotations
 
