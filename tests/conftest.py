@@ -10,6 +10,15 @@ SHARED = REPO.parent / "shared"
 MAPS = SHARED / "data" / "maps"
 
 
+def is_commit(value: str) -> bool:
+    """A hex commit id (maybe "-dirty") in a git checkout; "unknown" only outside one."""
+    import re
+
+    if not (REPO / ".git").exists():
+        return value == "unknown"
+    return re.fullmatch(r"[0-9a-f]{40}(-dirty)?", value) is not None
+
+
 @pytest.fixture
 def shared_maps() -> Path:
     if not MAPS.is_dir():

@@ -1,6 +1,8 @@
 from __future__ import annotations
 
 import json
+
+import pytest
 import subprocess
 import sys
 
@@ -68,9 +70,13 @@ def test_benchmark_prints_ratios(tmp_path, capsys):
     assert benchmark.main(["--sizes", "15", "--maps", "100", "--single-maps", "20",
                            "--repeats", "1", "--json", str(tmp_path / "b.json")]) == 0
     out = capsys.readouterr().out
-    assert "| 15 |" in out and "4.17" in out and "x |" in out
     figures = json.loads((tmp_path / "b.json").read_text())["ms_per_map"]["15"]
     assert figures["bfs_batched"] > 0 and figures["scipy_dijkstra"] > 0
+    # the printed row holds the measured figures and the ratio computed from them
+    row = next(line for line in out.splitlines() if line.startswith("| 15 |")).split(" | ")
+    assert float(row[1]) == pytest.approx(figures["bfs_batched"], abs=1e-4)
+    ratio = figures["scipy_dijkstra"] / figures["bfs_batched"]
+    assert row[5] == f"{ratio:.0f}x"
 
 
 def test_module_entry_point_runs():

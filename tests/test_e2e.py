@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 import torch
-from conftest import REPO, SHARED
+from conftest import REPO, SHARED, is_commit
 from safetensors.torch import load_file
 from test_rendering import write_room
 
@@ -140,14 +140,19 @@ def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered):
 
 def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_path):
     best = train(config(rendered, tmp_path), progress=False)
-    assert 0 <= best["map_accuracy"] <= 1 and 0 <= best["plan_accuracy"] <= 1
     mapper, planner, info = load_e2e(tmp_path / "ck" / "e2e")
+    # the metrics the checkpoint records are those of its own weights on the val crops
+    cfg = config(rendered, tmp_path)
+    again = evaluate_scenes(mapper.eval(), planner, RenderedScenes(rendered / "r16", image_size=16),
+                            cfg.val_maps, chunk=cfg.chunk, bf16=cfg.bf16)
+    assert again["map_accuracy"] == pytest.approx(best["map_accuracy"], abs=1e-6)
+    assert again["plan_accuracy"] == pytest.approx(best["plan_accuracy"], abs=1e-6)
     shipped, pinfo = load_planner("spt", None)
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
     assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
     assert info["view_settings"]["image_size"] == 16 and info["seed"] == 5
-    assert info["data"]["maps"] == 12 and info["git_commit"]
+    assert info["data"]["maps"] == 12 and is_commit(info["git_commit"])
     torch.manual_seed(5)  # the run's seed: the same initial weights
     fresh = NavMapper(16)
     assert any(not torch.equal(a, b) for a, b in zip(fresh.state_dict().values(),

@@ -2,11 +2,13 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 import torch
 
 from planners import evaluate, report
 from planners.checkpoints import save_model
-from planners.datasets import DatasetSpec, generate, save_dataset
+from planners.datasets import DatasetSpec, generate, load_dataset, save_dataset
 from planners.models import GPPN, SPT, VIN
 
 torch.set_num_threads(1)
@@ -27,7 +29,10 @@ def test_evaluate_checkpoints_then_report(tmp_path, capsys):
                               "--data", str(data_dir / "nav15_test.npz"), "--threads", "1",
                               "--json", str(results / f"{name}_nav15_test.json")]) == 0
     r = json.loads((results / "spt_nav15_test.json").read_text())
-    assert r["planner"] == "spt" and r["maps"] == 30 and 0 <= r["accuracy"] <= 1
+    direct = evaluate.evaluate(evaluate.model_planner(models["spt"]),
+                               load_dataset(data_dir / "nav15_test.npz"))
+    assert r["planner"] == "spt" and r["maps"] == 30
+    assert r["accuracy"] == pytest.approx(direct["accuracy"]) and r["cells"] == direct["cells"]
     assert r["ms_per_map"] > 0 and r["model_config"]["d"] == 16
     # a navigation checkpoint on a wrap-around set is refused
     assert evaluate.main(["--checkpoint", str(ck_dir / "vin_nav15"),

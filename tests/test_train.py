@@ -8,14 +8,17 @@ import sys
 
 import pytest
 import torch
-from conftest import REPO
+from conftest import REPO, is_commit
 from safetensors.torch import load_file
 
-from planners.datasets import DatasetSpec, generate, save_dataset
+from planners.datasets import DatasetSpec, generate, load_dataset, save_dataset
+from planners.evaluate import evaluate, model_planner
+from planners.models import SPT
 from planners.train import TrainConfig, lr_factor, main, train
 
 torch.set_num_threads(1)
 TINY_SPT = {"d": 16, "layers": 1, "heads": 2, "d_fc": 32}
+MARGIN = 0.05  # trained over untrained, validation accuracy
 
 
 @pytest.fixture(scope="module")
@@ -36,13 +39,15 @@ def config(tiny_sets, tmp_path, **kw) -> TrainConfig:
 
 
 def test_train_writes_checkpoint_and_logs(tiny_sets, tmp_path):
-    best = train(config(tiny_sets, tmp_path), progress=False)
-    assert 0 <= best["val_accuracy"] <= 1
+    torch.manual_seed(3)  # the run's seed: the weights it starts from
+    untrained = evaluate(model_planner(SPT(**TINY_SPT)), load_dataset(tiny_sets / "val.npz"))
+    best = train(config(tiny_sets, tmp_path, lr=1e-2), progress=False)
+    assert best["val_accuracy"] >= untrained["accuracy"] + MARGIN  # 0.70 against 0.58
     info = json.loads((tmp_path / "ck" / "spt_tiny.json").read_text())
     assert info["model"] == "spt" and info["config"]["d"] == 16
     assert info["training"]["optimizer"] == "adamw" and info["seed"] == 3
     assert info["train_meta"]["domain"] == "nav" and info["validation"] == best
-    assert info["git_commit"]
+    assert is_commit(info["git_commit"])
     rows = list(csv.DictReader((tmp_path / "run" / "log.csv").open()))
     assert [r["step"] for r in rows if r["val_accuracy"]] == ["6", "12", "18"]
     assert (tmp_path / "run" / "tensorboard").is_dir()
