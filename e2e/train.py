@@ -308,7 +308,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
                 validate(row)
             if world > 1:
                 dist.barrier()
-        stop = time_is_up(cfg.max_minutes, state["seconds"], world)
+        stop = time_is_up(cfg.max_minutes, state["seconds"], world, device)
         if step % cfg.save_every == 0 or step == total or stop:
             save_resume()
         if stop:

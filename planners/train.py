@@ -211,18 +211,30 @@ def dihedral(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
 
 def init_distributed(device: str, threads: int = 0) -> tuple[int, int, str]:
     """(world size, rank, device) of this process; under torchrun, joins the process group
-    (gloo on CPU, nccl on GPU). ``device`` 'auto' picks cuda when there is one."""
+    (gloo on CPU, nccl on GPU, each process on the GPU of its LOCAL_RANK, made current so
+    that collectives and DDP use it). ``device`` 'auto' picks cuda when there is one."""
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
     if device == "auto":
         device = "cuda" if torch.cuda.is_available() else "cpu"
+    if device == "cuda" and world > 1:
+        device = f"cuda:{int(os.environ.get('LOCAL_RANK', '0'))}"
+    if device.startswith("cuda"):
+        torch.cuda.set_device(torch.device(device))
     if world > 1:
         dist.init_process_group("nccl" if device.startswith("cuda") else "gloo")
-        if device == "cuda":
-            device = f"cuda:{int(os.environ.get('LOCAL_RANK', '0'))}"
     if threads:
         torch.set_num_threads(threads)
     return world, rank, device
+
+
+def wrap_ddp(model: nn.Module, world: int, device: torch.device) -> nn.Module:
+    """The model under DistributedDataParallel when several processes train (on its GPU)."""
+    if world == 1:
+        return model
+    ids = [device.index if device.index is not None else torch.cuda.current_device()] \
+        if device.type == "cuda" else None
+    return nn.parallel.DistributedDataParallel(model, device_ids=ids)
 
 
 def machine_info(device: torch.device | str) -> dict:
@@ -238,10 +250,28 @@ def _as_tensors(data: dict, device: torch.device, limit: int = 0):
             torch.from_numpy(data["dist"][:n].astype(np.float32)).to(device))
 
 
-def train(cfg: TrainConfig, progress: bool = True) -> dict:
-    """Run (or resume) a training run; returns the best validation metrics."""
-    from tqdm import tqdm
+@dataclass
+class Run:
+    """Everything a training run works with, built by :func:`setup_run`."""
 
+    cfg: TrainConfig
+    world: int
+    rank: int
+    device: torch.device
+    model: GridPlanner
+    train_set: tuple  # (maps, goals, dists) tensors on the device
+    val_set: tuple  # (maps, goals, dists) tensors and the val maps as numpy
+    torus: bool
+    info: dict  # what every checkpoint of the run records
+    run_dir: Path
+    steps_per_epoch: int
+    step: int = 0
+    best: dict = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+def setup_run(cfg: TrainConfig) -> Run:
+    """Check the settings, load the data, build (or --init) the model."""
     world, rank, cfg.device = init_distributed(cfg.device, cfg.threads)
     device = torch.device(cfg.device)
     if cfg.model not in MODELS:
@@ -250,7 +280,6 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         raise ValueError(f"batch size {cfg.batch_size} does not split over {world} processes")
     if cfg.augment not in ("none", "dihedral"):
         raise ValueError(f"unknown --augment '{cfg.augment}' (expected none or dihedral)")
-
     train_data, val_data = load_dataset(cfg.data), load_dataset(cfg.val)
     torus = is_torus(train_data["meta"])
     if is_torus(val_data["meta"]) != torus:
@@ -260,12 +289,10 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         model_args.setdefault("torus", torus)
     torch.manual_seed(cfg.seed)
     model = MODELS[cfg.model](**model_args).to(device)
-    maps, goals, dists = _as_tensors(train_data, device, cfg.max_train_maps)
-    val_limit = cfg.val_maps or len(val_data["maps"])
-    vmaps, vgoals, vdist = _as_tensors(val_data, device, val_limit)
-    vmaps_np = val_data["maps"][:val_limit]
-
-    init_info = {}
+    info = {"training": asdict(cfg), "world_size": world, "seed": cfg.seed,
+            "train_meta": train_data["meta"], "val_meta": val_data["meta"],
+            "git_commit": git_commit(), "torch": torch.__version__,
+            "machine": machine_info(device)}
     if cfg.init:
         from planners.checkpoints import load_model
 
@@ -274,115 +301,140 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
             raise ValueError(f"{cfg.init}: settings {start.config} differ from this run's "
                              f"{model.config}")
         model.load_state_dict(start.state_dict())
-
-    out = Path(cfg.out)
-    run_dir = Path(cfg.run_dir or Path("runs") / out.name)
-    resume = run_dir / "resume"
-    opt = make_optimizer(cfg, model)
-    step, best, elapsed = 0, {}, 0.0
-    if resume.with_suffix(".json").exists():
-        tensors, info = read_pair(resume)
-        if info["config"]["model"] != cfg.model or info["config"]["data"] != cfg.data:
-            raise ValueError(f"{resume}.json belongs to another run ({info['config']['model']} "
-                             f"on {info['config']['data']}); use another --run-dir")
-        model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
-        restore_optimizer(opt, tensors, info["optimizer"])
-        step, best, elapsed = info["step"], info["best"], info["seconds"]
-    ddp = nn.parallel.DistributedDataParallel(model) if world > 1 else model
-
-    steps_per_epoch = len(maps) // cfg.batch_size
+        info["init"] = {k: init_info.get(k) for k in  # what the start had been through
+                        ("training", "validation", "init", "git_commit")}
+    train_set = _as_tensors(train_data, device, cfg.max_train_maps)
+    steps_per_epoch = len(train_set[0]) // cfg.batch_size
     if steps_per_epoch == 0:
-        raise DatasetError(f"{cfg.data}: {len(maps)} maps are fewer than one batch")
-    total = cfg.epochs * steps_per_epoch
-    val_every = cfg.val_every or steps_per_epoch
+        raise DatasetError(f"{cfg.data}: {len(train_set[0])} maps are fewer than one batch")
+    val_limit = cfg.val_maps or len(val_data["maps"])
+    val_set = (*_as_tensors(val_data, device, val_limit), val_data["maps"][:val_limit])
+    run_dir = Path(cfg.run_dir or Path("runs") / Path(cfg.out).name)
+    return Run(cfg, world, rank, device, model, train_set, val_set, torus, info, run_dir,
+               steps_per_epoch)
+
+
+def resume_run(run: Run, opt: torch.optim.Optimizer) -> None:
+    """Load the run's resume state (weights, optimiser, step, best, time) when it has one."""
+    resume = run.run_dir / "resume"
+    if not resume.with_suffix(".json").exists():
+        return
+    tensors, info = read_pair(resume)
+    if info["config"]["model"] != run.cfg.model or info["config"]["data"] != run.cfg.data:
+        raise ValueError(f"{resume}.json belongs to another run ({info['config']['model']} "
+                         f"on {info['config']['data']}); use another --run-dir")
+    run.model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
+    restore_optimizer(opt, tensors, info["optimizer"])
+    run.step, run.best, run.seconds = info["step"], info["best"], info["seconds"]
+
+
+def save_resume(run: Run, opt: torch.optim.Optimizer) -> None:
+    if run.rank != 0:
+        return
+    opt_tensors, opt_info = optimizer_state(opt)
+    tensors = {f"model.{k}": v for k, v in run.model.state_dict().items()} | opt_tensors
+    write_pair(run.run_dir / "resume", tensors,
+               {"config": asdict(run.cfg), "optimizer": opt_info, "step": run.step,
+                "best": run.best, "seconds": run.seconds})
+
+
+def batch_at(run: Run, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """This process's share of the batch of ``step``: an epoch's permutation from the seed,
+    then one dihedral symmetry per batch (when augmenting), reproducible from seed + step."""
+    cfg, (maps, goals, dists) = run.cfg, run.train_set
+    epoch, i = divmod(step, run.steps_per_epoch)
+    perm = torch.randperm(len(maps), generator=torch.Generator().manual_seed(
+        cfg.seed * 100003 + epoch))
+    per_rank = cfg.batch_size // run.world
+    idx = perm[i * cfg.batch_size: (i + 1) * cfg.batch_size]
+    idx = idx[run.rank * per_rank: (run.rank + 1) * per_rank].to(run.device)
+    bm, bg, bd = maps[idx], goals[idx], dists[idx]
+    if cfg.augment == "dihedral":
+        pick = torch.randint(8, (1,), generator=torch.Generator().manual_seed(
+            cfg.seed * 7919 + step)).item()
+        bm, bg, bd = dihedral(bm, bg, bd, DIHEDRAL[pick])
+    return bm, bg, bd
+
+
+def validate_and_keep(run: Run, row: dict, logs: Logs, bar) -> None:
+    """Rank 0: score the validation set, log it, save the checkpoint when it is the best."""
+    if run.rank == 0:
+        metrics = validate(run.model, *run.val_set, run.torus)
+        logs.write({**row, **metrics})
+        bar.write(f"step {run.step} epoch {run.step / run.steps_per_epoch:.2f}: val accuracy "
+                  f"{metrics['val_accuracy']:.4f}, val loss {metrics['val_loss']:.4f}")
+        if not run.best or metrics["val_accuracy"] > run.best["val_accuracy"]:
+            run.best = {**metrics, "step": run.step, "epoch": run.step / run.steps_per_epoch,
+                        "seconds": run.seconds}
+            save_model(run.cfg.out, run.model, {**run.info, "validation": run.best})
+    if run.world > 1:
+        dist.barrier()
+
+
+def train(cfg: TrainConfig, progress: bool = True) -> dict:
+    """Run (or resume) a training run; returns the best validation metrics."""
+    from tqdm import tqdm
+
+    run = setup_run(cfg)
+    opt = make_optimizer(cfg, run.model)
+    resume_run(run, opt)
+    ddp = wrap_ddp(run.model, run.world, run.device)
+    total = cfg.epochs * run.steps_per_epoch
+    val_every = cfg.val_every or run.steps_per_epoch
     logs = None
-    if rank == 0:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
-        logs = Logs(run_dir, resumed_at=step)
-
-    def save_resume() -> None:
-        if rank != 0:
-            return
-        opt_tensors, opt_info = optimizer_state(opt)
-        tensors = {f"model.{k}": v for k, v in model.state_dict().items()} | opt_tensors
-        write_pair(resume, tensors, {"config": asdict(cfg), "optimizer": opt_info, "step": step,
-                                     "best": best, "seconds": elapsed})
-
-    info_common = {
-        "training": asdict(cfg), "world_size": world, "seed": cfg.seed,
-        "train_meta": train_data["meta"], "val_meta": val_data["meta"],
-        "git_commit": git_commit(), "torch": torch.__version__,
-        "machine": machine_info(device),
-    }
-    if init_info:  # what the starting weights had been through
-        info_common["init"] = {k: init_info.get(k) for k in
-                               ("training", "validation", "init", "git_commit")}
-    bar = tqdm(total=total, initial=step, unit="step", disable=not progress or rank != 0,
-               desc=f"{cfg.model} {out.name}", mininterval=0.1 if sys.stderr.isatty() else 60)
-    t_start, running, seen = time.perf_counter() - elapsed, 0.0, 0
-    per_rank = cfg.batch_size // world
-    while step < total:
-        epoch, i = divmod(step, steps_per_epoch)
-        perm = torch.randperm(len(maps), generator=torch.Generator().manual_seed(
-            cfg.seed * 100003 + epoch))
-        idx = perm[i * cfg.batch_size: (i + 1) * cfg.batch_size]
-        idx = idx[rank * per_rank: (rank + 1) * per_rank].to(device)
-        lr = cfg.lr * lr_factor(cfg, step, steps_per_epoch)
+    if run.rank == 0:
+        run.run_dir.mkdir(parents=True, exist_ok=True)
+        (run.run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
+        logs = Logs(run.run_dir, resumed_at=run.step)
+    bar = tqdm(total=total, initial=run.step, unit="step", disable=not progress or run.rank,
+               desc=f"{cfg.model} {Path(cfg.out).name}",
+               mininterval=0.1 if sys.stderr.isatty() else 60)
+    t_start, running, seen = time.perf_counter() - run.seconds, 0.0, 0
+    while run.step < total:
+        lr = cfg.lr * lr_factor(cfg, run.step, run.steps_per_epoch)
         for group in opt.param_groups:
             group["lr"] = lr
-        bm, bg, bd = maps[idx], goals[idx], dists[idx]
-        if cfg.augment == "dihedral":  # one symmetry per batch, reproducible from seed+step
-            pick = torch.randint(8, (1,), generator=torch.Generator().manual_seed(
-                cfg.seed * 7919 + step)).item()
-            bm, bg, bd = dihedral(bm, bg, bd, DIHEDRAL[pick])
+        bm, bg, bd = batch_at(run, run.step)
         loss = ((ddp(bm, bg) - bd) ** 2).mean()
         opt.zero_grad(set_to_none=True)
         loss.backward()
         if cfg.grad_clip:
-            nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+            nn.utils.clip_grad_norm_(run.model.parameters(), cfg.grad_clip)
         opt.step()
-        step += 1
-        running += loss.item()
-        seen += 1
-        elapsed = time.perf_counter() - t_start
+        run.step += 1
+        running, seen = running + loss.item(), seen + 1
+        run.seconds = time.perf_counter() - t_start
         bar.update(1)
-        row = {"step": step, "epoch": step / steps_per_epoch, "lr": lr, "seconds": elapsed}
-        if rank == 0 and step % cfg.log_every == 0:
+        row = {"step": run.step, "epoch": run.step / run.steps_per_epoch, "lr": lr,
+               "seconds": run.seconds}
+        if run.rank == 0 and run.step % cfg.log_every == 0:
             row["train_loss"] = running / seen
             bar.set_postfix(loss=f"{running / seen:.3f}")
             logs.write(row)
             running, seen = 0.0, 0
-        if step % val_every == 0 or step == total:
-            if rank == 0:
-                metrics = validate(model, vmaps, vgoals, vdist, vmaps_np, torus)
-                logs.write({**row, **metrics})
-                bar.write(f"step {step} epoch {step / steps_per_epoch:.2f}: val accuracy "
-                          f"{metrics['val_accuracy']:.4f}, val loss {metrics['val_loss']:.4f}")
-                if not best or metrics["val_accuracy"] > best["val_accuracy"]:
-                    best = {**metrics, "step": step, "epoch": step / steps_per_epoch,
-                            "seconds": elapsed}
-                    save_model(out, model, {**info_common, "validation": best})
-            if world > 1:
-                dist.barrier()
-        stop = time_is_up(cfg.max_minutes, elapsed, world)
-        if step % cfg.save_every == 0 or step == total or stop:
-            save_resume()
+        if run.step % val_every == 0 or run.step == total:
+            validate_and_keep(run, row, logs, bar)
+        stop = time_is_up(cfg.max_minutes, run.seconds, run.world, run.device)
+        if run.step % cfg.save_every == 0 or run.step == total or stop:
+            save_resume(run, opt)
         if stop:
-            if rank == 0:
-                bar.write(f"stopping after {elapsed / 60:.1f} min at step {step}; rerun the "
-                          "same command to resume")
+            if run.rank == 0:
+                bar.write(f"stopping after {run.seconds / 60:.1f} min at step {run.step}; "
+                          "rerun the same command to resume")
             break
-    close_run(bar, logs, world)
-    return best
+    close_run(bar, logs, run.world)
+    return run.best
 
 
-def time_is_up(max_minutes: float, elapsed: float, world: int) -> bool:
-    """Whether a ``--max-minutes`` run should stop now (rank 0's clock decides for all)."""
-    stop = torch.tensor([float(bool(max_minutes) and elapsed > 60 * max_minutes)])
+def time_is_up(max_minutes: float, elapsed: float, world: int,
+               device: torch.device | str = "cpu") -> bool:
+    """Whether a ``--max-minutes`` run should stop now (rank 0's clock decides for all; the
+    flag travels on the run's device, as NCCL wants)."""
+    stop = torch.tensor([float(bool(max_minutes) and elapsed > 60 * max_minutes)],
+                        device=device)
     if world > 1:
         dist.broadcast(stop, 0)
-    return bool(stop[0])
+    return bool(stop[0].item())
 
 
 def close_run(bar, logs: Logs | None, world: int) -> None:

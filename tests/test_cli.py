@@ -1,11 +1,10 @@
 from __future__ import annotations
 
 import json
-
-import pytest
 import subprocess
 import sys
 
+import pytest
 from conftest import REPO
 
 from planners import benchmark, evaluate, make_dataset

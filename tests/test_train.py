@@ -100,6 +100,28 @@ def test_torchrun_two_processes(tiny_sets, tmp_path):
     assert info["world_size"] == 2 and info["model"] == "vin" and info["config"]["k"] == 4
 
 
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no GPU on this machine")
+def test_cuda_training_under_torchrun_stops_and_resumes(tiny_sets, tmp_path):
+    """The GPU path: each process's GPU made current, the stop flag on the device, and with
+    two GPUs NCCL and DDP on them; a --max-minutes cut, then the same command finishes."""
+    torchrun = os.path.join(os.path.dirname(sys.executable), "torchrun")
+    out = tmp_path / "gpu"
+    procs = str(min(2, torch.cuda.device_count()))
+    cmd = [torchrun, "--nproc_per_node", procs, "--master_port", "29519", "-m", "planners.train",
+           "--model", "spt", "--data", str(tiny_sets / "train.npz"),
+           "--val", str(tiny_sets / "val.npz"), "--out", str(out), "--run-dir",
+           str(tmp_path / "gpu_run"), "--epochs", "4", "--batch-size", "10", "--device", "cuda",
+           *[f"--model-arg={k}={v}" for k, v in TINY_SPT.items()]]
+    for extra in (["--max-minutes", "1e-9"], []):
+        proc = subprocess.run(cmd + extra, cwd=REPO, capture_output=True, text=True,
+                              timeout=600)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    info = json.loads(out.with_suffix(".json").read_text())
+    assert info["machine"]["device"].startswith("cuda") and info["world_size"] == int(procs)
+    resume = json.loads((tmp_path / "gpu_run" / "resume.json").read_text())
+    assert resume["step"] == 4 * 6
+
+
 @pytest.mark.parametrize("torus", [False, True])
 def test_dihedral_symmetries_keep_exact_distances(torus):
     from planners.exact import action_distances
