@@ -31,21 +31,26 @@ def expand_sources(paths: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m planners.make_dataset", description=__doc__)
     ap.add_argument("--domain", required=True, help=f"one of {', '.join(DOMAINS)}")
-    ap.add_argument("--size", type=int, default=15, help="map side M (default 15)")
-    ap.add_argument("--count", type=int, default=1000, help="number of maps")
-    ap.add_argument("--obstacles", type=int, nargs=2, default=(0, 5), metavar=("LO", "HI"),
+    ap.add_argument("--size", type=int, default=DatasetSpec.size,
+                    help=f"map side M (default {DatasetSpec.size})")
+    ap.add_argument("--count", type=int, default=DatasetSpec.count,
+                    help=f"number of maps (default {DatasetSpec.count})")
+    ap.add_argument("--obstacles", type=int, nargs=2, default=DatasetSpec.obstacles,
+                    metavar=("LO", "HI"),
                     help="obstacles per map, uniform in LO..HI (default 0 5; 15 20 = More "
                          "Obstacles)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=DatasetSpec.seed)
     ap.add_argument("--out", required=True, help="output .npz")
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--source", nargs="+", default=[],
                     help="real: map files (.yaml with pgm/png, MovingAI .map) or folders")
-    ap.add_argument("--cell", type=float, default=0.25, help="real: metres per cell")
-    ap.add_argument("--free-range", type=float, nargs=2, default=(0.25, 0.95),
+    ap.add_argument("--cell", type=float, default=DatasetSpec.cell,
+                    help=f"real: metres per cell ({DatasetSpec.cell})")
+    ap.add_argument("--free-range", type=float, nargs=2, default=DatasetSpec.free_range,
                     metavar=("LO", "HI"), help="real: allowed free fraction of a crop")
-    ap.add_argument("--workspace-size", type=int, default=90,
-                    help="manip: pixels P of the workspace image (default 90)")
+    ap.add_argument("--workspace-size", type=int, default=DatasetSpec.workspace_size,
+                    help="manip: pixels P of the workspace image (default "
+                    f"{DatasetSpec.workspace_size})")
     ap.add_argument("--preview", metavar="PNG", help="also draw the first maps to this PNG")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)

@@ -6,8 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planners.crops import cut, sample_windows
 from planners.exact import action_distances
-from planners.grid import ACTIONS, window_counts
+from planners.grid import ACTIONS
 
 
 def rotated_view_order(k: int) -> np.ndarray:
@@ -36,18 +37,13 @@ def sample_crops(navigable: np.ndarray, m: int, count: int, rng: np.random.Gener
     """``count`` random MxM windows with at least ``min_navigable`` of their cells
     navigable, each rotated by a random multiple of 90 degrees, with a random navigable
     goal. Cells are numbered in row-major order of ``np.argwhere(navigable)``."""
-    h, w = navigable.shape
-    if h < m or w < m:
-        raise ValueError(f"the scene grid is {h}x{w}, smaller than a {m}x{m} crop")
     index = np.full(navigable.shape, -1, np.int32)
     index[navigable] = np.arange(int(navigable.sum()), dtype=np.int32)
-    corners = np.argwhere(window_counts(navigable, m) >= min_navigable * m * m)
-    if len(corners) == 0:
-        raise ValueError(f"no {m}x{m} window is {min_navigable:.0%} navigable")
-    pick = corners[rng.integers(len(corners), size=count)]
-    rot = rng.integers(4, size=count)
-    cell_index = np.stack([np.rot90(index[r: r + m, c: c + m], k) for (r, c), k in
-                           zip(pick, rot, strict=True)])
+    try:
+        pick, rot = sample_windows(navigable, m, count, rng, (min_navigable, 1.0))
+    except ValueError as e:
+        raise ValueError(f"scene grid: {e}") from e
+    cell_index = cut(index, pick, rot, m)
     maps = (cell_index < 0).astype(np.uint8)
     goals = np.empty((count, 2), np.int64)
     for i, mp in enumerate(maps):

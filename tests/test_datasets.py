@@ -8,16 +8,9 @@ import numpy as np
 import pytest
 from conftest import reference_distances
 
-from planners.datasets import (
-    DatasetError,
-    DatasetSpec,
-    configuration_space,
-    generate,
-    load_dataset,
-    nav_maps,
-    save_dataset,
-    workspace_image,
-)
+from planners.datasets import DatasetError, DatasetSpec, generate, load_dataset, save_dataset
+from planners.domains.manip import configuration_space, workspace_image
+from planners.domains.nav import nav_maps
 
 
 def sha(path) -> str:

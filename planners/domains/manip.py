@@ -1,0 +1,82 @@
+"""Manipulation (paper Appendix B): the configuration space of a 2-link planar arm among
+0-5 circles in the unit workspace; both axes (the two joint angles) wrap around."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.domains.base import Domain
+
+# 2-link arm of Appendix B, in the unit workspace
+ARM_BASE = (0.5, 0.5)
+ARM_LINK = 0.25
+
+
+def arm_joints(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Base, elbow and tip positions (m,m,2) of the arm for cell (i, j):
+    theta1 = 2*pi*i/m, theta2 = 2*pi*j/m relative to link 1."""
+    t = 2 * np.pi * np.arange(m) / m
+    t1, t2 = np.meshgrid(t, t, indexing="ij")
+    base = np.broadcast_to(np.array(ARM_BASE), (m, m, 2))
+    elbow = base + ARM_LINK * np.stack([np.cos(t1), np.sin(t1)], -1)
+    tip = elbow + ARM_LINK * np.stack([np.cos(t1 + t2), np.sin(t1 + t2)], -1)
+    return base, elbow, tip
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points p (...,2) to segments a-b (...,2), broadcast."""
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+
+
+def random_circles(rng: np.random.Generator, n: int, lo: int, hi: int) -> np.ndarray:
+    """(n, max(hi,1), 3) circles (cx, cy, r); rows past each map's count are NaN."""
+    k = max(hi, 1)
+    count = rng.integers(lo, hi + 1, n)
+    dist = rng.uniform(0.25, 0.75, (n, k))
+    angle = rng.uniform(0.0, 2 * np.pi, (n, k))
+    radius = 0.05 + rng.random((n, k)) * (dist - 0.15 - 0.05)
+    c = np.stack([ARM_BASE[0] + dist * np.cos(angle), ARM_BASE[1] + dist * np.sin(angle),
+                  radius], -1).astype(np.float32)
+    c[np.arange(k)[None] >= count[:, None]] = np.nan
+    return c
+
+
+def configuration_space(circles: np.ndarray, m: int) -> np.ndarray:
+    """(n,m,m) uint8: 1 where a link comes within a circle (centre-to-segment <= r)."""
+    base, elbow, tip = arm_joints(m)
+    hit = np.zeros((len(circles), m, m), bool)
+    for c in circles.astype(np.float64).transpose(1, 0, 2)[:, :, None, None, :]:  # (n,1,1,3)
+        centre, r = c[..., :2], c[..., 2]
+        d = np.minimum(_segment_distance(centre, base, elbow),
+                       _segment_distance(centre, elbow, tip))
+        hit |= d <= r  # NaN rows compare False
+    return hit.astype(np.uint8)
+
+
+def workspace_image(circles: np.ndarray, p: int) -> np.ndarray:
+    """(n,p,p) uint8: pixel (row, col) at x=(col+.5)/p, y=(row+.5)/p is 1 inside a circle."""
+    xs = (np.arange(p) + 0.5) / p
+    inside = np.zeros((len(circles), p, p), bool)
+    for c in circles.astype(np.float64).transpose(1, 0, 2)[:, :, None, None, :]:
+        dx, dy = xs[None, None, :] - c[..., 0], xs[None, :, None] - c[..., 1]
+        inside |= dx * dx + dy * dy <= c[..., 2] ** 2
+    return inside.astype(np.uint8)
+
+
+class Manipulation(Domain):
+    name = "manip"
+    torus = True
+
+    def maps(self, spec, rng, n, context):
+        lo, hi = spec.obstacles
+        circles = random_circles(rng, n, lo, hi)
+        return {"maps": configuration_space(circles, spec.size), "circles": circles}
+
+    def finish(self, spec, out):
+        out["workspace"] = workspace_image(out["circles"], spec.workspace_size)
+
+    def meta(self, spec):
+        return {"arm": {"base": ARM_BASE, "link": ARM_LINK, "workspace": "unit square",
+                        "theta": "theta1 = 2*pi*i/M, theta2 = 2*pi*j/M relative to link 1"}}

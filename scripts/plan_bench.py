@@ -1,0 +1,64 @@
+"""Windowed learned planners against the exact BFS on the bundled building maps.
+
+    .venv/bin/python scripts/plan_bench.py --planners spt gppn vin --pairs 10 --subgoal geodesic
+
+For each map, ``--pairs`` random (start, goal) pairs at least 30 moves apart (the seed fixes
+them); prints, per planner, the share of walks that reach the goal and the median and mean
+path length over the BFS length, and writes them to ``--json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from planners.exact import bfs_distance
+from planners.plan import learned_distance, load_user_map
+from planners.windowed import WindowedPlanner
+
+MAPS = sorted(str(p) for p in (Path(__file__).resolve().parents[1] / "planners" /
+                               "real_maps").glob("*/*.yaml"))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--planners", nargs="+", default=["spt"])
+    ap.add_argument("--pairs", type=int, default=10)
+    ap.add_argument("--subgoal", choices=("geodesic", "line"), default="geodesic")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    result = {"maps": MAPS, "pairs": args.pairs, "seed": args.seed, "subgoal": args.subgoal}
+    for name in args.planners:
+        distance, m = learned_distance(name)
+        rng = np.random.default_rng(args.seed)
+        ratios, t0 = [], time.perf_counter()
+        for path in MAPS:
+            obstacle = (~load_user_map(path).free).astype(np.uint8)
+            free = np.argwhere(obstacle == 0)
+            for _ in range(args.pairs):
+                while True:
+                    s, g = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2))
+                    guide = bfs_distance(obstacle, g)
+                    if guide[s] >= 30:
+                        break
+                wp = WindowedPlanner(distance, m, guide=guide if args.subgoal == "geodesic"
+                                     else None)
+                w = wp.walk(obstacle, s, g, 20 * int(guide[s]))
+                ratios.append(w.length / guide[s] if w.reached else np.inf)
+        r = np.array(ratios)
+        result[name] = {"reached": float(np.isfinite(r).mean()),
+                        "median_ratio": float(np.median(r)),
+                        "mean_ratio_reached": float(r[np.isfinite(r)].mean()),
+                        "seconds": time.perf_counter() - t0}
+        print(name, result[name], flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()
