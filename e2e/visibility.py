@@ -21,8 +21,9 @@ import numpy as np
 
 from e2e.views import VIEW_DIRECTIONS
 from planners.grid import ACTIONS
+from renderers.settings import ViewSettings
 from scenes.mesh import load_mesh
-from scenes.slice import SceneSlice, slice_mesh
+from scenes.slice import BAND, SceneSlice, slice_mesh
 
 
 def facing_obstacles(grid: SceneSlice) -> np.ndarray:
@@ -41,8 +42,9 @@ def facing_obstacles(grid: SceneSlice) -> np.ndarray:
 
 
 def visible_fraction(mesh_path: str | Path, pitches: list[float], samples: int = 300,
-                     camera_height: float = 1.25, hfov: float = 90.0, image_size: int = 64,
-                     band: tuple[float, float] = (0.1, 1.5), min_pixels: int = 3,
+                     camera_height: float = ViewSettings.camera_height,
+                     hfov: float = ViewSettings.hfov, image_size: int = 64,
+                     band: tuple[float, float] = BAND, min_pixels: int = 3,
                      seed: int = 0) -> dict:
     """{pitch: fraction of the sampled facing-obstacle views that see the obstacle}."""
     from renderers.offscreen import ViewRenderer, backproject, camera_pose
@@ -78,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("meshes", nargs="+", help="scene meshes (GLB/OBJ/PLY, Z up)")
     ap.add_argument("--pitch", type=float, nargs="+", default=[0.0, -20.0, -30.0, -40.0])
     ap.add_argument("--samples", type=int, default=300, help="views per mesh (300)")
-    ap.add_argument("--camera-height", type=float, default=1.25)
+    ViewSettings.add_arguments(ap, ("camera_height",))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="write {mesh: {pitch: fraction}} here")
     args = ap.parse_args(argv)

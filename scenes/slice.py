@@ -22,6 +22,10 @@ from scenes.mesh import MeshFileError, SceneMesh, load_mesh
 HORIZONTAL = 0.985  # |cos| of the angle to vertical under which a face counts as flat (10 deg)
 
 
+#: Heights above the floor (m) where geometry makes a cell an obstacle.
+BAND = (0.1, 1.5)
+
+
 class NoFloorError(MeshFileError):
     """No large horizontal surface to stand on; ``--assume-floor Z`` is the way out."""
 
@@ -131,7 +135,7 @@ def _floor_under_centres(tris: np.ndarray, origin: np.ndarray, cell: float,
     return grid
 
 
-def slice_mesh(mesh: SceneMesh, cell: float = 0.25, band: tuple[float, float] = (0.1, 1.5),
+def slice_mesh(mesh: SceneMesh, cell: float = 0.25, band: tuple[float, float] = BAND,
                floor: int = 0, assume_floor: float | None = None,
                min_floor_fraction: float = 0.2) -> SceneSlice:
     """Navigable and obstacle grids of a mesh at ``cell`` metres."""
@@ -198,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="output .npz")
     ap.add_argument("--png", help="also draw the map here")
     ap.add_argument("--cell", type=float, default=0.25, help="metres per cell (0.25)")
-    ap.add_argument("--band", type=float, nargs=2, default=(0.1, 1.5), metavar=("LO", "HI"),
+    ap.add_argument("--band", type=float, nargs=2, default=BAND, metavar=("LO", "HI"),
                     help="obstacle heights above the floor, metres (0.1 1.5)")
     ap.add_argument("--up", choices=("z", "y"), default="z",
                     help="the file's up axis (default z, as the project's meshes are)")

@@ -184,3 +184,30 @@ def test_load_dataset_rejects_bad_files(tmp_path):
     full[1] = 1
     with pytest.raises(DatasetError, match=r"full\.npz: map 1 has no free cell"):
         load_dataset(write_npz(tmp_path / "full.npz", **{**ok, "maps": full}))
+
+
+def test_a_new_domain_is_one_class_and_one_registration(monkeypatch, tmp_path):
+    """A toy domain (one wall across a wrap-around map) goes through generation, goals,
+    wrap-around distances, meta and the file contract with no other change."""
+    from planners.domains import DOMAINS, Domain
+
+    class Wall(Domain):
+        name = "wall"
+        torus = True
+
+        def maps(self, spec, rng, n, context):
+            maps = np.zeros((n, spec.size, spec.size), np.uint8)
+            maps[np.arange(n), rng.integers(spec.size, size=n)] = 1
+            return {"maps": maps}
+
+        def meta(self, spec):
+            return {"wall": "one random row"}
+
+    monkeypatch.setitem(DOMAINS, "wall", Wall())
+    data = generate(DatasetSpec("wall", 7, 40, seed=3), progress=False)
+    save_dataset(tmp_path / "w.npz", data)
+    back = load_dataset(tmp_path / "w.npz")
+    assert back["meta"]["torus"] and back["meta"]["wall"] == "one random row"
+    for m, g, d in zip(back["maps"], back["goals"], back["dist"], strict=True):
+        np.testing.assert_array_equal(d, reference_distances(m, tuple(g), torus=True))
+        assert m.sum() == 7  # one full row
