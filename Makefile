@@ -22,6 +22,12 @@ demo: setup
 			--json $(DEMO)/dijkstra_$$set.json || exit 1; \
 	done
 	$(PY) -m planners.benchmark --json $(DEMO)/benchmark.json
+	# plan on a building map: the exact BFS, then the shipped SPT through the windowed planner
+	for planner in bfs spt; do \
+		$(PY) -m planners.plan planners/real_maps/s3dis_area_3/area_3.yaml --start 3.0 7.7 \
+			--goal 20.0 0.0 --planner $$planner --out $(DEMO)/plan_$$planner.png \
+			--json $(DEMO)/plan_$$planner.json || exit 1; \
+	done
 	for scene in small_house bookstore cafe clearpath_office; do \
 		$(PY) -m scenes.slice scenes/$$scene/scene.glb --out $(DEMO)/slices/$$scene.npz \
 			--png $(DEMO)/slices/$$scene.png || exit 1; \

@@ -33,6 +33,7 @@ the paper's "greedy planning in a window around the agent". The rules, in one pl
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -158,37 +159,20 @@ class WindowedPlanner:
     def walk(self, grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
              max_steps: int = 1000) -> Walk:
         """Move from ``start`` until the goal, no allowed move, or ``max_steps`` moves."""
-        import time
-
         grid = np.asarray(grid)
         blocked = (grid == 1) | ((grid == -1) if self.unknown_blocks else False)
-        offsets = move_offsets(self.reach)
-        lengths = np.hypot(offsets[:, 0], offsets[:, 1])
-        learnt = np.full(grid.shape, -np.inf)
+        moves = move_offsets(self.reach)
+        learnt = np.full(grid.shape, -np.inf)  # LRTA*: what earlier decisions learnt
         agent, cells, length, first, t_plan = tuple(start), [tuple(start)], 0.0, None, 0.0
         for step in range(max_steps):
             if agent == tuple(goal):
                 return Walk(cells, True, length, first, step, "goal", t_plan)
             t0 = time.perf_counter()
-            d, (r0, c0) = self.plan(grid, agent, goal)
+            d, top_left = self.plan(grid, agent, goal)
             t_plan += time.perf_counter() - t0
             if first is None:
-                first = np.full(grid.shape, np.nan)
-                wr, wc = np.nonzero(np.ones_like(d, bool))
-                keep = (wr + r0 >= 0) & (wr + r0 < grid.shape[0]) & (wc + c0 >= 0) & \
-                    (wc + c0 < grid.shape[1])
-                first[wr[keep] + r0, wc[keep] + c0] = d[wr[keep], wc[keep]]
-            best, best_f = None, np.inf
-            for (dr, dc), ln in zip(offsets, lengths, strict=True):
-                t = (agent[0] + dr, agent[1] + dc)
-                lr, lc = t[0] - r0, t[1] - c0
-                if not (0 <= lr < d.shape[0] and 0 <= lc < d.shape[1]) or d[lr, lc] < 0:
-                    continue
-                if not segment_free(blocked, agent, t):
-                    continue
-                f = ln + max(d[lr, lc], learnt[t])
-                if f < best_f:
-                    best, best_f = t, f
+                first = spread(d, top_left, grid.shape)
+            best, best_f = choose(d, top_left, agent, blocked, learnt, moves)
             if best is None:
                 return Walk(cells, False, length, first, step, "no allowed move", t_plan)
             learnt[agent] = max(learnt[agent], best_f)
@@ -198,3 +182,33 @@ class WindowedPlanner:
         reached = agent == tuple(goal)
         return Walk(cells, reached, length, first, max_steps,
                     "goal" if reached else f"step budget ({max_steps}) spent", t_plan)
+
+
+def choose(d: np.ndarray, top_left: tuple[int, int], agent: tuple[int, int],
+           blocked: np.ndarray, learnt: np.ndarray, moves: np.ndarray
+           ) -> tuple[tuple[int, int] | None, float]:
+    """The allowed move t minimising length + max(planned d(t), learnt(t)), and that value
+    (first in ``moves`` order among ties); (None, inf) when no move is allowed."""
+    best, best_f = None, np.inf
+    for dr, dc in moves:
+        t = (agent[0] + int(dr), agent[1] + int(dc))
+        lr, lc = t[0] - top_left[0], t[1] - top_left[1]
+        if not (0 <= lr < d.shape[0] and 0 <= lc < d.shape[1]) or d[lr, lc] < 0:
+            continue
+        if not segment_free(blocked, agent, t):
+            continue
+        f = math.hypot(dr, dc) + max(d[lr, lc], learnt[t])
+        if f < best_f:
+            best, best_f = t, f
+    return best, best_f
+
+
+def spread(d: np.ndarray, top_left: tuple[int, int], shape: tuple[int, int]) -> np.ndarray:
+    """A window's values placed on a map of ``shape`` (NaN elsewhere)."""
+    out = np.full(shape, np.nan)
+    r0, c0 = top_left
+    rs, cs = max(r0, 0), max(c0, 0)
+    re, ce = min(r0 + d.shape[0], shape[0]), min(c0 + d.shape[1], shape[1])
+    if rs < re and cs < ce:
+        out[rs:re, cs:ce] = d[rs - r0: re - r0, cs - c0: ce - c0]
+    return out
