@@ -30,11 +30,12 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=10)
     ap.add_argument("--subgoal", choices=("geodesic", "line"), default="geodesic")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (1)")
     ap.add_argument("--json")
     args = ap.parse_args()
     result = {"maps": MAPS, "pairs": args.pairs, "seed": args.seed, "subgoal": args.subgoal}
     for name in args.planners:
-        distance, m = learned_distance(name)
+        distance, m = learned_distance(name, threads=args.threads)
         rng = np.random.default_rng(args.seed)
         ratios, t0 = [], time.perf_counter()
         for path in MAPS:

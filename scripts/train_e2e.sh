@@ -30,5 +30,10 @@ case ${1:?name} in
         # with the logit bound, as _64b, on the pitched views
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64q --run-dir runs/e2e_spt_nav15_64q ;;
+    e2e_spt_nav15_64r)  # as _64p (which peaked at step 100 of 352, then fell below the
+        # trivial map) at a quarter of its learning rate, validated every 50 steps
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 5e-5 --epochs 0.3 \
+            --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 50 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64r --run-dir runs/e2e_spt_nav15_64r ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

@@ -31,3 +31,23 @@ def test_shipped_checkpoint(name):
     target = TARGETS.get(name, info["validation"]["val_accuracy"])
     acc = evaluate(planner, data)["accuracy"]
     assert acc >= target - 0.02, f"{name}: {acc:.4f} on fresh maps, target {target:.4f}"
+
+
+def test_shipped_e2e_mapper():
+    """The shipped navigation mapper loads, holds the shipped SPT unchanged (frozen), and
+    records the view settings it was trained on."""
+    if not (CHECKPOINTS / "e2e_spt_nav15.json").exists():
+        pytest.skip("checkpoints/e2e_spt_nav15 is not shipped yet")
+    from e2e.model import load_e2e, load_planner
+
+    mapper, planner, info = load_e2e(CHECKPOINTS / "e2e_spt_nav15")
+    shipped, pinfo = load_planner("spt", None)
+    assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    for k, v in shipped.state_dict().items():
+        assert torch.equal(planner.state_dict()[k], v), k
+    views = info["view_settings"]
+    assert views["size"] == 15 and views["pitch"] == -30.0 and views["image_size"] == 128
+    size = mapper.cfg.image_size
+    with torch.no_grad():  # every all-zero view gives the one prediction it has for them
+        logits = mapper.eval().view_logits(torch.zeros(3, size, size, 3, dtype=torch.uint8))
+    assert logits.shape == (3,) and torch.all(logits == logits[0])
