@@ -1,6 +1,8 @@
 """Windowed learned planners against the exact BFS on the bundled building maps.
 
-    .venv/bin/python scripts/plan_bench.py --planners spt gppn vin --pairs 10 --subgoal geodesic
+    .venv/bin/python scripts/plan_bench.py --planners spt gppn vin --pairs 5 \
+        --json results/plan_geodesic.json
+    .venv/bin/python scripts/plan_bench.py --readme README.md   # the table from results/plan_*
 
 For each map, ``--pairs`` random (start, goal) pairs at least 30 moves apart (the seed fixes
 them); prints, per planner, the share of walks that reach the goal and the median and mean
@@ -24,6 +26,23 @@ MAPS = sorted(str(p) for p in (Path(__file__).resolve().parents[1] / "planners" 
                                "real_maps").glob("*/*.yaml"))
 
 
+def readme_table(results: Path) -> str:
+    rows = ["| planner | subgoal | walks | reached | path / BFS, median | mean (reached) |",
+            "|---|---|---|---|---|---|"]
+    for f in sorted(results.glob("plan_*.json")):
+        r = json.loads(f.read_text())
+        walks = r["pairs"] * len(r["maps"])
+        for name in ("spt", "gppn", "vin"):
+            if name in r:
+                x = r[name]
+                median = f"{x['median_ratio']:.2f}" if np.isfinite(x["median_ratio"]) else \
+                    "- (most not reached)"
+                rows.append(f"| {name.upper()} | {r['subgoal']} | {walks} | "
+                            f"{100 * x['reached']:.0f}% | {median} | "
+                            f"{x['mean_ratio_reached']:.2f} |")
+    return "\n".join(rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--planners", nargs="+", default=["spt"])
@@ -32,7 +51,14 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1, help="torch threads (1)")
     ap.add_argument("--json")
+    ap.add_argument("--readme", help="only rewrite this README's plan table from results/")
     args = ap.parse_args()
+    if args.readme:
+        from planners.report import rewrite_readme
+
+        root = Path(__file__).resolve().parents[1]
+        rewrite_readme(Path(args.readme), readme_table(root / "results"), marker="plan")
+        return
     result = {"maps": MAPS, "pairs": args.pairs, "seed": args.seed, "subgoal": args.subgoal}
     for name in args.planners:
         distance, m = learned_distance(name, threads=args.threads)
