@@ -28,7 +28,7 @@ case ${1:?name} in
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64p --run-dir runs/e2e_spt_nav15_64p ;;
     e2e_spt_nav15_64q)  # the paper's rule for unseen cells (the all-zero view's prediction)
         # with the logit bound, as _64b, on the pitched views
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 \
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.5 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64q --run-dir runs/e2e_spt_nav15_64q ;;
     e2e_spt_nav15_64r)  # as _64p (which peaked at step 100 of 352, then fell below the
         # trivial map) at a quarter of its learning rate, validated every 50 steps
