@@ -11,6 +11,7 @@ from conftest import REPO
 
 from planners.datasets import DatasetSpec, generate
 from planners.evaluate import checkpoint_planner, evaluate
+from planners.models import MODELS
 
 torch.set_num_threads(1)
 CHECKPOINTS = REPO / "checkpoints"
@@ -19,8 +20,7 @@ TARGETS = {"spt_nav15": 0.98, "spt_manip18": 0.97}
 SETS = {"nav15": ("nav", 15), "manip18": ("manip", 18)}
 
 
-@pytest.mark.parametrize("name", ["spt_nav15", "vin_nav15", "gppn_nav15",
-                                  "spt_manip18", "vin_manip18", "gppn_manip18"])
+@pytest.mark.parametrize("name", [f"{m}_{task}" for task in SETS for m in MODELS])
 def test_shipped_checkpoint(name):
     if not (CHECKPOINTS / f"{name}.json").exists():
         pytest.skip(f"checkpoints/{name} is not shipped yet")
