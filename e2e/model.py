@@ -9,7 +9,6 @@ rendered data's view settings, training settings, seed, metrics and git commit.
 
 from __future__ import annotations
 
-import hashlib
 import time
 from pathlib import Path
 
@@ -18,29 +17,23 @@ import torch
 
 from e2e.dataset import RenderedScenes
 from e2e.mapper import NavMapper, crop_maps, faced_cells, unseen_value
-from planners.checkpoints import CheckpointError, load_model, read_pair, stem, write_pair
+from fileio import sha256
+from planners.checkpoints import (
+    CheckpointError,
+    load_navigation_planner,
+    read_pair,
+    stem,
+    write_pair,
+)
 from planners.metrics import action_correct
 from planners.models import MODELS, GridPlanner
 
 KIND = "e2e_nav"
-CHECKPOINTS = Path(__file__).resolve().parents[1] / "checkpoints"
-
-
-def default_planner_checkpoint(planner: str) -> Path:
-    return CHECKPOINTS / f"{planner}_nav15"
-
-
-def sha256(path: str | Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def load_planner(name: str, checkpoint: str | Path | None) -> tuple[GridPlanner, dict]:
     """A shipped (or given) planner checkpoint, with its provenance for the e2e JSON."""
-    path = stem(checkpoint or default_planner_checkpoint(name))
-    planner, info = load_model(path, expect=name)
-    if info.get("train_meta", {}).get("torus"):
-        raise CheckpointError(f"{path}.safetensors: trained on wrap-around maps; navigation "
-                              "crops are bounded")
+    planner, _, path = load_navigation_planner(name, checkpoint)
     return planner, {"model": name, "config": planner.config, "checkpoint": str(path),
                      "sha256": sha256(path.with_suffix(".safetensors"))}
 

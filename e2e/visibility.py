@@ -31,11 +31,11 @@ def facing_obstacles(grid: SceneSlice) -> np.ndarray:
     neighbour along ACTIONS[direction] is an obstacle."""
     out = []
     h, w = grid.navigable.shape
+    rows, cols = np.nonzero(grid.navigable)
     for k, (dr, dc) in enumerate(ACTIONS):
-        r, c = np.nonzero(grid.navigable)
-        rr, cc = r + dr, c + dc
+        rr, cc = rows + dr, cols + dc
         inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
-        r, c, rr, cc = r[inside], c[inside], rr[inside], cc[inside]
+        r, c, rr, cc = rows[inside], cols[inside], rr[inside], cc[inside]
         hit = grid.obstacle[rr, cc]
         out.append(np.stack([r[hit], c[hit], np.full(hit.sum(), k), rr[hit], cc[hit]], 1))
     return np.concatenate(out).astype(np.int64)

@@ -3,6 +3,7 @@ module every package may import (it imports nothing of the project)."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 import zipfile
@@ -43,3 +44,8 @@ def save_npz(path: str | Path, data: dict[str, np.ndarray]) -> None:
                     np.lib.format.write_array(entry, np.asanyarray(value), allow_pickle=False)
 
     atomic_write(path, write)
+
+
+def sha256(path: str | Path) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()

@@ -16,6 +16,9 @@ from safetensors.torch import load_file, save_file
 from fileio import atomic_write
 from planners.models import MODELS, GridPlanner
 
+#: The shipped checkpoints, beside the packages.
+SHIPPED = Path(__file__).resolve().parents[1] / "checkpoints"
+
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be used; the message names the file and the problem."""
@@ -81,3 +84,15 @@ def load_model(path: str | Path, expect: str | None = None,
         raise CheckpointError(f"{weights}: weights do not fit a {name} with settings "
                               f"{info.get('config')}: {' '.join(first[:3])}") from e
     return model.to(map_location), info
+
+
+def load_navigation_planner(name: str, checkpoint: str | Path | None = None
+                            ) -> tuple[GridPlanner, dict, Path]:
+    """A learned planner for bounded (navigation) maps: ``checkpoint``, else the shipped
+    ``checkpoints/NAME_nav15``; returns the model, its info and the checkpoint's stem."""
+    path = stem(checkpoint or SHIPPED / f"{name}_nav15")
+    model, info = load_model(path, expect=name)
+    if info.get("train_meta", {}).get("torus"):
+        raise CheckpointError(f"{path}.safetensors: trained on wrap-around maps; navigation "
+                              "maps are bounded")
+    return model, info, path

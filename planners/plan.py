@@ -23,11 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from fileio import atomic_write
-from planners.exact import EXACT_DISTANCES, action_distances, astar, bfs_distance
+from planners.datasets import DatasetSpec
+from planners.exact import EXACT_DISTANCES, astar, bfs_distance
 from planners.maps_io import MapFileError, OccupancyGrid, load_map, resample
+from planners.models import MODELS
 from planners.windowed import Walk, WindowedPlanner
 
-CHECKPOINTS = Path(__file__).resolve().parents[1] / "checkpoints"
 IMAGE_SUFFIXES = (".png", ".pgm", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
@@ -75,8 +76,8 @@ class UserMap:
         return {"metres": self.cell, "cells": 1.0, "pixels": self.cell / self.pixel}[self.kind]
 
 
-def load_user_map(path: str | Path, cell: float = 0.25, resolution: float | None = None
-                  ) -> UserMap:
+def load_user_map(path: str | Path, cell: float = DatasetSpec.cell,
+                  resolution: float | None = None) -> UserMap:
     """Read MAP (see the module docstring) at planning cells; MapFileError on bad input."""
     path = Path(path)
     if not path.exists():
@@ -124,12 +125,9 @@ def learned_distance(name: str, checkpoint: str | Path | None = None, threads: i
     """A learned planner's DistanceFn and its map size M, from a navigation checkpoint."""
     import torch
 
-    from planners.checkpoints import CheckpointError, load_model
+    from planners.checkpoints import load_navigation_planner
 
-    path = Path(checkpoint) if checkpoint else CHECKPOINTS / f"{name}_nav15"
-    model, info = load_model(path, expect=name)
-    if info.get("train_meta", {}).get("torus"):
-        raise CheckpointError(f"{path}: trained on wrap-around maps, not navigation")
+    model, info, _ = load_navigation_planner(name, checkpoint)
     m = int(info.get("train_meta", {}).get("size", 15))
     if threads:
         torch.set_num_threads(threads)
@@ -143,13 +141,13 @@ def learned_distance(name: str, checkpoint: str | Path | None = None, threads: i
     return distance, m
 
 
-def run_plan(umap: UserMap, start: tuple[int, int], goal: tuple[int, int], planner: str,
-             checkpoint: str | None = None, max_steps: int | None = None,
-             subgoal: str = "geodesic") -> tuple[Walk, float]:
+def run_plan(obstacle: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
+             planner: str, exact: np.ndarray, checkpoint: str | None = None,
+             max_steps: int | None = None, subgoal: str = "geodesic") -> tuple[Walk, float]:
     """Walk from start to goal with ``planner``; returns the walk and milliseconds spent.
-    ``subgoal`` picks a learned planner's window subgoal (see :mod:`planners.windowed`):
-    "geodesic" by the exact distance on the map, "line" by the straight line."""
-    obstacle = (~umap.free).astype(np.uint8)
+    ``exact`` is the BFS distance to the goal over ``obstacle``; ``subgoal`` picks a learned
+    planner's window subgoal (see :mod:`planners.windowed`): "geodesic" by that exact
+    distance, "line" by the straight line."""
     t0 = time.perf_counter()
     if planner == "astar":
         path = astar(obstacle, start, goal)
@@ -161,9 +159,8 @@ def run_plan(umap: UserMap, start: tuple[int, int], goal: tuple[int, int], plann
             wp = WindowedPlanner(EXACT_DISTANCES[planner], None)
         else:
             distance, m = learned_distance(planner, checkpoint)
-            guide = None if subgoal == "line" else bfs_distance(obstacle, goal)
-            wp = WindowedPlanner(distance, m, guide=guide)
-        budget = max_steps or 4 * int(umap.free.sum()) + 10
+            wp = WindowedPlanner(distance, m, guide=None if subgoal == "line" else exact)
+        budget = max_steps or 4 * int((obstacle == 0).sum()) + 10
         walk = wp.walk(obstacle, start, goal, budget)
     return walk, (time.perf_counter() - t0) * 1e3
 
@@ -200,15 +197,17 @@ def plan_command(args: argparse.Namespace) -> dict:
     umap = load_user_map(args.map, args.cell, args.resolution)
     start = check_point(umap, tuple(args.start), "start")
     goal = check_point(umap, tuple(args.goal), "goal")
-    if action_distances((~umap.free).astype(np.uint8), np.array(goal))[start] < 0:
+    obstacle = (~umap.free).astype(np.uint8)
+    exact = bfs_distance(obstacle, goal)
+    if exact[start] < 0:
         raise PlanError(f"{umap.source}: start ({args.start[0]:g}, {args.start[1]:g}) cannot "
                         f"reach goal ({args.goal[0]:g}, {args.goal[1]:g}): no free path joins "
                         "them")
-    walk, ms = run_plan(umap, start, goal, args.planner, args.checkpoint, args.max_steps,
-                        args.subgoal)
+    walk, ms = run_plan(obstacle, start, goal, args.planner, exact, args.checkpoint,
+                        args.max_steps, args.subgoal)
     result = {"reached": bool(walk.reached), "path": [umap.to_user(c) for c in walk.cells],
               "length": walk.length * umap.unit, "planner": args.planner, "ms": ms,
-              "subgoal": args.subgoal if args.planner in ("spt", "gppn", "vin") else None,
+              "subgoal": args.subgoal if args.planner in MODELS else None,
               "units": umap.kind, "cell": umap.cell if umap.kind != "cells" else None,
               "map": umap.source, "decisions": walk.decisions, "stopped": walk.reason,
               "start_cell": list(start), "goal_cell": list(goal)}
@@ -228,10 +227,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="x y metres (ROS) or row col (MovingAI cells, image pixels)")
     ap.add_argument("--goal", type=float, nargs=2, required=True, metavar=("A", "B"))
     ap.add_argument("--planner", default="spt",
-                    choices=["spt", "gppn", "vin", *EXACT_DISTANCES, "astar"])
+                    choices=[*MODELS, *EXACT_DISTANCES, "astar"])
     ap.add_argument("--checkpoint", help="learned planner checkpoint (checkpoints/NAME_nav15)")
     ap.add_argument("--resolution", type=float, help="image maps: metres per pixel")
-    ap.add_argument("--cell", type=float, default=0.25, help="planning cell, metres (0.25)")
+    ap.add_argument("--cell", type=float, default=DatasetSpec.cell,
+                    help=f"planning cell, metres ({DatasetSpec.cell})")
     ap.add_argument("--subgoal", choices=("geodesic", "line"), default="geodesic",
                     help="learned planners: the window's subgoal is the cell nearest the goal "
                     "by the exact distance on the map (geodesic, default) or in a straight "

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planners.exact import action_distances
+from planners.grid import ACTIONS
 
 #: A planner over one map: (obstacle (h, w) uint8, goal (row, col)) -> (h, w) distances,
 #: negative where the goal cannot be reached.
@@ -53,7 +54,7 @@ def move_offsets(reach: int) -> np.ndarray:
     if reach < 1:
         raise ValueError(f"reach must be at least 1, got {reach}")
     if reach == 1:
-        return np.array([(-1, 0), (1, 0), (0, -1), (0, 1)])
+        return np.array(ACTIONS)
     d = np.arange(-reach, reach + 1)
     grid = np.stack(np.meshgrid(d, d, indexing="ij"), -1).reshape(-1, 2)
     return grid[np.any(grid != 0, axis=1)]
@@ -63,14 +64,21 @@ def window(obstacle: np.ndarray, centre: tuple[int, int], m: int, fill: float = 
            ) -> tuple[np.ndarray, tuple]:
     """The (m, m) window of ``obstacle`` centred on ``centre`` and its top-left cell (which
     may lie outside the map); outside cells are ``fill`` (1: obstacles)."""
-    h, w = obstacle.shape
-    r0, c0 = centre[0] - m // 2, centre[1] - m // 2
+    top_left = (centre[0] - m // 2, centre[1] - m // 2)
     out = np.full((m, m), fill, obstacle.dtype)
-    rs, cs = max(r0, 0), max(c0, 0)
-    re, ce = min(r0 + m, h), min(c0 + m, w)
-    if rs < re and cs < ce:
-        out[rs - r0: re - r0, cs - c0: ce - c0] = obstacle[rs:re, cs:ce]
-    return out, (r0, c0)
+    on_map, on_window = _overlap(top_left, (m, m), obstacle.shape)
+    out[on_window] = obstacle[on_map]
+    return out, top_left
+
+
+def _overlap(top_left: tuple[int, int], size: tuple[int, int], shape: tuple[int, int]
+             ) -> tuple[tuple[slice, slice], tuple[slice, slice]]:
+    """Slices of a map of ``shape`` and of a window of ``size`` at ``top_left`` (which may
+    reach past the map) that cover the cells they share (empty when none)."""
+    (r0, c0), (m, n), (h, w) = top_left, size, shape
+    rs, cs = min(max(r0, 0), h), min(max(c0, 0), w)
+    re, ce = max(min(r0 + m, h), rs), max(min(c0 + n, w), cs)
+    return (slice(rs, re), slice(cs, ce)), (slice(rs - r0, re - r0), slice(cs - c0, ce - c0))
 
 
 def project_goal(win: np.ndarray, agent: tuple[int, int], goal: tuple[int, int],
@@ -164,11 +172,14 @@ class WindowedPlanner:
         moves = move_offsets(self.reach)
         learnt = np.full(grid.shape, -np.inf)  # LRTA*: what earlier decisions learnt
         agent, cells, length, first, t_plan = tuple(start), [tuple(start)], 0.0, None, 0.0
+        whole = None  # the whole map's plan does not move with the agent: made once
         for step in range(max_steps):
             if agent == tuple(goal):
                 return Walk(cells, True, length, first, step, "goal", t_plan)
             t0 = time.perf_counter()
-            d, top_left = self.plan(grid, agent, goal)
+            d, top_left = whole or self.plan(grid, agent, goal)
+            if self.m is None:
+                whole = d, top_left
             t_plan += time.perf_counter() - t0
             if first is None:
                 first = spread(d, top_left, grid.shape)
@@ -206,9 +217,6 @@ def choose(d: np.ndarray, top_left: tuple[int, int], agent: tuple[int, int],
 def spread(d: np.ndarray, top_left: tuple[int, int], shape: tuple[int, int]) -> np.ndarray:
     """A window's values placed on a map of ``shape`` (NaN elsewhere)."""
     out = np.full(shape, np.nan)
-    r0, c0 = top_left
-    rs, cs = max(r0, 0), max(c0, 0)
-    re, ce = min(r0 + d.shape[0], shape[0]), min(c0 + d.shape[1], shape[1])
-    if rs < re and cs < ce:
-        out[rs:re, cs:ce] = d[rs - r0: re - r0, cs - c0: ce - c0]
+    on_map, on_window = _overlap(top_left, d.shape, shape)
+    out[on_map] = d[on_window]
     return out

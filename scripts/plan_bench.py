@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.exact import bfs_distance
+from planners.models import MODELS
 from planners.plan import learned_distance, load_user_map
 from planners.windowed import WindowedPlanner
 
@@ -32,12 +33,12 @@ def readme_table(results: Path) -> str:
     for f in sorted(results.glob("plan_*.json")):
         r = json.loads(f.read_text())
         walks = r["pairs"] * len(r["maps"])
-        for name in ("spt", "gppn", "vin"):
+        for name, cls in MODELS.items():
             if name in r:
                 x = r[name]
                 median = f"{x['median_ratio']:.2f}" if np.isfinite(x["median_ratio"]) else \
                     "- (most not reached)"
-                rows.append(f"| {name.upper()} | {r['subgoal']} | {walks} | "
+                rows.append(f"| {cls.label} | {r['subgoal']} | {walks} | "
                             f"{100 * x['reached']:.0f}% | {median} | "
                             f"{x['mean_ratio_reached']:.2f} |")
     return "\n".join(rows)

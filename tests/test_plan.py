@@ -100,24 +100,6 @@ def write_ros(tmp_path, free_cells: np.ndarray, cell_px: int = 5, res: float = 0
     return tmp_path / "m.yaml"
 
 
-def independent_bfs_length(free: np.ndarray, s, g) -> int:
-    from collections import deque
-
-    seen = {tuple(s): 0}
-    q = deque([tuple(s)])
-    while q:
-        r, c = q.popleft()
-        if (r, c) == tuple(g):
-            return seen[(r, c)]
-        for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            n = (r + dr, c + dc)
-            if 0 <= n[0] < free.shape[0] and 0 <= n[1] < free.shape[1] and free[n] and \
-                    n not in seen:
-                seen[n] = seen[(r, c)] + 1
-                q.append(n)
-    return -1
-
-
 def point(cell, origin=(-1.0, 2.0)):
     """Metres of a cell's centre on write_ros's maps."""
     return [origin[0] + (cell[1] + 0.5) * 0.25, origin[1] + (cell[0] + 0.5) * 0.25]
@@ -130,7 +112,7 @@ def test_plan_on_a_ros_map(tmp_path, planner):
     cells = np.argwhere(free)
     while True:
         s, g = (tuple(int(v) for v in cells[i]) for i in rng.choice(len(cells), 2))
-        best = independent_bfs_length(free, s, g)
+        best = reference_distances(~free, g, torus=False)[s]
         if best > 20:
             break
     ros = write_ros(tmp_path, free.astype(np.uint8))

@@ -3,12 +3,11 @@ at 0.25 m cells, randomly rotated; windows from ``planners.crops`` (the scenes' 
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from fileio import sha256
 from planners.crops import cut, sample_windows
 from planners.domains.base import DatasetError, Domain
 from planners.maps_io import load_map, resample
@@ -57,5 +56,4 @@ class RealWorld(Domain):
         return {"maps": maps, "source_index": src.astype(np.int16)}
 
     def meta(self, spec):
-        return {"sources": [{"path": p, "sha256_16": hashlib.sha256(
-            Path(p).read_bytes()).hexdigest()[:16]} for p in spec.sources]}
+        return {"sources": [{"path": p, "sha256_16": sha256(p)[:16]} for p in spec.sources]}
