@@ -38,6 +38,8 @@ def run(args: argparse.Namespace) -> dict:
         torch.set_num_threads(args.threads)
     if args.checkpoint:
         mapper, planner, info = load_e2e(args.checkpoint, args.device)
+        if args.binary is not None:
+            mapper.cfg.binary = args.binary
         expect = dict(info["view_settings"])
         data = RenderedScenes(args.data, scenes=args.scenes, expect=expect,
                               image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
@@ -53,7 +55,8 @@ def run(args: argparse.Namespace) -> dict:
     out = evaluate_scenes(mapper, planner, data, args.max_maps, args.batch_size,
                           bf16=args.bf16, progress=True, unseen=args.unseen)
     return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
-            "threads": torch.get_num_threads(), "bf16": args.bf16, "unseen": args.unseen}
+            "threads": torch.get_num_threads(), "bf16": args.bf16, "unseen": args.unseen,
+            "binary": mapper.cfg.binary if args.checkpoint else True}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,6 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast for the mapper")
     ap.add_argument("--unseen", choices=UNSEEN, default=None,
                     help="override the mapper's rule for cells no navigable neighbour faces")
+    ap.add_argument("--binary", action=argparse.BooleanOptionalAction, default=None,
+                    help="override the checkpoint's rule: plan on the map thresholded at 0.5 "
+                    "(--binary) or on the probabilities (--no-binary)")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--cache-gb", type=float, default=2.0)

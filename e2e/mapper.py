@@ -50,6 +50,19 @@ class MapperConfig:
     # prediction takes part in the max, as in the paper) or "obstacle" (zero images are left
     # out of the max; such cells are obstacles)
     unseen: str = "zero_view"
+    # the planner sees the map thresholded at 0.5 (a binary map, like those it was trained
+    # on); in training the gradient passes the threshold as if it were the identity
+    # (straight-through), so the mapper cannot lower the loss with in-between values the
+    # planner never saw
+    binary: bool = False
+
+
+def planner_input(maps: torch.Tensor, binary: bool) -> torch.Tensor:
+    """The map the planner is given: ``maps`` itself, or thresholded at 0.5 with a
+    straight-through gradient (forward: 0 / 1; backward: d/dmaps = identity)."""
+    if not binary:
+        return maps
+    return maps + ((maps >= 0.5).to(maps.dtype) - maps).detach()
 
 
 def _norm_layer(kind: str):
@@ -61,18 +74,19 @@ def _norm_layer(kind: str):
 
 
 class NavMapper(nn.Module):
-    """``view_logits(images)``: one logit per view; ``forward(views, observed, rotation)``:
-    the (B, M, M) map in [0, 1] from a batch of crops' views."""
+    """``view_logits(images)``: one logit per view; ``forward(views, observed)``: the
+    (B, M, M) map the planner is given (in [0, 1], or 0 / 1 with ``binary``) from a batch
+    of crops' views."""
 
     def __init__(self, image_size: int = 128, norm: str = "batch",
                  hidden: tuple[int, ...] | list[int] = (256, 128),
-                 unseen: str = "zero_view") -> None:
+                 unseen: str = "zero_view", binary: bool = False) -> None:
         super().__init__()
         from torchvision.models import resnet18
 
         if unseen not in UNSEEN:
             raise ValueError(f"unknown unseen rule '{unseen}' (expected one of {UNSEEN})")
-        self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen)
+        self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen, binary)
         self.config = asdict(self.cfg)
         trunk = resnet18(weights=None, norm_layer=_norm_layer(norm))
         trunk.fc = nn.Identity()
@@ -134,7 +148,8 @@ class NavMapper(nn.Module):
         index = torch.full((b, m, m), -1, dtype=torch.long, device=views.device)
         index[observed] = torch.arange(len(probs), device=views.device)
         identity = torch.zeros(b, dtype=torch.long, device=views.device)
-        return crop_maps(probs, zero, index, identity, unseen_value(self.cfg.unseen))
+        maps = crop_maps(probs, zero, index, identity, unseen_value(self.cfg.unseen))
+        return planner_input(maps, self.cfg.binary)
 
 
 def crop_maps(probs: torch.Tensor, zero: torch.Tensor, cell_index: torch.Tensor,

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from e2e.dataset import RenderedScenes
-from e2e.mapper import NavMapper, crop_maps, faced_cells, unseen_value
+from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
 from fileio import sha256
 from planners.checkpoints import (
     CheckpointError,
@@ -161,6 +161,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                                          torch.from_numpy(local[sl]).to(device),
                                          torch.from_numpy(crops["rotation"][sl]).to(device),
                                          unseen)
+                    if isinstance(mapper, NavMapper):
+                        pred_map = planner_input(pred_map, mapper.cfg.binary)
                 pred = planner(pred_map, goals).float()
             scorer.add(data.names[s], pred_map.cpu().numpy(), true_map, pred.cpu().numpy(),
                        crops["dist"][sl], faced_cells(torch.from_numpy(local[sl])).numpy())

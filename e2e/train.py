@@ -38,7 +38,7 @@ import torch.distributed as dist
 from torch import nn
 
 from e2e.dataset import RenderedDataError, RenderedScenes
-from e2e.mapper import NavMapper, crop_maps, unseen_value
+from e2e.mapper import NavMapper, crop_maps, planner_input, unseen_value
 from e2e.model import (
     e2e_tensors,
     evaluate_scenes,
@@ -76,6 +76,7 @@ class E2EConfig:
     image_size: int = 128  # views are resized to this (rendered size if equal)
     norm: str = "batch"  # batch | group (exact encode-once gradient, slower on CPU)
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle
+    binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
     logit_penalty: float = 1.0  # weight of sum(relu(|logit| - margin)^2) / (crops M^2)
     logit_margin: float = 3.0  # |logit| allowed free of penalty (p in 0.047..0.953)
@@ -159,7 +160,7 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
         zero = torch.sigmoid(mapper.zero_logit())
     maps = crop_maps(probs, zero.float(), batch["local"].to(device),
                      batch["rotation"].to(device), unseen_value(mapper.cfg.unseen))
-    pred = planner(maps, batch["goals"].to(device))
+    pred = planner(planner_input(maps, mapper.cfg.binary), batch["goals"].to(device))
     loss = ((pred.float() - batch["dist"].to(device)) ** 2).mean()
     loss.backward()  # into probs, the zero image's path and a trainable planner
     # d(loss)/d(logit): through the sigmoid, plus the logit bound (a label-free penalty on
@@ -193,7 +194,7 @@ def build(cfg: E2EConfig, device: torch.device):
     planner, planner_info = load_planner(cfg.planner, cfg.planner_checkpoint or None)
     planner = planner.to(device)
     torch.manual_seed(cfg.seed)
-    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen)
+    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen, binary=cfg.binary)
     with torch.no_grad():
         mapper.head[-1].bias.fill_(cfg.init_logit)
     mapper = mapper.to(device)

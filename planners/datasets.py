@@ -18,13 +18,13 @@ import numpy as np
 
 from fileio import save_npz
 from planners.domains import DOMAINS, DatasetError
-from planners.exact import action_distances
+from planners.exact import action_distances, fmm_distance
 from planners.grid import PlanningInputError, as_batch
 
 FORMAT_VERSION = 2  # 2: real crops drawn by planners.crops (the scenes' sampler)
 CHUNK = 1000  # maps per chunk; each chunk has its own seed, spawned from the run's seed
 
-__all__ = ["CHUNK", "DOMAINS", "DatasetError", "DatasetSpec", "generate", "load_dataset",
+__all__ = ["CHUNK", "DOMAINS", "TARGETS", "DatasetError", "DatasetSpec", "generate", "load_dataset",
            "save_dataset"]
 
 
@@ -41,6 +41,7 @@ class DatasetSpec:
     cell: float = 0.25  # real: metres per cell
     free_range: tuple[float, float] = (0.25, 0.95)  # real: free fraction of a crop
     sources: list[str] = field(default_factory=list)  # real: map files
+    target: str = "action"  # dist: action distances (BFS) | fmm (Fast Marching, in cells)
 
     def check(self) -> None:
         if self.domain not in DOMAINS:
@@ -53,10 +54,28 @@ class DatasetSpec:
         lo, hi = self.obstacles
         if not 0 <= lo <= hi:
             raise DatasetError(f"obstacle range must satisfy 0 <= LO <= HI, got {lo} {hi}")
+        if self.target not in TARGETS:
+            raise DatasetError(f"unknown target '{self.target}' (expected one of {TARGETS})")
+        if self.target == "fmm" and DOMAINS[self.domain].torus:
+            raise DatasetError(f"--target fmm is for bounded maps; the {self.domain} domain "
+                               "wraps around (use the action distances)")
         DOMAINS[self.domain].check(self)
 
 
 # ---------------------------------------------------------------- generation
+
+TARGETS = ("action", "fmm")
+
+
+def target_distances(target: str, maps: np.ndarray, goals: np.ndarray,
+                     torus: bool) -> np.ndarray:
+    """float32 (n, M, M) ``dist`` of a dataset: 4-connected action distances, or continuous
+    Fast Marching distances in cells (scikit-fmm; bounded maps only); -1 on obstacles and
+    unreachable cells, 0 at the goal."""
+    if target == "action":
+        return action_distances(maps, goals, torus=torus).astype(np.float32)
+    return np.stack([fmm_distance(m, tuple(g)) for m, g in zip(maps, goals, strict=True)])
+
 
 def random_goals(rng: np.random.Generator, maps: np.ndarray) -> np.ndarray:
     """A uniformly random free cell per map (every map must have one)."""
@@ -84,8 +103,7 @@ def make_chunk(spec: DatasetSpec, seed: np.random.SeedSequence, n: int,
         raise DatasetError(f"{spec.domain} maps with obstacles {spec.obstacles} keep "
                            "filling the whole map; lower the obstacle range")
     out["goals"] = random_goals(rng, out["maps"])
-    out["dist"] = action_distances(out["maps"], out["goals"], torus=domain.torus).astype(
-        np.float32)
+    out["dist"] = target_distances(spec.target, out["maps"], out["goals"], domain.torus)
     domain.finish(spec, out)
     return out
 

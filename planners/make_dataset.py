@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from planners.datasets import DOMAINS, DatasetError, DatasetSpec, generate, save_dataset
+from planners.datasets import DOMAINS, TARGETS, DatasetError, DatasetSpec, generate, save_dataset
 from planners.maps_io import MapFileError
 from planners.plots import preview
 
@@ -51,6 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workspace-size", type=int, default=DatasetSpec.workspace_size,
                     help="manip: pixels P of the workspace image (default "
                     f"{DatasetSpec.workspace_size})")
+    ap.add_argument("--target", choices=TARGETS, default=DatasetSpec.target,
+                    help="dist: action distances (default) or Fast Marching distances in "
+                    "cells (bounded maps only; the anytime agent's planners)")
     ap.add_argument("--preview", metavar="PNG", help="also draw the first maps to this PNG")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
@@ -58,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         spec = DatasetSpec(domain=args.domain, size=args.size, count=args.count,
                            obstacles=tuple(args.obstacles), seed=args.seed,
                            workspace_size=args.workspace_size, cell=args.cell,
-                           free_range=tuple(args.free_range),
+                           free_range=tuple(args.free_range), target=args.target,
                            sources=expand_sources(args.source))
         t0 = time.perf_counter()
         data = generate(spec, workers=args.workers, progress=not args.quiet)

@@ -35,5 +35,12 @@ case ${1:?name} in
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 5e-5 --epochs 0.3 \
             --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 50 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64r --run-dir runs/e2e_spt_nav15_64r ;;
+    e2e_spt_nav15_64s)  # as _64p with a binary planner input (--binary: the map thresholded
+        # at 0.5, straight-through gradient): _64p and _64q lowered the validation loss with
+        # in-between map values (~0.5 everywhere) that the planner never saw in training,
+        # while map accuracy fell; 1 epoch, validated every 25 steps on 60 crops per scene
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 1 --binary \
+            --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 25 --val-maps 60 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64s --run-dir runs/e2e_spt_nav15_64s ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

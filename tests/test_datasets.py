@@ -44,6 +44,29 @@ def test_distances_match_independent_bfs(domain, size):
         np.testing.assert_array_equal(d, reference_distances(m != 0, tuple(g), torus))
 
 
+def test_fmm_targets_lie_between_the_straight_line_and_the_action_distance():
+    """--target fmm: continuous geodesic distances in cells, the same maps and goals as the
+    action-distance set of the same seed, -1 exactly where BFS finds no way."""
+    fmm = generate(DatasetSpec("nav", 15, 200, seed=3, target="fmm"), progress=False)
+    act = generate(DatasetSpec("nav", 15, 200, seed=3), progress=False)
+    np.testing.assert_array_equal(fmm["maps"], act["maps"])
+    np.testing.assert_array_equal(fmm["goals"], act["goals"])
+    assert json.loads(str(fmm["meta"]))["target"] == "fmm"
+    assert json.loads(str(act["meta"]))["target"] == "action"
+    rows, cols = np.mgrid[:15, :15]
+    for g, d, a in zip(fmm["goals"], fmm["dist"], act["dist"], strict=True):
+        np.testing.assert_array_equal(d < 0, a < 0)
+        assert d[g[0], g[1]] == 0 and set(np.unique(d[d < 0])) <= {-1.0}
+        ok = a >= 0
+        euclid = np.hypot(rows - g[0], cols - g[1])
+        assert (d[ok] >= euclid[ok] - 1e-4).all() and (d[ok] <= a[ok] + 1e-4).all()
+    assert (fmm["dist"] < act["dist"] - 0.1).any()  # not the action distances again
+    with pytest.raises(DatasetError, match="wraps around"):
+        generate(DatasetSpec("manip", 18, 10, target="fmm"), progress=False)
+    with pytest.raises(DatasetError, match="unknown target"):
+        generate(DatasetSpec("nav", 15, 10, target="euclid"), progress=False)
+
+
 def test_nav_rectangles_follow_the_paper():
     rng = np.random.default_rng(0)
     assert nav_maps(rng, 50, 15, 0, 0).sum() == 0

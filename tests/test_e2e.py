@@ -16,7 +16,7 @@ from test_rendering import write_room
 
 from e2e import render_dataset
 from e2e.dataset import RenderedDataError, RenderedDataset, RenderedScenes
-from e2e.mapper import NavMapper, crop_maps
+from e2e.mapper import NavMapper, crop_maps, planner_input
 from e2e.model import evaluate_scenes, load_e2e, load_planner
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients, train
 from planners.checkpoints import CheckpointError
@@ -111,14 +111,25 @@ def test_scenes_too_large_for_the_cache_decode_only_the_cells_asked(rendered):
     assert not tiny._views  # nothing was decoded whole and kept
 
 
-def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered):
-    """With GroupNorm in fp32 the two-pass step computes exactly the per-crop gradient."""
+def test_binary_planner_input_is_a_threshold_with_a_straight_through_gradient():
+    maps = torch.tensor([[0.1, 0.5], [0.49, 0.97]], requires_grad=True)
+    assert planner_input(maps, False) is maps
+    hard = planner_input(maps, True)
+    np.testing.assert_array_equal(hard.detach().numpy(), [[0, 1], [0, 1]])
+    (hard * torch.tensor([[1.0, 2.0], [3.0, 4.0]])).sum().backward()
+    np.testing.assert_array_equal(maps.grad.numpy(), [[1, 2], [3, 4]])
+
+
+@pytest.mark.parametrize("binary", [False, True])
+def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered, binary):
+    """With GroupNorm in fp32 the two-pass step computes exactly the per-crop gradient (with
+    the binary planner input too)."""
     cfg = config(rendered, rendered, norm="group", augment=[], logit_penalty=0.0)
     data = RenderedScenes(rendered / "r16")
     planner, _ = load_planner("spt", None)
     planner.eval().requires_grad_(False)
     torch.manual_seed(1)
-    mapper = NavMapper(16, "group")
+    mapper = NavMapper(16, "group", binary=binary)
     s, pick = sample_group(data, np.random.default_rng(3), 4, 3)
     batch = group_batch(data, s, pick, cfg, np.random.default_rng(3))
     loss, images = step_gradients(mapper, planner, batch, cfg, torch.device("cpu"))
@@ -130,6 +141,7 @@ def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered):
     items = [ds[first + int(j)] for j in pick]
     maps = mapper(torch.stack([it["views"] for it in items]),
                   torch.stack([it["observed"] for it in items]))
+    assert ((maps == 0) | (maps == 1)).all() == binary
     pred = planner(maps, torch.stack([it["goals"] for it in items]))
     plain = ((pred - torch.stack([it["dist"] for it in items])) ** 2).mean()
     plain.backward()
