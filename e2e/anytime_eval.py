@@ -1,0 +1,299 @@
+"""Anytime navigation on scene meshes: ``python -m e2e.anytime_eval``.
+
+    python -m e2e.anytime_eval --scenes DIR --episodes 34 --planner spt gppn vin fmm --seed 0 \\
+        --json runs/anytime/anytime.json
+
+With no flags: the bundled scenes no planner was trained on (bookstore, cafe,
+clearpath_office), 34 episodes each, every planner, results under ``runs/anytime/``. The agent,
+its observation, moves, controller, budget and success rule are in :mod:`e2e.anytime`.
+
+Planners: ``spt``, ``gppn``, ``vin`` (learned, size M, in the M x M window on the partial map;
+checkpoints ``--checkpoint-pattern``, default ``checkpoints/{name}_nav15_fmm``, the planners
+trained on Fast Marching distances), ``fmm-window`` (exact Fast Marching in the same window:
+what a perfect planner of size M does with the same information), ``fmm`` (exact Fast
+Marching on the whole partial map, unknown as free: the classical planner) and ``fmm-true``
+(on the whole true map: the upper bound). The episodes (start, goal, geodesic distance) are
+drawn once from ``--seed`` and kept in ``--episodes-file``, so every planner runs the same
+ones; each planner's results are kept too, and a rerun skips planners already done.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from e2e.anytime import (
+    BUDGET,
+    GEODESIC,
+    REACH,
+    SENSE_RADIUS,
+    SUCCESS_RADIUS,
+    AnytimeScene,
+    Result,
+    load_scene,
+    run_episode,
+    sample_episodes,
+    spl,
+)
+from fileio import atomic_write
+from planners.exact import fmm_distance
+from planners.windowed import WindowedPlanner
+
+LEARNED = ("spt", "gppn", "vin")
+EXACT = ("fmm-window", "fmm", "fmm-true")
+PLANNERS = LEARNED + EXACT
+DEFAULT_SCENES = ("scenes/bookstore", "scenes/cafe", "scenes/clearpath_office")
+WINDOW = 15  # M of the exact window planner (the shipped learned planners' size)
+
+
+def scene_meshes(paths: list[str]) -> list[Path]:
+    """Scene meshes from folders holding ``scene.glb``, folders of such folders, or meshes."""
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_file():
+            out.append(p)
+        elif (p / "scene.glb").exists():
+            out.append(p / "scene.glb")
+        elif p.is_dir():
+            found = sorted(p.glob("*/scene.glb")) + sorted(p.glob("*.glb"))
+            if not found:
+                raise ValueError(f"{p}: no scene.glb in it or its sub-folders")
+            out += found
+        else:
+            raise ValueError(f"{p}: no such scene folder or mesh")
+    return out
+
+
+def make_planner(name: str, pattern: str) -> tuple[WindowedPlanner, bool, dict]:
+    """A planner of the study: (windowed planner, plans on the true map, provenance)."""
+    if name == "fmm":
+        return WindowedPlanner(fmm_distance, None), False, {"kind": "exact, whole partial map"}
+    if name == "fmm-true":
+        return WindowedPlanner(fmm_distance, None), True, {"kind": "exact, whole true map"}
+    if name == "fmm-window":
+        return WindowedPlanner(fmm_distance, WINDOW), False, {"kind": f"exact, {WINDOW}x"
+                                                              f"{WINDOW} window"}
+    from planners.plan import learned_distance
+
+    checkpoint = Path(pattern.format(name=name))
+    if not checkpoint.with_suffix(".safetensors").exists():
+        raise ValueError(f"{checkpoint}.safetensors: no such checkpoint (train it as the "
+                         "README says, or pass --checkpoint-pattern, e.g. "
+                         "'checkpoints/{name}_nav15' for the action-distance planners)")
+    distance, m = learned_distance(name, checkpoint)
+    return WindowedPlanner(distance, m), False, {"kind": f"learned, {m}x{m} window",
+                                                 "checkpoint": str(checkpoint)}
+
+
+def episodes_for(scenes: list[AnytimeScene], n: int, seed: int, path: Path) -> list[dict]:
+    """The study's episodes: read from ``path`` when it holds the same request, else drawn
+    (scene k from seed [seed, k]) and written there."""
+    request = {"scenes": [s.name for s in scenes], "per_scene": n, "seed": seed,
+               "geodesic": list(GEODESIC)}
+    if path.exists():
+        saved = json.loads(path.read_text())
+        if saved.get("request") == request:
+            return saved["episodes"]
+    episodes = []
+    for k, s in enumerate(scenes):
+        episodes += sample_episodes(s, n, np.random.default_rng([seed, k]))
+    atomic_write(path, lambda t: Path(t).write_text(json.dumps(
+        {"request": request, "episodes": episodes}, indent=1)))
+    return episodes
+
+
+def summarise(results: list[Result], episodes: list[dict]) -> dict:
+    decisions = sum(r.decisions for r in results)
+    return {"success": float(np.mean([r.success for r in results])),
+            "spl": spl(results, episodes), "episodes": len(results),
+            "decisions": float(np.mean([r.decisions for r in results])),
+            "path_length": float(np.mean([r.path_length for r in results])),
+            "ms_per_decision": 1000 * sum(r.seconds for r in results) / max(decisions, 1)}
+
+
+def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict],
+                pattern: str, budget: int, progress: bool = True) -> tuple[dict, list[Result]]:
+    from tqdm import tqdm
+
+    planner, full, info = make_planner(name, pattern)
+    results = [run_episode(scenes[e["scene"]], e, planner, full, budget)[0]
+               for e in tqdm(episodes, desc=name, unit="episode", disable=not progress)]
+    out = {**summarise(results, episodes), **info, "by_scene": {}}
+    for s in scenes:
+        pick = [i for i, e in enumerate(episodes) if e["scene"] == s]
+        out["by_scene"][s] = summarise([results[i] for i in pick], [episodes[i] for i in pick])
+    out["results"] = [{"success": r.success, "decisions": r.decisions,
+                       "path_length": round(r.path_length, 4), "reason": r.reason,
+                       "path": np.round(r.path, 3).tolist()} for r in results]
+    return out, results
+
+
+def plot_trajectories(scenes: dict[str, AnytimeScene], episodes: list[dict],
+                      runs: dict[str, dict], out: Path, per_scene: int = 1) -> None:
+    """Top-down paths of the same episodes, one row per episode, one column per planner."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [i for s in scenes for i in [j for j, e in enumerate(episodes)
+                                        if e["scene"] == s][:per_scene]]
+    names = list(runs)
+    fig, axes = plt.subplots(len(rows), len(names), squeeze=False,
+                             figsize=(2.6 * len(names), 2.6 * len(rows)))
+    for r, i in enumerate(rows):
+        e = episodes[i]
+        s = scenes[e["scene"]]
+        c = s.coarse
+        h, w = c.navigable.shape
+        extent = (c.origin[0], c.origin[0] + w * c.cell, c.origin[1], c.origin[1] + h * c.cell)
+        for k, name in enumerate(names):
+            ax = axes[r, k]
+            ax.imshow(c.navigable, cmap="gray", vmin=-0.5, vmax=1, origin="lower",
+                      extent=extent, interpolation="none")
+            res = runs[name]["results"][i]
+            p = np.array(res["path"])
+            ax.plot(p[:, 0], p[:, 1], "-", color="orange", lw=1.2)
+            ax.plot(*e["start"], "o", color="lime", ms=5)
+            ax.plot(*e["goal"], "*", color="red", ms=9)
+            ax.set_xticks([]), ax.set_yticks([])
+            ax.set_title(f"{name}: {'ok' if res['success'] else 'fail'} "
+                         f"{res['path_length']:.1f} m", fontsize=8)
+            if k == 0:
+                ax.set_ylabel(f"{e['scene']} ({e['geodesic']:.1f} m)", fontsize=8)
+    fig.tight_layout()
+    atomic_write(out, lambda t: fig.savefig(t, dpi=90, format="png"))
+    plt.close(fig)
+
+
+def write_gif(scene: AnytimeScene, episode: dict, planner: WindowedPlanner, out: Path,
+              budget: int) -> Result:
+    """An animated GIF of one episode: the partial map growing, the window, each target."""
+    import cv2
+    from PIL import Image
+
+    result, frames = run_episode(scene, episode, planner, False, budget, keep_frames=True)
+    c = scene.coarse
+    scale = max(2, 360 // max(c.navigable.shape))
+    goal = scene.cell(np.array(episode["goal"]))
+    images = []
+    for f in frames:
+        known = f["known"]
+        img = np.full((*known.shape, 3), 128, np.uint8)  # unknown grey
+        img[known == 0] = (235, 235, 235)
+        img[known == 1] = (40, 40, 40)
+        img = np.flipud(img)  # north up
+        img = cv2.resize(img, (img.shape[1] * scale, img.shape[0] * scale),
+                         interpolation=cv2.INTER_NEAREST)
+        h = known.shape[0]
+
+        def px(cell, h=h):
+            return (int((cell[1] + 0.5) * scale), int((h - 1 - cell[0] + 0.5) * scale))
+
+        if f["m"]:
+            r0, c0 = f["top_left"]
+            m = f["m"]
+            cv2.rectangle(img, (c0 * scale, (h - r0 - m) * scale),
+                          ((c0 + m) * scale, (h - r0) * scale), (60, 120, 255), 1)
+        agent = scene.cell(f["pos"])
+        cv2.line(img, px(agent), px(f["target"]), (255, 150, 0), 1)
+        cv2.circle(img, px(agent), max(2, scale), (0, 170, 0), -1)
+        cv2.drawMarker(img, px(goal), (220, 0, 0), cv2.MARKER_STAR, 3 * scale, 1)
+        images.append(Image.fromarray(img))
+    if images:
+        def save(tmp):
+            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                           duration=250, loop=0)
+        atomic_write(out, save)
+    return result
+
+
+def episodes_hash(episodes: list[dict]) -> str:
+    return hashlib.sha256(json.dumps(episodes, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m e2e.anytime_eval", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenes", nargs="+", default=list(DEFAULT_SCENES),
+                    help="scene folders (with scene.glb), folders of them, or meshes")
+    ap.add_argument("--episodes", type=int, default=34, help="episodes per scene")
+    ap.add_argument("--planner", nargs="+", choices=PLANNERS, default=list(PLANNERS))
+    ap.add_argument("--checkpoint-pattern", default="checkpoints/{name}_nav15_fmm",
+                    help="learned planners' checkpoints ({name}: spt, gppn, vin)")
+    ap.add_argument("--budget", type=int, default=BUDGET, help="decisions per episode")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out-dir", default="runs/anytime",
+                    help="episodes, per-planner results, slices, plots")
+    ap.add_argument("--episodes-file", default=None, help="default OUT_DIR/episodes.json")
+    ap.add_argument("--json", default=None, help="default OUT_DIR/anytime.json")
+    ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
+                    help="an animated GIF of the first episode of the first learned planner")
+    args = ap.parse_args(argv)
+    out_dir = Path(args.out_dir)
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    try:
+        meshes = scene_meshes(args.scenes)
+        for name in args.planner:  # refuse a missing checkpoint before any work
+            if name in LEARNED:
+                make_planner(name, args.checkpoint_pattern)
+        t0 = time.perf_counter()
+        scenes = {}
+        for mesh in meshes:
+            s = load_scene(mesh, out_dir / "slices")
+            scenes[s.name] = s
+        episodes = episodes_for(list(scenes.values()), args.episodes, args.seed,
+                                Path(args.episodes_file or out_dir / "episodes.json"))
+    except (ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    key = episodes_hash(episodes)
+    runs = {}
+    for name in args.planner:
+        cache = out_dir / "results" / f"{name}.json"
+        if cache.exists():
+            saved = json.loads(cache.read_text())
+            if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
+                    saved.get("checkpoint_pattern") == args.checkpoint_pattern:
+                runs[name] = saved["result"]
+                continue
+        res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget)
+        runs[name] = res
+        atomic_write(cache, lambda t, res=res: Path(t).write_text(json.dumps(
+            {"episodes_hash": key, "budget": args.budget,
+             "checkpoint_pattern": args.checkpoint_pattern, "result": res})))
+        print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
+              f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
+    plot_trajectories(scenes, episodes, runs, out_dir / "trajectories.png")
+    gif = next((n for n in args.planner if n in LEARNED), None)
+    if args.gif and gif:
+        planner, _, _ = make_planner(gif, args.checkpoint_pattern)
+        write_gif(scenes[episodes[0]["scene"]], episodes[0], planner,
+                  out_dir / f"{gif}_episode.gif", args.budget)
+    report = {
+        "episodes": episodes, "episodes_hash": key, "seed": args.seed, "budget": args.budget,
+        "observe": "oracle", "sense_radius_m": SENSE_RADIUS, "success_radius_m": SUCCESS_RADIUS,
+        "reach": REACH, "moves": (2 * REACH + 1) ** 2 - 1, "geodesic_m": list(GEODESIC),
+        "checkpoint_pattern": args.checkpoint_pattern,
+        "planners": {n: {k: v for k, v in r.items() if k != "results"} for n, r in runs.items()},
+        "by_scene": {s: {n: r["by_scene"][s] for n, r in runs.items()} for s in scenes},
+        "seconds": time.perf_counter() - t0,
+    }
+    path = Path(args.json or out_dir / "anytime.json")
+    atomic_write(path, lambda t: Path(t).write_text(json.dumps(report, indent=1)))
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,162 @@
+"""The anytime agent on hand-made scenes: observation, controller, episodes, CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from e2e import anytime_eval
+from e2e.anytime import (
+    OBSTACLE,
+    UNKNOWN,
+    AnytimeScene,
+    move_straight,
+    observe_oracle,
+    run_episode,
+    sample_episodes,
+)
+from planners.exact import fmm_distance
+from planners.windowed import WindowedPlanner, choose, move_offsets
+from scenes.slice import SceneSlice
+
+
+def make_scene(obstacle: np.ndarray, name: str = "hand") -> AnytimeScene:
+    """A scene from a 0.25 m obstacle grid; the fine slice is the same grid at 0.05 m."""
+    obstacle = np.asarray(obstacle, bool)
+    coarse = SceneSlice(~obstacle, obstacle.copy(), (0.0, 0.0), 0.25, 0.0)
+    fine_obstacle = np.kron(obstacle, np.ones((5, 5), bool))
+    fine = SceneSlice(~fine_obstacle, fine_obstacle, (0.0, 0.0), 0.05, 0.0)
+    return AnytimeScene(name, coarse, fine)
+
+
+def rooms(seed: int, h: int = 30, w: int = 40) -> np.ndarray:
+    """Walls on a random grid of rooms with one-cell doors, and a border wall."""
+    rng = np.random.default_rng(seed)
+    g = np.zeros((h, w), bool)
+    g[0], g[-1], g[:, 0], g[:, -1] = True, True, True, True
+    for r in rng.choice(np.arange(5, h - 5), 2, replace=False):
+        g[r, 1:-1] = True
+        for c in rng.choice(np.arange(2, w - 2), 3, replace=False):
+            g[r, c] = False
+    for c in rng.choice(np.arange(5, w - 5), 2, replace=False):
+        g[1:-1, c] = True
+        for r in rng.choice(np.arange(2, h - 2), 3, replace=False):
+            g[r, c] = False
+    return g
+
+
+def test_oracle_observation_stops_at_walls_and_at_the_radius():
+    g = np.zeros((40, 40), bool)
+    g[:, 20] = True  # a wall through the middle
+    scene = make_scene(g)
+    known = np.full(g.shape, UNKNOWN, np.int8)
+    pos = scene.centre((20, 15))
+    observe_oracle(scene, known, pos, radius=3.0)
+    assert known[20, 20] == OBSTACLE  # the wall itself is seen
+    assert (known[:, 21:] == UNKNOWN).all()  # nothing behind it
+    assert known[20, 3] == 0 and known[20, 2] == UNKNOWN  # 12 cells = 3 m in, 13 out
+    assert known[8, 15] == 0 and known[7, 15] == UNKNOWN  # the same upward
+    seen = np.argwhere(known != UNKNOWN)
+    centres = np.stack([scene.centre(tuple(c)) for c in seen])
+    assert np.hypot(*(centres - pos).T).max() <= 3.0 + 1e-9
+
+
+def test_controller_stops_at_the_last_free_point():
+    g = np.zeros((10, 10), bool)
+    g[:, 6] = True
+    scene = make_scene(g)
+    start, target = scene.centre((5, 2)), scene.centre((5, 9))
+    pos, moved, bump = move_straight(scene, start, target)
+    assert bump is not None and scene.cell(bump) == (5, 6)
+    assert 6 * 0.25 - 0.03 <= pos[0] < 6 * 0.25 and moved == pytest.approx(pos[0] - start[0])
+    pos, moved, bump = move_straight(scene, start, scene.centre((2, 4)))
+    assert bump is None and np.allclose(pos, scene.centre((2, 4)))
+
+
+def test_the_action_rule_picks_the_best_target_and_never_one_behind_a_wall():
+    g = np.zeros((15, 15), np.uint8)
+    g[:, 9] = 1  # a wall right of the agent, the goal beyond it
+    g[0, 9] = 0  # the way round is at the top
+    agent, goal = (7, 7), (7, 12)
+    d = fmm_distance(g, goal)
+    moves = move_offsets(5)
+    best, value = choose(d, (0, 0), agent, g == 1, np.full(g.shape, -np.inf), moves)
+    # brute force over the moves: straight line clear of the wall, least length + d
+    expected = min(((float(np.hypot(dr, dc)) + d[agent[0] + dr, agent[1] + dc],
+                     (agent[0] + dr, agent[1] + dc)) for dr, dc in moves
+                    if 0 <= agent[0] + dr < 15 and 0 <= agent[1] + dc < 15
+                    and d[agent[0] + dr, agent[1] + dc] >= 0 and agent[1] + dc < 9))
+    assert best == expected[1] and value == pytest.approx(expected[0])
+    assert best[1] < 9 and best[0] < agent[0]  # up toward the gap, not into the wall
+    # a distance field that lies (low values behind the wall) still never sends it through
+    lie = d.copy()
+    lie[:, 10:] = 0.0
+    best, _ = choose(lie, (0, 0), agent, g == 1, np.full(g.shape, -np.inf), moves)
+    assert best[1] < 9
+
+
+def test_an_oracle_episode_down_a_straight_corridor_succeeds():
+    g = np.ones((7, 60), bool)
+    g[3, 1:-1] = False
+    scene = make_scene(g)
+    episode = {"scene": "hand", "start": scene.centre((3, 2)).tolist(),
+               "goal": scene.centre((3, 55)).tolist(), "geodesic": 53 * 0.25}
+    for planner in (WindowedPlanner(fmm_distance, 15), WindowedPlanner(fmm_distance, None)):
+        result, _ = run_episode(scene, episode, planner)
+        assert result.success and result.path_length == pytest.approx(53 * 0.25, abs=0.5)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_no_move_passes_through_a_wall(seed):
+    scene = make_scene(rooms(seed))
+    episodes = sample_episodes(scene, 6, np.random.default_rng(seed), geodesic=(2.0, 12.0))
+    successes = 0
+    for e in episodes:
+        for planner in (WindowedPlanner(fmm_distance, 15), WindowedPlanner(fmm_distance, None)):
+            result, _ = run_episode(scene, e, planner, budget=120)
+            successes += result.success
+            path = np.array(result.path)
+            for a, b in zip(path[:-1], path[1:], strict=True):
+                n = int(np.ceil(np.hypot(*(b - a)) / 0.005)) + 1
+                pts = a + np.linspace(0, 1, n)[:, None] * (b - a)
+                assert scene.free_at(pts).all(), (e, a, b)
+    assert successes >= 10  # and the agents do get somewhere
+
+
+def test_same_seed_same_episodes_and_results(tmp_path, monkeypatch):
+    scene = make_scene(rooms(3))
+    monkeypatch.setattr(anytime_eval, "load_scene", lambda mesh, cache: scene)
+    mesh = tmp_path / "hand.glb"
+    mesh.write_bytes(b"")
+    reports = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        rc = anytime_eval.main(["--scenes", str(mesh), "--episodes", "4", "--planner",
+                                "fmm", "fmm-window", "fmm-true", "--seed", "2",
+                                "--out-dir", str(out), "--no-gif"])
+        assert rc == 0
+        reports.append(json.loads((out / "anytime.json").read_text()))
+    a, b = reports
+    assert a["episodes"] == b["episodes"] and len(a["episodes"]) == 4
+    for name in ("fmm", "fmm-window", "fmm-true"):
+        for k in ("success", "spl", "decisions", "path_length"):
+            assert a["planners"][name][k] == b["planners"][name][k]
+    assert a["planners"]["fmm-true"]["success"] == 1.0
+    assert 0 < a["planners"]["fmm-true"]["spl"] <= 1
+    assert set(a["by_scene"]) == {"hand"}
+    assert (tmp_path / "run0" / "trajectories.png").stat().st_size > 0
+    # another seed draws other episodes
+    rc = anytime_eval.main(["--scenes", str(mesh), "--episodes", "4", "--planner", "fmm",
+                            "--seed", "3", "--out-dir", str(tmp_path / "run2"), "--no-gif"])
+    c = json.loads((tmp_path / "run2" / "anytime.json").read_text())
+    assert rc == 0 and c["episodes"] != a["episodes"]
+
+
+def test_a_missing_checkpoint_is_refused_before_any_work(tmp_path, capsys):
+    rc = anytime_eval.main(["--scenes", "scenes/cafe", "--planner", "spt",
+                            "--checkpoint-pattern", str(tmp_path / "{name}_none"),
+                            "--out-dir", str(tmp_path / "out")])
+    assert rc == 2 and "spt_none.safetensors: no such checkpoint" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
