@@ -169,7 +169,7 @@ def geodesic_from(scene: AnytimeScene, goal: np.ndarray) -> np.ndarray:
     f = scene.fine
     g = (int(math.floor((goal[1] - f.origin[1]) / f.cell)),
          int(math.floor((goal[0] - f.origin[0]) / f.cell)))
-    return fmm_distance((~f.navigable).astype(np.uint8), g, cell=f.cell)
+    return fmm_distance((~f.navigable).astype(np.uint8), g, cell=f.cell, upsample=1)
 
 
 def sample_episodes(scene: AnytimeScene, n: int, rng: np.random.Generator,

@@ -141,21 +141,37 @@ def astar(map_: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
     return np.stack([path // w, path % w], axis=1)
 
 
-def fmm_distance(map_: np.ndarray, goal: tuple[int, int], cell: float = 1.0) -> np.ndarray:
+#: Fast Marching runs on cells split UPSAMPLE x UPSAMPLE, started from the exact distance
+#: on a disc of GOAL_RADIUS cells around the goal's centre: on an empty map within 2.3% of
+#: the straight line everywhere (one point source on the plain grid: 21% at the diagonal
+#: neighbour, the first-order front's error near a point).
+UPSAMPLE = 3
+GOAL_RADIUS = 0.75
+
+
+def fmm_distance(map_: np.ndarray, goal: tuple[int, int], cell: float = 1.0,
+                 upsample: int = UPSAMPLE) -> np.ndarray:
     """Continuous geodesic distance to ``goal`` by Fast Marching (scikit-fmm).
 
-    Obstacles are masked out, so the front goes around them. Distances are in
-    units of ``cell`` (metres for a 0.25 m scene grid); -1 on obstacles and
-    unreachable cells. Outside the map is an obstacle.
+    Obstacles are masked out, so the front goes around them (it passes between cells by
+    their sides, as the 4-connected moves do, not through corners). Distances are in
+    units of ``cell`` (metres for a 0.25 m scene grid) between cell centres; -1 on obstacles
+    and unreachable cells. Outside the map is an obstacle. ``upsample``: sub-cells per cell
+    side (1 for a grid already much finer than the distances that matter).
     """
     obstacle, goals, _ = as_batch(map_, np.asarray(goal), where="fmm")
-    obstacle = obstacle[0]
-    phi = np.ma.MaskedArray(np.ones(obstacle.shape), mask=obstacle)
-    phi[goals[0, 0], goals[0, 1]] = 0.0
-    d = skfmm.distance(phi, dx=cell)
+    obstacle, (gr, gc) = obstacle[0], goals[0]
+    k = upsample
+    fine = np.kron(obstacle, np.ones((k, k), bool))
+    rows, cols = np.mgrid[: fine.shape[0], : fine.shape[1]]
+    centre = ((gr + 0.5) * k - 0.5, (gc + 0.5) * k - 0.5)  # the goal centre, sub-cell units
+    euclid = np.hypot(rows - centre[0], cols - centre[1]) / k  # in cells
+    phi = np.ma.MaskedArray(euclid - GOAL_RADIUS, mask=fine)
+    d = np.ma.getdata(skfmm.distance(phi, dx=1.0 / k)) + GOAL_RADIUS
+    d = np.where(euclid <= GOAL_RADIUS, euclid, d)[k // 2:: k, k // 2:: k]
     reach = action_distances(obstacle, goals[0]) >= 0
-    out = np.where(reach, np.ma.getdata(d), -1.0).astype(np.float32)
-    out[goals[0, 0], goals[0, 1]] = 0.0
+    out = np.where(reach, d * cell, -1.0).astype(np.float32)
+    out[gr, gc] = 0.0
     return out
 
 

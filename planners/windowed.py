@@ -199,19 +199,24 @@ def choose(d: np.ndarray, top_left: tuple[int, int], agent: tuple[int, int],
            blocked: np.ndarray, learnt: np.ndarray, moves: np.ndarray
            ) -> tuple[tuple[int, int] | None, float]:
     """The allowed move t minimising length + max(planned d(t), learnt(t)), and that value
-    (first in ``moves`` order among ties); (None, inf) when no move is allowed."""
-    best, best_f = None, np.inf
-    for dr, dc in moves:
-        t = (agent[0] + int(dr), agent[1] + int(dc))
-        lr, lc = t[0] - top_left[0], t[1] - top_left[1]
-        if not (0 <= lr < d.shape[0] and 0 <= lc < d.shape[1]) or d[lr, lc] < 0:
-            continue
-        if not segment_free(blocked, agent, t):
-            continue
-        f = math.hypot(dr, dc) + max(d[lr, lc], learnt[t])
-        if f < best_f:
-            best, best_f = t, f
-    return best, best_f
+    (first in ``moves`` order among ties); (None, inf) when no move is allowed. Moves are
+    scored at once and their straight lines checked best first, so only the lines of moves
+    better than the chosen one are ever traced."""
+    t = np.asarray(agent)[None] + moves
+    local = t - np.asarray(top_left)[None]
+    h, w = d.shape
+    on = (local[:, 0] >= 0) & (local[:, 0] < h) & (local[:, 1] >= 0) & (local[:, 1] < w)
+    on &= (t[:, 0] >= 0) & (t[:, 0] < learnt.shape[0]) & (t[:, 1] >= 0) & \
+        (t[:, 1] < learnt.shape[1])
+    idx = np.flatnonzero(on)
+    planned = d[local[idx, 0], local[idx, 1]]
+    idx, planned = idx[planned >= 0], planned[planned >= 0]
+    f = np.hypot(moves[idx, 0], moves[idx, 1]) + np.maximum(planned, learnt[t[idx, 0], t[idx, 1]])
+    for k in np.argsort(f, kind="stable"):
+        cell = (int(t[idx[k], 0]), int(t[idx[k], 1]))
+        if segment_free(blocked, agent, cell):
+            return cell, float(f[k])
+    return None, np.inf
 
 
 def spread(d: np.ndarray, top_left: tuple[int, int], shape: tuple[int, int]) -> np.ndarray:

@@ -59,7 +59,7 @@ def test_fmm_targets_lie_between_the_straight_line_and_the_action_distance():
         assert d[g[0], g[1]] == 0 and set(np.unique(d[d < 0])) <= {-1.0}
         ok = a >= 0
         euclid = np.hypot(rows - g[0], cols - g[1])
-        assert (d[ok] >= euclid[ok] - 1e-4).all() and (d[ok] <= a[ok] + 1e-4).all()
+        assert (d[ok] >= 0.99 * euclid[ok]).all() and (d[ok] <= a[ok] + 1e-4).all()
     assert (fmm["dist"] < act["dist"] - 0.1).any()  # not the action distances again
     with pytest.raises(DatasetError, match="wraps around"):
         generate(DatasetSpec("manip", 18, 10, target="fmm"), progress=False)

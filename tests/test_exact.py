@@ -103,7 +103,10 @@ def test_fmm_distance():
     rr, cc = np.mgrid[:21, :21]
     euclid = 0.25 * np.hypot(rr - 10, cc - 10)
     assert d[10, 10] == 0
-    assert np.all(np.abs(d - euclid) <= 0.06 * euclid + 0.13)
+    assert np.all(np.abs(d - euclid) <= 0.05 * euclid)  # within 5% of the straight line
+    corner = fmm_distance(m, (0, 20))
+    straight = np.hypot(rr, cc - 20)
+    assert np.all(np.abs(corner - straight) <= 0.05 * straight)
     m[5, :] = 1
     m[0:5, 10] = 1  # the top-left and top-right pockets are cut off
     d = fmm_distance(m, (15, 15))
