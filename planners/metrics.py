@@ -39,15 +39,18 @@ def action_correct(pred: np.ndarray, dist: np.ndarray, maps: np.ndarray,
     """Per-cell correctness of the greedy action, and the mask of cells counted.
 
     Counted: every reachable free cell other than the goal (``dist > 0``). Correct:
-    the chosen neighbour is one step closer to the goal in the ground truth, so
-    any of several optimal actions counts.
+    the chosen neighbour has the smallest ground-truth distance of the cell's neighbours,
+    and it is smaller than the cell's, so any of several optimal actions counts. With action distances that is "one step
+    closer" (dist - 1); it holds for continuous targets (Fast Marching) too, to 1e-4.
     """
     dist = np.asarray(dist)
     act = greedy_actions(pred, maps, torus)
     nb_dist = _neighbours(dist, -1, torus)
     chosen = np.take_along_axis(nb_dist, np.maximum(act, 0)[None], axis=0)[0]
+    best = np.where(nb_dist >= 0, nb_dist, np.inf).min(axis=0)
     counted = dist > 0
-    correct = counted & (act >= 0) & (chosen == dist - 1)
+    correct = counted & (act >= 0) & (chosen >= 0) & (best < dist) & \
+        (np.abs(chosen - best) <= 1e-4 * np.maximum(best, 1.0))
     return correct, counted
 
 

@@ -9,6 +9,7 @@ import pytest
 from conftest import reference_distances
 
 from planners.datasets import DatasetError, DatasetSpec, generate, load_dataset, save_dataset
+from planners.metrics import action_accuracy
 from planners.domains.manip import configuration_space, workspace_image
 from planners.domains.nav import nav_maps
 
@@ -61,6 +62,10 @@ def test_fmm_targets_lie_between_the_straight_line_and_the_action_distance():
         euclid = np.hypot(rows - g[0], cols - g[1])
         assert (d[ok] >= 0.99 * euclid[ok]).all() and (d[ok] <= a[ok] + 1e-4).all()
     assert (fmm["dist"] < act["dist"] - 0.1).any()  # not the action distances again
+    # the metric takes continuous targets: the targets themselves score 100%, and the
+    # action distances (which break ties FMM does not) less
+    assert action_accuracy(fmm["dist"], fmm["dist"], fmm["maps"])[0] == 1.0
+    assert action_accuracy(act["dist"], fmm["dist"], fmm["maps"])[0] < 1.0
     with pytest.raises(DatasetError, match="wraps around"):
         generate(DatasetSpec("manip", 18, 10, target="fmm"), progress=False)
     with pytest.raises(DatasetError, match="unknown target"):

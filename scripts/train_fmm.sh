@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Planners trained on Fast Marching distances for the anytime agent (e2e.anytime_eval):
+# synthetic rectangle maps only, each fine-tuned from the shipped action-distance checkpoint
+# of the same model (--init). Rerun a line to resume it. Usage: bash scripts/train_fmm.sh
+# [spt|gppn|vin|all] (THREADS=1 by default: it runs beside the e2e mapper).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+T=${THREADS:-1}
+mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
+mk nav15_fmm_train --domain nav --size 15 --count 100000 --seed 110 --target fmm
+mk nav15_fmm_val   --domain nav --size 15 --count 5000 --seed 111 --target fmm
+common=(--data data/nav15_fmm_train.npz --val data/nav15_fmm_val.npz --batch-size 32
+        --optimizer adamw --schedule cosine --warmup-steps 200 --grad-clip 1.0
+        --val-every 500 --val-maps 2000 --save-every 250 --log-every 100 --threads $T --seed 0)
+case "${1:-all}" in
+spt|all)
+    $PY -m planners.train --model spt --init checkpoints/spt_nav15 --augment dihedral \
+        --epochs 1 --lr 3e-4 "${common[@]}" --out checkpoints/spt_nav15_fmm \
+        --run-dir runs/spt_nav15_fmm ;;&
+vin|all)
+    $PY -m planners.train --model vin --model-arg k=30 --init checkpoints/vin_nav15 \
+        --augment dihedral --epochs 1 --lr 1e-3 "${common[@]}" --out checkpoints/vin_nav15_fmm \
+        --run-dir runs/vin_nav15_fmm ;;&
+gppn|all)
+    $PY -m planners.train --model gppn --model-arg k=40 --model-arg hidden=32 \
+        --init checkpoints/gppn_nav15 --augment dihedral --epochs 1 --lr 5e-4 "${common[@]}" \
+        --out checkpoints/gppn_nav15_fmm --run-dir runs/gppn_nav15_fmm ;;
+esac
