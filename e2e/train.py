@@ -77,6 +77,7 @@ class E2EConfig:
     norm: str = "batch"  # batch | group (exact encode-once gradient, slower on CPU)
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
+    eval_binary: bool = False  # train on soft maps; validate (select) and ship thresholded
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
     logit_penalty: float = 1.0  # weight of sum(relu(|logit| - margin)^2) / (crops M^2)
     logit_margin: float = 3.0  # |logit| allowed free of penalty (p in 0.047..0.953)
@@ -160,7 +161,7 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
         zero = torch.sigmoid(mapper.zero_logit())
     maps = crop_maps(probs, zero.float(), batch["local"].to(device),
                      batch["rotation"].to(device), unseen_value(mapper.cfg.unseen))
-    pred = planner(planner_input(maps, mapper.cfg.binary), batch["goals"].to(device))
+    pred = planner(planner_input(maps, cfg.binary), batch["goals"].to(device))
     loss = ((pred.float() - batch["dist"].to(device)) ** 2).mean()
     loss.backward()  # into probs, the zero image's path and a trainable planner
     # d(loss)/d(logit): through the sigmoid, plus the logit bound (a label-free penalty on
@@ -194,7 +195,8 @@ def build(cfg: E2EConfig, device: torch.device):
     planner, planner_info = load_planner(cfg.planner, cfg.planner_checkpoint or None)
     planner = planner.to(device)
     torch.manual_seed(cfg.seed)
-    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen, binary=cfg.binary)
+    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen,
+                       binary=cfg.binary or cfg.eval_binary)
     with torch.no_grad():
         mapper.head[-1].bias.fill_(cfg.init_logit)
     mapper = mapper.to(device)

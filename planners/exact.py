@@ -162,6 +162,11 @@ def fmm_distance(map_: np.ndarray, goal: tuple[int, int], cell: float = 1.0,
     obstacle, goals, _ = as_batch(map_, np.asarray(goal), where="fmm")
     obstacle, (gr, gc) = obstacle[0], goals[0]
     k = upsample
+    reach = action_distances(obstacle, goals[0]) >= 0
+    if reach.sum() == 1:  # a goal walled in on all four sides: nothing else reaches it
+        out = np.full(obstacle.shape, -1.0, np.float32)
+        out[gr, gc] = 0.0
+        return out
     fine = np.kron(obstacle, np.ones((k, k), bool))
     rows, cols = np.mgrid[: fine.shape[0], : fine.shape[1]]
     centre = ((gr + 0.5) * k - 0.5, (gc + 0.5) * k - 0.5)  # the goal centre, sub-cell units
@@ -169,7 +174,6 @@ def fmm_distance(map_: np.ndarray, goal: tuple[int, int], cell: float = 1.0,
     phi = np.ma.MaskedArray(euclid - GOAL_RADIUS, mask=fine)
     d = np.ma.getdata(skfmm.distance(phi, dx=1.0 / k)) + GOAL_RADIUS
     d = np.where(euclid <= GOAL_RADIUS, euclid, d)[k // 2:: k, k // 2:: k]
-    reach = action_distances(obstacle, goals[0]) >= 0
     out = np.where(reach, d * cell, -1.0).astype(np.float32)
     out[gr, gc] = 0.0
     return out

@@ -124,7 +124,8 @@ def test_binary_planner_input_is_a_threshold_with_a_straight_through_gradient():
 def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered, binary):
     """With GroupNorm in fp32 the two-pass step computes exactly the per-crop gradient (with
     the binary planner input too)."""
-    cfg = config(rendered, rendered, norm="group", augment=[], logit_penalty=0.0)
+    cfg = config(rendered, rendered, norm="group", augment=[], logit_penalty=0.0,
+                 binary=binary)
     data = RenderedScenes(rendered / "r16")
     planner, _ = load_planner("spt", None)
     planner.eval().requires_grad_(False)
@@ -175,10 +176,12 @@ def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_p
 
 
 def test_fine_tuning_changes_the_planner(rendered, tmp_path):
-    train(config(rendered, tmp_path, freeze=False, epochs=1), progress=False)
-    _, planner, info = load_e2e(tmp_path / "ck" / "e2e")
+    train(config(rendered, tmp_path, freeze=False, epochs=1, eval_binary=True), progress=False)
+    mapper, planner, info = load_e2e(tmp_path / "ck" / "e2e")
     shipped, _ = load_planner("spt", None)
     assert not info["planner"]["frozen"]
+    # trained on soft maps, validated and shipped on the thresholded map
+    assert mapper.cfg.binary and not info["training"]["binary"]
     assert any(not torch.equal(planner.state_dict()[k], v)
                for k, v in shipped.state_dict().items())
 

@@ -114,6 +114,10 @@ def test_fmm_distance():
     bfs = action_distances(m, (15, 15))
     reach = bfs > 0
     assert (d[reach] <= bfs[reach] + 1e-6).all() and (d[reach] > 0).all()
+    walled = np.ones((5, 5), np.uint8)
+    walled[2, 2] = 0
+    d = fmm_distance(walled, (2, 2))
+    assert d[2, 2] == 0 and (np.delete(d.ravel(), 12) == -1).all()
 
 
 def test_scipy_baseline_agrees():
