@@ -291,6 +291,13 @@ def main(argv: list[str] | None = None) -> int:
     }
     path = Path(args.json or out_dir / "anytime.json")
     atomic_write(path, lambda t: Path(t).write_text(json.dumps(report, indent=1)))
+    base = next((n for n in ("fmm-window", "fmm") if n in runs), None)
+    print(f"{len(episodes)} episodes; ms per decision (observe + plan + choose)"
+          + (f" and its ratio to {base}'s" if base else ""))
+    for n, r in runs.items():
+        ratio = f" ({r['ms_per_decision'] / runs[base]['ms_per_decision']:.2f}x)" if base else ""
+        print(f"  {n:10s} success {r['success']:.3f}  spl {r['spl']:.3f}  decisions "
+              f"{r['decisions']:6.1f}  {r['ms_per_decision']:7.2f} ms{ratio}")
     print(f"wrote {path}")
     return 0
 

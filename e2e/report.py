@@ -49,6 +49,41 @@ def table(results: Path, split: str) -> str:
     return "\n".join(lines)
 
 
+#: The anytime study's rows: (planner, label, paper's success rate %).
+ANYTIME_ROWS = (
+    ("spt", "SPT", 78.0), ("gppn", "GPPN", 47.2), ("vin", "VIN", 43.5),
+    ("fmm-window", "FMM in the same 15x15 window (exact)", None),
+    ("fmm", "FMM on the whole partial map (classical)", None),
+    ("fmm-true", "FMM on the whole true map (upper bound)", None),
+)
+
+
+def anytime_table(files: list[tuple[str, Path]]) -> str:
+    """Success / SPL (%) per planner and scene from ``e2e.anytime_eval`` JSONs; each file
+    is (what its learned planners were trained on, path)."""
+    found = [(what, json.loads(p.read_text())) for what, p in files if p.exists()]
+    if not found:
+        return "(no results yet)"
+    scenes = sorted({s for _, r in found for s in r["by_scene"]})
+    lines = ["| planner | trained on | success / SPL (%) | decisions | ms / decision | "
+             + " | ".join(scenes) + " | paper success |", "|---" * (len(scenes) + 5) + "|"]
+    done = set()
+    for name, label, paper in ANYTIME_ROWS:
+        for what, r in found:
+            p = r["planners"].get(name)
+            if p is None or (name not in ("spt", "gppn", "vin") and name in done):
+                continue
+            done.add(name)
+            cells = [label, what if name in ("spt", "gppn", "vin") else "-",
+                     f"{100 * p['success']:.1f} / {100 * p['spl']:.1f}",
+                     f"{p['decisions']:.1f}", f"{p['ms_per_decision']:.1f}"]
+            cells += [f"{100 * r['by_scene'][s][name]['success']:.1f}"
+                      if name in r["by_scene"].get(s, {}) else "-" for s in scenes]
+            cells.append(f"{paper:.1f}" if paper else "-")
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 0) -> None:
     """Three crops: four views of one cell, true map, predicted map, the planner's distances
     from the predicted map, and the true distances."""
@@ -109,7 +144,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--readme", default="README.md")
     ap.add_argument("--figure", nargs=2, metavar=("CHECKPOINT", "DATA"), default=None)
     ap.add_argument("--figure-out", default="docs/e2e_examples.png")
+    ap.add_argument("--anytime", nargs="*", metavar="WHAT=JSON", default=None,
+                    help="write the anytime table instead (between anytime markers), from "
+                    "e2e.anytime_eval JSONs, e.g. 'FMM distances=results/anytime/anytime.json'")
     args = ap.parse_args(argv)
+    if args.anytime is not None:
+        files = [(a.split("=", 1)[0], Path(a.split("=", 1)[1])) for a in args.anytime]
+        text = anytime_table(files)
+        print(text)
+        if not rewrite_readme(Path(args.readme), text, marker="anytime"):
+            print(f"{args.readme}: no <!-- anytime:start --> / <!-- anytime:end --> markers; "
+                  "table not written", file=sys.stderr)
+        return 0
     text = table(Path(args.results), args.split)
     print(text)
     if not Path(args.readme).is_file():

@@ -38,10 +38,11 @@ case ${1:?name} in
     e2e_spt_nav15_64s)  # as _64p with a binary planner input (--binary: the map thresholded
         # at 0.5, straight-through gradient): _64p and _64q lowered the validation loss with
         # in-between map values (~0.5 everywhere) that the planner never saw in training,
-        # while map accuracy fell; 0.4 epoch (282 steps: 12 s a step on one thread beside
-        # another job), validated every 25 steps on 60 crops per scene
+        # while map accuracy fell; 0.4 epoch (282 steps: 10-12 s a step on one thread beside
+        # another job), validated on 60 crops per scene every 25 steps up to step 60 (where it
+        # was stopped for _64t, then resumed), every 50 after
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.4 --binary \
-            --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 25 --val-maps 60 \
+            --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 50 --val-maps 60 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64s --run-dir runs/e2e_spt_nav15_64s ;;
     e2e_spt_nav15_64t)  # _64s's logits fell together to about -4 in 60 steps (no view
         # crossed 0.5: the trivial map at steps 25 and 50; stopped): back to _64p's soft
