@@ -40,8 +40,9 @@ def action_correct(pred: np.ndarray, dist: np.ndarray, maps: np.ndarray,
 
     Counted: every reachable free cell other than the goal (``dist > 0``). Correct:
     the chosen neighbour has the smallest ground-truth distance of the cell's neighbours,
-    and it is smaller than the cell's, so any of several optimal actions counts. With action distances that is "one step
-    closer" (dist - 1); it holds for continuous targets (Fast Marching) too, to 1e-4.
+    and it is smaller than the cell's, so any of several optimal actions counts. With action
+    distances that is "one step closer" (dist - 1); it holds for continuous targets (Fast
+    Marching) too, to 1e-4.
     """
     dist = np.asarray(dist)
     act = greedy_actions(pred, maps, torus)

@@ -9,9 +9,9 @@ import pytest
 from conftest import reference_distances
 
 from planners.datasets import DatasetError, DatasetSpec, generate, load_dataset, save_dataset
-from planners.metrics import action_accuracy
 from planners.domains.manip import configuration_space, workspace_image
 from planners.domains.nav import nav_maps
+from planners.metrics import action_accuracy
 
 
 def sha(path) -> str:
