@@ -7,7 +7,11 @@ Each decision the agent
    obstacle) of every cell whose centre lies within ``SENSE_RADIUS`` (3 m) of the agent and
    in its line of sight (the straight line from the agent to the cell centre crosses no
    cell with geometry in the slicer's height band before it; the blocking cell itself is
-   seen), all around (360 degrees);
+   seen), all around (360 degrees); ``depth`` (:class:`DepthObserver`) renders four depth
+   images (90 degrees each, so all around; the rendered datasets' camera: 1.25 m up, 30
+   degrees down), back-projects them with open3d into a point cloud and, within 3 m of the
+   agent, marks cells holding points in the slicer's height band obstacles and cells
+   holding floor points (within 5 cm of the floor) and no such point free;
 2. **plans** with a :class:`planners.windowed.WindowedPlanner` on the partial map (unknown
    cells planned as free; the agent's and the goal's cells always free): a learned planner
    of size M in the M x M window around the agent, the goal projected into the window by the
@@ -59,6 +63,7 @@ class AnytimeScene:
     name: str
     coarse: SceneSlice
     fine: SceneSlice
+    mesh: str = ""  # the mesh file (depth observation renders it)
 
     @property
     def true_map(self) -> np.ndarray:
@@ -112,7 +117,7 @@ def load_scene(mesh: str | Path, cache: str | Path | None = None) -> AnytimeScen
             path.parent.mkdir(parents=True, exist_ok=True)
             s.save(path)
         slices.append(s)
-    return AnytimeScene(name, *slices)
+    return AnytimeScene(name, *slices, mesh=str(mesh))
 
 
 def observe_oracle(scene: AnytimeScene, known: np.ndarray, pos: np.ndarray,
@@ -141,6 +146,69 @@ def observe_oracle(scene: AnytimeScene, known: np.ndarray, pos: np.ndarray,
     seen = ~blocking.any(1)
     known[rows[seen], cols[seen]] = np.where(c.navigable[rows[seen], cols[seen]], FREE,
                                              OBSTACLE)
+
+
+class DepthObserver:
+    """``--observe depth``: the real mapping pipeline, from rendered depth to a partial map
+    (see the module docstring). Call it as ``observer(known, pos)``; ``close()`` frees the
+    offscreen context."""
+
+    FLOOR_TOLERANCE = 0.05  # m: points this close to the floor are floor
+
+    def __init__(self, scene: AnytimeScene, radius: float = SENSE_RADIUS,
+                 settings=None, gl: str = "auto") -> None:
+        from renderers.offscreen import ViewRenderer
+        from renderers.settings import ViewSettings
+        from scenes.mesh import load_mesh
+        from scenes.slice import BAND
+
+        self.scene, self.radius, self.band = scene, radius, BAND
+        self.settings = settings or ViewSettings()
+        self.renderer = ViewRenderer(load_mesh(scene.mesh).parts, gl=gl,
+                                     **self.settings.renderer_options())
+
+    def points(self, pos: np.ndarray) -> np.ndarray:
+        """World points (K, 3) of the four depth images at ``pos``, voxel-downsampled to
+        2.5 cm, within ``radius`` m of the agent horizontally."""
+        import open3d as o3d
+
+        from renderers.offscreen import camera_pose
+        from renderers.settings import COMPASS
+
+        s, hfov = self.settings.image_size, self.settings.hfov
+        f = s / 2 / math.tan(math.radians(hfov) / 2)
+        intrinsic = o3d.camera.PinholeCameraIntrinsic(s, s, f, f, s / 2 - 0.5, s / 2 - 0.5)
+        flip = np.diag([1.0, -1.0, -1.0, 1.0])  # open3d's camera (y down, z ahead) to pyrender's
+        eye = np.array([pos[0], pos[1], self.scene.coarse.floor_z + self.settings.camera_height])
+        cloud = o3d.geometry.PointCloud()
+        for direction in COMPASS:
+            _, depth = self.renderer.render(eye, direction, depth=True, pitch=self.settings.pitch)
+            pose = camera_pose(eye, direction, self.settings.pitch) @ flip
+            cloud += o3d.geometry.PointCloud.create_from_depth_image(
+                o3d.geometry.Image(np.ascontiguousarray(depth)), intrinsic,
+                np.linalg.inv(pose), depth_scale=1.0, depth_trunc=self.radius / 0.5)
+        pts = np.asarray(cloud.voxel_down_sample(0.025).points)
+        return pts[np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.radius]
+
+    def __call__(self, known: np.ndarray, pos: np.ndarray) -> None:
+        c = self.scene.coarse
+        pts = self.points(pos)
+        height = pts[:, 2] - c.floor_z
+        rows = np.floor((pts[:, 1] - c.origin[1]) / c.cell).astype(np.int64)
+        cols = np.floor((pts[:, 0] - c.origin[0]) / c.cell).astype(np.int64)
+        h, w = known.shape
+        ok = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+        band = ok & (height >= self.band[0]) & (height <= self.band[1])
+        floor = ok & (np.abs(height) <= self.FLOOR_TOLERANCE)
+        obstacle = np.zeros(known.shape, bool)
+        obstacle[rows[band], cols[band]] = True
+        free = np.zeros(known.shape, bool)
+        free[rows[floor], cols[floor]] = True
+        known[free & ~obstacle & (known == UNKNOWN)] = FREE
+        known[obstacle] = OBSTACLE
+
+    def close(self) -> None:
+        self.renderer.close()
 
 
 def move_straight(scene: AnytimeScene, pos: np.ndarray, target: np.ndarray,
@@ -219,10 +287,15 @@ class Result:
 
 def run_episode(scene: AnytimeScene, episode: dict, planner: WindowedPlanner,
                 full_map: bool = False, budget: int = BUDGET, radius: float = SENSE_RADIUS,
-                keep_frames: bool = False) -> tuple[Result, list[dict]]:
+                keep_frames: bool = False, observe=None) -> tuple[Result, list[dict]]:
     """One episode: observe, plan, choose, move, until the goal or ``budget`` decisions.
     ``full_map`` plans on the true map (the classical upper bound) instead of the partial
-    one. With ``keep_frames``, returns each decision's partial map, window and target."""
+    one. ``observe(known, pos)`` updates the partial map (default: oracle within
+    ``radius``). With ``keep_frames``, returns each decision's partial map, window and
+    target."""
+    if observe is None:
+        def observe(known, pos):
+            observe_oracle(scene, known, pos, radius)
     true = scene.true_map
     known = true.copy() if full_map else np.full(true.shape, UNKNOWN, np.int8)
     pos = np.array(episode["start"], float)
@@ -240,7 +313,7 @@ def run_episode(scene: AnytimeScene, episode: dict, planner: WindowedPlanner,
             break
         t0 = time.perf_counter()
         if not full_map:
-            observe_oracle(scene, known, pos, radius)
+            observe(known, pos)
         agent = scene.cell(pos)
         grid = known.copy()
         grid[agent] = FREE

@@ -35,6 +35,7 @@ from e2e.anytime import (
     SENSE_RADIUS,
     SUCCESS_RADIUS,
     AnytimeScene,
+    DepthObserver,
     Result,
     load_scene,
     run_episode,
@@ -53,7 +54,8 @@ WINDOW = 15  # M of the exact window planner (the shipped learned planners' size
 
 
 def scene_meshes(paths: list[str]) -> list[Path]:
-    """Scene meshes from folders holding ``scene.glb``, folders of such folders, or meshes."""
+    """Scene meshes: mesh files, folders holding ``scene.glb`` (the bundled scenes) or one
+    ``.glb`` (``../shared/data/meshes/<name>/<name>.glb``), or folders of such folders."""
     out: list[Path] = []
     for p in map(Path, paths):
         if p.is_file():
@@ -61,9 +63,12 @@ def scene_meshes(paths: list[str]) -> list[Path]:
         elif (p / "scene.glb").exists():
             out.append(p / "scene.glb")
         elif p.is_dir():
-            found = sorted(p.glob("*/scene.glb")) + sorted(p.glob("*.glb"))
+            found = sorted(p.glob("*.glb")) or sorted(
+                q / "scene.glb" if (q / "scene.glb").exists() else q / f"{q.name}.glb"
+                for q in p.iterdir() if q.is_dir())
+            found = [f for f in found if f.exists()]
             if not found:
-                raise ValueError(f"{p}: no scene.glb in it or its sub-folders")
+                raise ValueError(f"{p}: no .glb mesh in it or its sub-folders")
             out += found
         else:
             raise ValueError(f"{p}: no such scene folder or mesh")
@@ -118,12 +123,26 @@ def summarise(results: list[Result], episodes: list[dict]) -> dict:
 
 
 def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict],
-                pattern: str, budget: int, progress: bool = True) -> tuple[dict, list[Result]]:
+                pattern: str, budget: int, observe: str = "oracle", progress: bool = True
+                ) -> tuple[dict, list[Result]]:
     from tqdm import tqdm
 
     planner, full, info = make_planner(name, pattern)
-    results = [run_episode(scenes[e["scene"]], e, planner, full, budget)[0]
-               for e in tqdm(episodes, desc=name, unit="episode", disable=not progress)]
+    results, observers = [], {}
+    try:
+        for e in tqdm(episodes, desc=name, unit="episode", disable=not progress):
+            scene = scenes[e["scene"]]
+            obs = None
+            if observe == "depth" and not full:
+                if scene.name not in observers:
+                    for o in observers.values():
+                        o.close()
+                    observers = {scene.name: DepthObserver(scene)}
+                obs = observers[scene.name]
+            results.append(run_episode(scene, e, planner, full, budget, observe=obs)[0])
+    finally:
+        for o in observers.values():
+            o.close()
     out = {**summarise(results, episodes), **info, "by_scene": {}}
     for s in scenes:
         pick = [i for i, e in enumerate(episodes) if e["scene"] == s]
@@ -136,15 +155,19 @@ def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict]
 
 def plot_trajectories(scenes: dict[str, AnytimeScene], episodes: list[dict],
                       runs: dict[str, dict], out: Path, per_scene: int = 1) -> None:
-    """Top-down paths of the same episodes, one row per episode, one column per planner."""
+    """Top-down paths of the same episodes, one row per episode (per scene the first one
+    that some planner failed), one column per planner."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [i for s in scenes for i in [j for j, e in enumerate(episodes)
-                                        if e["scene"] == s][:per_scene]]
     names = list(runs)
+    rows = []
+    for s in scenes:  # per scene, the first episodes some planner failed, else the first
+        mine = [j for j, e in enumerate(episodes) if e["scene"] == s]
+        failed = [j for j in mine if not all(runs[n]["results"][j]["success"] for n in names)]
+        rows += (failed + [j for j in mine if j not in failed])[:per_scene]
     fig, axes = plt.subplots(len(rows), len(names), squeeze=False,
                              figsize=(2.6 * len(names), 2.6 * len(rows)))
     for r, i in enumerate(rows):
@@ -228,6 +251,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint-pattern", default="checkpoints/{name}_nav15_fmm",
                     help="learned planners' checkpoints ({name}: spt, gppn, vin)")
     ap.add_argument("--budget", type=int, default=BUDGET, help="decisions per episode")
+    ap.add_argument("--observe", choices=("oracle", "depth"), default="oracle",
+                    help="oracle: the true map in line of sight within 3 m; depth: four "
+                    "rendered depth images back-projected with open3d (e2e.anytime)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", default="runs/anytime",
                     help="episodes, per-planner results, slices, plots")
@@ -264,13 +290,15 @@ def main(argv: list[str] | None = None) -> int:
         if cache.exists():
             saved = json.loads(cache.read_text())
             if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
-                    saved.get("checkpoint_pattern") == args.checkpoint_pattern:
+                    saved.get("checkpoint_pattern") == args.checkpoint_pattern and \
+                    saved.get("observe", "oracle") == args.observe:
                 runs[name] = saved["result"]
                 continue
-        res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget)
+        res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget,
+                             args.observe)
         runs[name] = res
         atomic_write(cache, lambda t, res=res: Path(t).write_text(json.dumps(
-            {"episodes_hash": key, "budget": args.budget,
+            {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
              "checkpoint_pattern": args.checkpoint_pattern, "result": res})))
         print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
               f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
@@ -282,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
                   out_dir / f"{gif}_episode.gif", args.budget)
     report = {
         "episodes": episodes, "episodes_hash": key, "seed": args.seed, "budget": args.budget,
-        "observe": "oracle", "sense_radius_m": SENSE_RADIUS, "success_radius_m": SUCCESS_RADIUS,
+        "observe": args.observe, "sense_radius_m": SENSE_RADIUS, "success_radius_m": SUCCESS_RADIUS,
         "reach": REACH, "moves": (2 * REACH + 1) ** 2 - 1, "geodesic_m": list(GEODESIC),
         "checkpoint_pattern": args.checkpoint_pattern,
         "planners": {n: {k: v for k, v in r.items() if k != "results"} for n, r in runs.items()},

@@ -59,22 +59,25 @@ ANYTIME_ROWS = (
 
 
 def anytime_table(files: list[tuple[str, Path]]) -> str:
-    """Success / SPL (%) per planner and scene from ``e2e.anytime_eval`` JSONs; each file
-    is (what its learned planners were trained on, path)."""
+    """Success / SPL (%) per planner and scene from ``e2e.anytime_eval`` JSONs, each given as
+    (what its learned planners were trained on, path); exact planners once per observation."""
     found = [(what, json.loads(p.read_text())) for what, p in files if p.exists()]
     if not found:
         return "(no results yet)"
     scenes = sorted({s for _, r in found for s in r["by_scene"]})
-    lines = ["| planner | trained on | success / SPL (%) | decisions | ms / decision | "
-             + " | ".join(scenes) + " | paper success |", "|---" * (len(scenes) + 5) + "|"]
+    lines = ["| planner | trained on | observation | success / SPL (%) | decisions | "
+             "ms / decision | " + " | ".join(f"{s} success" for s in scenes)
+             + " | paper success |", "|---" * (len(scenes) + 7) + "|"]
     done = set()
-    for name, label, paper in ANYTIME_ROWS:
-        for what, r in found:
+    for what, r in found:
+        for name, label, paper in ANYTIME_ROWS:
             p = r["planners"].get(name)
-            if p is None or (name not in ("spt", "gppn", "vin") and name in done):
+            learned = name in ("spt", "gppn", "vin")
+            key = (name, r["observe"], what if learned else "")
+            if p is None or key in done:
                 continue
-            done.add(name)
-            cells = [label, what if name in ("spt", "gppn", "vin") else "-",
+            done.add(key)
+            cells = [label, what if learned else "-", r["observe"],
                      f"{100 * p['success']:.1f} / {100 * p['spl']:.1f}",
                      f"{p['decisions']:.1f}", f"{p['ms_per_decision']:.1f}"]
             cells += [f"{100 * r['by_scene'][s][name]['success']:.1f}"
@@ -152,7 +155,9 @@ def main(argv: list[str] | None = None) -> int:
         files = [(a.split("=", 1)[0], Path(a.split("=", 1)[1])) for a in args.anytime]
         text = anytime_table(files)
         print(text)
-        if not rewrite_readme(Path(args.readme), text, marker="anytime"):
+        if not Path(args.readme).is_file():
+            print(f"{args.readme}: not found; table not written", file=sys.stderr)
+        elif not rewrite_readme(Path(args.readme), text, marker="anytime"):
             print(f"{args.readme}: no <!-- anytime:start --> / <!-- anytime:end --> markers; "
                   "table not written", file=sys.stderr)
         return 0

@@ -6,9 +6,9 @@ cd "$(dirname "$0")/.."
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
-# Offscreen OpenGL without a GPU (EGL, with OSMesa as the fallback), and python3-venv
-# where Debian's python3 lacks `venv`/`ensurepip`.
-packages=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libosmesa6)
+# Offscreen OpenGL without a GPU (EGL, with OSMesa as the fallback), libusb (open3d's
+# library loads it), and python3-venv where Debian's python3 lacks `venv`/`ensurepip`.
+packages=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libosmesa6 libusb-1.0-0)
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || packages+=(python3-venv)
 missing=()
 for p in "${packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
@@ -31,7 +31,7 @@ if [ ! -f "$stamp" ]; then
     .venv/bin/pip install --quiet --disable-pip-version-check PyOpenGL==3.1.10 2>&1 \
         | grep -v -e "is ignored: it is neither" -e "dependency" -e "pyrender 0.1.45 requires" \
         || true
-    .venv/bin/python -c "import planners.exact, torch, torchvision, trimesh, pyrender" \
+    .venv/bin/python -c "import planners.exact, torch, torchvision, trimesh, pyrender, open3d" \
         || { echo "setup: the install failed" >&2; exit 1; }
     rm -f .venv/.installed-*
     touch "$stamp"

@@ -6,12 +6,16 @@ import json
 
 import numpy as np
 import pytest
+from conftest import SHARED
 
 from e2e import anytime_eval
 from e2e.anytime import (
     OBSTACLE,
+    SENSE_RADIUS,
     UNKNOWN,
     AnytimeScene,
+    DepthObserver,
+    load_scene,
     move_straight,
     observe_oracle,
     run_episode,
@@ -160,3 +164,31 @@ def test_a_missing_checkpoint_is_refused_before_any_work(tmp_path, capsys):
                             "--out-dir", str(tmp_path / "out")])
     assert rc == 2 and "spt_none.safetensors: no such checkpoint" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+SIMPLE_ROOM = SHARED / "data" / "meshes" / "simple_room"
+
+
+@pytest.mark.skipif(not SIMPLE_ROOM.is_dir(), reason="shared meshes not found")
+def test_the_depth_map_of_simple_room_agrees_with_its_slice(tmp_path):
+    """Four rendered depth images back-projected with open3d: the cells they mark agree
+    with the slicer's map on >= 90% (the issue's bar), at several places in the room."""
+    scene = load_scene(SIMPLE_ROOM / "simple_room.glb", tmp_path)
+    observer = DepthObserver(scene)
+    try:
+        rng = np.random.default_rng(0)
+        cells = np.argwhere(scene.coarse.navigable)
+        for cell in cells[rng.choice(len(cells), 3, replace=False)]:
+            known = np.full(scene.true_map.shape, UNKNOWN, np.int8)
+            pos = scene.centre(tuple(cell))
+            observer(known, pos)
+            sensed = known != UNKNOWN
+            assert sensed.sum() >= 30
+            assert (known[sensed] == scene.true_map[sensed]).mean() >= 0.9
+            assert (known == OBSTACLE).any() and (known == 0).any()
+            # nothing is sensed beyond the radius
+            far = np.argwhere(sensed)
+            centres = np.stack([scene.centre(tuple(c)) for c in far])
+            assert np.hypot(*(centres - pos).T).max() <= SENSE_RADIUS + 0.25
+    finally:
+        observer.close()
