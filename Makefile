@@ -50,6 +50,10 @@ demo: setup
 		--unseen obstacle --init-logit -3 --val-every 5 --max-minutes 1 \
 		--out $(DEMO)/e2e_spt_demo --run-dir $(DEMO)/e2e_spt_demo_run
 	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/e2e_split/val
+	# anytime navigation: the shipped SPT trained on Fast Marching distances, and exact Fast
+	# Marching, drive a point agent through the cafe on partial maps (120 moves; GIF + plot)
+	$(PY) -m e2e.anytime_eval --scenes scenes/cafe --episodes 4 --planner spt fmm fmm-true \
+		--out-dir $(DEMO)/anytime
 
 test: setup
 	$(PY) -m pytest
