@@ -261,7 +261,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=None, help="default OUT_DIR/anytime.json")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
-                    help="an animated GIF of the first episode of the first learned planner")
+                    help="an animated GIF (oracle observation) of the first learned planner's "
+                    "longest success among the first 20 episodes")
     args = ap.parse_args(argv)
     out_dir = Path(args.out_dir)
     if args.threads:
@@ -304,9 +305,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
     plot_trajectories(scenes, episodes, runs, out_dir / "trajectories.png")
     gif = next((n for n in args.planner if n in LEARNED), None)
-    if args.gif and gif:
+    if args.gif and gif:  # the planner's longest success among the first 20 episodes
         planner, _, _ = make_planner(gif, args.checkpoint_pattern)
-        write_gif(scenes[episodes[0]["scene"]], episodes[0], planner,
+        res = runs[gif]["results"][:20]
+        i = max(range(len(res)), key=lambda j: (res[j]["success"], res[j]["decisions"]))
+        write_gif(scenes[episodes[i]["scene"]], episodes[i], planner,
                   out_dir / f"{gif}_episode.gif", args.budget)
     report = {
         "episodes": episodes, "episodes_hash": key, "seed": args.seed, "budget": args.budget,
