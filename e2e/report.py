@@ -87,6 +87,22 @@ def anytime_table(files: list[tuple[str, Path]]) -> str:
     return "\n".join(lines)
 
 
+def fmm_table(results: Path) -> str:
+    """Action accuracy and MSE of the FMM-trained and action-distance checkpoints on the FMM
+    test set (``results/fmm/<checkpoint>_on_fmm_test.json``, from
+    ``scripts/train_fmm.sh eval``)."""
+    lines = ["  | planner | trained on | accuracy (%) | mse | ms / map |",
+             "  |---|---|---|---|---|"]
+    for m, label in (("spt", "SPT"), ("gppn", "GPPN"), ("vin", "VIN")):
+        for suffix, what in (("_fmm", "FMM distances"), ("", "action distances")):
+            f = results / f"{m}_nav15{suffix}_on_fmm_test.json"
+            if f.exists():
+                r = json.loads(f.read_text())
+                lines.append(f"  | {label} | {what} | {100 * r['accuracy']:.2f} | "
+                             f"{r['mse']:.3f} | {r['ms_per_map']:.2f} |")
+    return "\n".join(lines)
+
+
 def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 0) -> None:
     """Three crops: four views of one cell, true map, predicted map, the planner's distances
     from the predicted map, and the true distances."""
@@ -150,7 +166,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--anytime", nargs="*", metavar="WHAT=JSON", default=None,
                     help="write the anytime table instead (between anytime markers), from "
                     "e2e.anytime_eval JSONs, e.g. 'FMM distances=results/anytime/anytime.json'")
+    ap.add_argument("--fmm", default=None, metavar="DIR",
+                    help="write the FMM-target table (between fmm markers) from DIR")
     args = ap.parse_args(argv)
+    if args.fmm:
+        text = fmm_table(Path(args.fmm))
+        print(text)
+        if not Path(args.readme).is_file() or not rewrite_readme(Path(args.readme), text,
+                                                                  marker="fmm"):
+            print(f"{args.readme}: no <!-- fmm:start --> markers; table not written",
+                  file=sys.stderr)
+        return 0
     if args.anytime is not None:
         files = [(a.split("=", 1)[0], Path(a.split("=", 1)[1])) for a in args.anytime]
         text = anytime_table(files)

@@ -2,7 +2,8 @@
 # Planners trained on Fast Marching distances for the anytime agent (e2e.anytime_eval):
 # synthetic rectangle maps only, each fine-tuned from the shipped action-distance checkpoint
 # of the same model (--init). Rerun a line to resume it. Usage: bash scripts/train_fmm.sh
-# [spt|gppn|vin|all] (THREADS=1 by default: it runs beside the e2e mapper).
+# [spt|gppn|vin|all|eval] (THREADS=1 by default: it runs beside the e2e mapper). eval scores
+# the FMM and the action-distance checkpoints on a fresh FMM test set (results/fmm/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -25,5 +26,14 @@ vin|all)
 gppn|all)
     $PY -m planners.train --model gppn --model-arg k=40 --model-arg hidden=32 \
         --init checkpoints/gppn_nav15 --augment dihedral --epochs 1 --lr 5e-4 "${common[@]}" \
-        --out checkpoints/gppn_nav15_fmm --run-dir runs/gppn_nav15_fmm ;;
+        --out checkpoints/gppn_nav15_fmm --run-dir runs/gppn_nav15_fmm ;;&
+eval)
+    mk nav15_fmm_test --domain nav --size 15 --count 5000 --seed 112 --target fmm
+    mkdir -p results/fmm
+    for m in spt gppn vin; do
+        for ck in ${m}_nav15_fmm ${m}_nav15; do
+            $PY -m planners.evaluate --checkpoint checkpoints/$ck.safetensors --threads $T \
+                --data data/nav15_fmm_test.npz --json results/fmm/${ck}_on_fmm_test.json
+        done
+    done ;;
 esac

@@ -17,15 +17,17 @@ torch.set_num_threads(1)
 CHECKPOINTS = REPO / "checkpoints"
 #: Issue targets for SPT; the baselines are held to their own recorded validation accuracy.
 TARGETS = {"spt_nav15": 0.98, "spt_manip18": 0.97}
-SETS = {"nav15": ("nav", 15), "manip18": ("manip", 18)}
+SETS = {"nav15": ("nav", 15, "action"), "manip18": ("manip", 18, "action"),
+        "nav15_fmm": ("nav", 15, "fmm")}
 
 
 @pytest.mark.parametrize("name", [f"{m}_{task}" for task in SETS for m in MODELS])
 def test_shipped_checkpoint(name):
     if not (CHECKPOINTS / f"{name}.json").exists():
         pytest.skip(f"checkpoints/{name} is not shipped yet")
-    domain, size = SETS[name.split("_")[1]]
-    data = generate(DatasetSpec(domain, size, 300, seed=90210), progress=False)
+    domain, size, target_kind = SETS[name.split("_", 1)[1]]
+    data = generate(DatasetSpec(domain, size, 300, seed=90210, target=target_kind),
+                    progress=False)
     data["meta"] = json.loads(str(data["meta"]))
     planner, info = checkpoint_planner(str(CHECKPOINTS / name), data["meta"])
     target = TARGETS.get(name, info["validation"]["val_accuracy"])
