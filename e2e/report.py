@@ -166,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--anytime", nargs="*", metavar="WHAT=JSON", default=None,
                     help="write the anytime table instead (between anytime markers), from "
                     "e2e.anytime_eval JSONs, e.g. 'FMM distances=results/anytime/anytime.json'")
+    ap.add_argument("--marker", default="anytime",
+                    help="with --anytime: the README markers to write between")
     ap.add_argument("--fmm", default=None, metavar="DIR",
                     help="write the FMM-target table (between fmm markers) from DIR")
     args = ap.parse_args(argv)
@@ -183,9 +185,9 @@ def main(argv: list[str] | None = None) -> int:
         print(text)
         if not Path(args.readme).is_file():
             print(f"{args.readme}: not found; table not written", file=sys.stderr)
-        elif not rewrite_readme(Path(args.readme), text, marker="anytime"):
-            print(f"{args.readme}: no <!-- anytime:start --> / <!-- anytime:end --> markers; "
-                  "table not written", file=sys.stderr)
+        elif not rewrite_readme(Path(args.readme), text, marker=args.marker):
+            print(f"{args.readme}: no <!-- {args.marker}:start --> / <!-- {args.marker}:end "
+                  "--> markers; table not written", file=sys.stderr)
         return 0
     text = table(Path(args.results), args.split)
     print(text)

@@ -12,3 +12,18 @@ $PY -m e2e.anytime_eval --threads $T --planner spt gppn vin --no-gif \
     --checkpoint-pattern 'checkpoints/{name}_nav15' --out-dir runs/anytime_action \
     --episodes-file runs/anytime/episodes.json \
     --json results/anytime/anytime_action.json "$@"
+# depth observation (the real mapping pipeline) on the same episodes
+$PY -m e2e.anytime_eval --threads $T --observe depth --planner spt gppn vin fmm-window fmm \
+    --no-gif --out-dir runs/anytime_depth --episodes-file runs/anytime/episodes.json \
+    --json results/anytime/anytime_depth.json "$@"
+# generated buildings no planner was trained on
+[ -d data/anytime_generated ] || $PY -m scenes.generate --count 3 --seed 3000 \
+    --out data/anytime_generated
+$PY -m e2e.anytime_eval --threads $T --scenes data/anytime_generated --no-gif \
+    --out-dir runs/anytime_generated --json results/anytime/anytime_generated.json "$@"
+# the README tables
+$PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime.json' \
+    'FMM distances=results/anytime/anytime_depth.json' \
+    'action distances=results/anytime/anytime_action.json'
+$PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime_generated.json' \
+    --marker anytime_generated
