@@ -8,8 +8,8 @@ Each decision the agent
    in its line of sight (the straight line from the agent to the cell centre crosses no
    cell with geometry in the slicer's height band before it; the blocking cell itself is
    seen), all around (360 degrees); ``depth`` (:class:`DepthObserver`) renders four depth
-   images (90 degrees each, so all around; the rendered datasets' camera: 1.25 m up, 30
-   degrees down), back-projects them with open3d into a point cloud and, within 3 m of the
+   64x64 depth images (90 degrees each, so all around; the rendered datasets' camera:
+   1.25 m up, 30 degrees down), back-projects them with open3d into a point cloud and, within 3 m of the
    agent, marks cells holding points in the slicer's height band obstacles and cells
    holding floor points (within 5 cm of the floor) and no such point free;
 2. **plans** with a :class:`planners.windowed.WindowedPlanner` on the partial map (unknown
@@ -53,6 +53,7 @@ BUDGET = 150  # decisions per episode
 REACH = 5  # moves: the (2 REACH + 1)^2 - 1 cells around the agent
 GEODESIC = (3.0, 15.0)  # m, start-goal geodesic distance of an episode
 FINE = 0.05  # m, the collision slice's cell
+DEPTH_IMAGE_SIZE = 64  # px, depth observation (128 senses ~5% more cells at 1.5x the time)
 UNKNOWN, FREE, OBSTACLE = -1, 0, 1
 
 
@@ -163,7 +164,7 @@ class DepthObserver:
         from scenes.slice import BAND
 
         self.scene, self.radius, self.band = scene, radius, BAND
-        self.settings = settings or ViewSettings()
+        self.settings = settings or ViewSettings(image_size=DEPTH_IMAGE_SIZE)
         self.renderer = ViewRenderer(load_mesh(scene.mesh).parts, gl=gl,
                                      **self.settings.renderer_options())
 

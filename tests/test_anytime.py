@@ -178,6 +178,7 @@ def test_the_depth_map_of_simple_room_agrees_with_its_slice(tmp_path):
     try:
         rng = np.random.default_rng(0)
         cells = np.argwhere(scene.coarse.navigable)
+        walls = 0
         for cell in cells[rng.choice(len(cells), 3, replace=False)]:
             known = np.full(scene.true_map.shape, UNKNOWN, np.int8)
             pos = scene.centre(tuple(cell))
@@ -185,10 +186,12 @@ def test_the_depth_map_of_simple_room_agrees_with_its_slice(tmp_path):
             sensed = known != UNKNOWN
             assert sensed.sum() >= 30
             assert (known[sensed] == scene.true_map[sensed]).mean() >= 0.9
-            assert (known == OBSTACLE).any() and (known == 0).any()
+            assert (known == 0).any()
+            walls += int((known == OBSTACLE).sum())
             # nothing is sensed beyond the radius
             far = np.argwhere(sensed)
             centres = np.stack([scene.centre(tuple(c)) for c in far])
             assert np.hypot(*(centres - pos).T).max() <= SENSE_RADIUS + 0.25
+        assert walls >= 10  # some places see walls (one of the three is open floor within 3 m)
     finally:
         observer.close()
