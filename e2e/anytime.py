@@ -7,11 +7,12 @@ Each decision the agent
    obstacle) of every cell whose centre lies within ``SENSE_RADIUS`` (3 m) of the agent and
    in its line of sight (the straight line from the agent to the cell centre crosses no
    cell with geometry in the slicer's height band before it; the blocking cell itself is
-   seen), all around (360 degrees); ``depth`` (:class:`DepthObserver`) renders four depth
+   seen), all around (360 degrees); ``depth`` (:class:`DepthObserver`) renders four
    64x64 depth images (90 degrees each, so all around; the rendered datasets' camera:
-   1.25 m up, 30 degrees down), back-projects them with open3d into a point cloud and, within 3 m of the
-   agent, marks cells holding points in the slicer's height band obstacles and cells
-   holding floor points (within 5 cm of the floor) and no such point free;
+   1.25 m up, 30 degrees down), back-projects them with open3d into a point cloud and,
+   within 3 m of the agent, marks cells holding points in the slicer's height band
+   obstacles and cells holding floor points (within 5 cm of the floor) and no such point
+   free;
 2. **plans** with a :class:`planners.windowed.WindowedPlanner` on the partial map (unknown
    cells planned as free; the agent's and the goal's cells always free): a learned planner
    of size M in the M x M window around the agent, the goal projected into the window by the
