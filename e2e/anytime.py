@@ -74,14 +74,12 @@ class AnytimeScene:
 
     def cell(self, p: np.ndarray) -> tuple[int, int]:
         """The coarse (row, col) under a point (x, y)."""
-        c = self.coarse
-        return (int(math.floor((p[1] - c.origin[1]) / c.cell)),
-                int(math.floor((p[0] - c.origin[0]) / c.cell)))
+        rows, cols = self.coarse.cells_at(p)
+        return int(rows[0]), int(cols[0])
 
     def centre(self, cell: tuple[int, int]) -> np.ndarray:
-        c = self.coarse
-        return np.array([c.origin[0] + (cell[1] + 0.5) * c.cell,
-                         c.origin[1] + (cell[0] + 0.5) * c.cell])
+        """The (x, y) centre of a coarse cell."""
+        return np.array(self.coarse.cell_centre(cell[0], cell[1], 0.0)[:2])
 
     def free_at(self, pts: np.ndarray) -> np.ndarray:
         """Whether points (N, 2) are free: on a navigable cell of the fine slice and of the
@@ -89,8 +87,7 @@ class AnytimeScene:
         point agent does not enter it, so it never leaves the planners' map)."""
         out = np.ones(len(pts), bool)
         for s in (self.fine, self.coarse):
-            rows = np.floor((pts[:, 1] - s.origin[1]) / s.cell).astype(np.int64)
-            cols = np.floor((pts[:, 0] - s.origin[0]) / s.cell).astype(np.int64)
+            rows, cols = s.cells_at(pts)
             h, w = s.navigable.shape
             ok = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
             free = np.zeros(len(pts), bool)
@@ -132,8 +129,7 @@ def observe_oracle(scene: AnytimeScene, known: np.ndarray, pos: np.ndarray,
     ar, ac = scene.cell(pos)
     rows, cols = np.mgrid[max(ar - r, 0): min(ar + r + 1, h), max(ac - r, 0): min(ac + r + 1, w)]
     rows, cols = rows.ravel(), cols.ravel()
-    cx = c.origin[0] + (cols + 0.5) * c.cell
-    cy = c.origin[1] + (rows + 0.5) * c.cell
+    cx, cy, _ = c.cell_centre(rows, cols, 0.0)
     near = np.hypot(cx - pos[0], cy - pos[1]) <= radius
     rows, cols, cx, cy = rows[near], cols[near], cx[near], cy[near]
     # sample each sight line every 0.1 cell; a sample on a blocking cell other than the
@@ -142,8 +138,9 @@ def observe_oracle(scene: AnytimeScene, known: np.ndarray, pos: np.ndarray,
     t = np.linspace(0.0, 1.0, n)[None]
     px = pos[0] + t * (cx[:, None] - pos[0])
     py = pos[1] + t * (cy[:, None] - pos[1])
-    sr = np.clip(np.floor((py - c.origin[1]) / c.cell).astype(np.int64), 0, h - 1)
-    sc = np.clip(np.floor((px - c.origin[0]) / c.cell).astype(np.int64), 0, w - 1)
+    sr, sc = c.cells_at(np.stack([px, py], -1))
+    sr = np.clip(sr.reshape(px.shape), 0, h - 1)
+    sc = np.clip(sc.reshape(px.shape), 0, w - 1)
     blocking = c.obstacle[sr, sc] & ~((sr == rows[:, None]) & (sc == cols[:, None]))
     seen = ~blocking.any(1)
     known[rows[seen], cols[seen]] = np.where(c.navigable[rows[seen], cols[seen]], FREE,
@@ -196,8 +193,7 @@ class DepthObserver:
         c = self.scene.coarse
         pts = self.points(pos)
         height = pts[:, 2] - c.floor_z
-        rows = np.floor((pts[:, 1] - c.origin[1]) / c.cell).astype(np.int64)
-        cols = np.floor((pts[:, 0] - c.origin[0]) / c.cell).astype(np.int64)
+        rows, cols = c.cells_at(pts[:, :2])
         h, w = known.shape
         ok = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
         band = ok & (height >= self.band[0]) & (height <= self.band[1])
@@ -237,9 +233,9 @@ def move_straight(scene: AnytimeScene, pos: np.ndarray, target: np.ndarray,
 def geodesic_from(scene: AnytimeScene, goal: np.ndarray) -> np.ndarray:
     """Fast Marching distance (m) over the fine slice from ``goal``; -1 where unreachable."""
     f = scene.fine
-    g = (int(math.floor((goal[1] - f.origin[1]) / f.cell)),
-         int(math.floor((goal[0] - f.origin[0]) / f.cell)))
-    return fmm_distance((~f.navigable).astype(np.uint8), g, cell=f.cell, upsample=1)
+    rows, cols = f.cells_at(goal)
+    return fmm_distance((~f.navigable).astype(np.uint8), (int(rows[0]), int(cols[0])),
+                        cell=f.cell, upsample=1)
 
 
 def sample_episodes(scene: AnytimeScene, n: int, rng: np.random.Generator,
@@ -249,12 +245,10 @@ def sample_episodes(scene: AnytimeScene, n: int, rng: np.random.Generator,
     (the one the planners see; a doorway narrower than its cells may join the fine slice
     only)."""
     cells = np.argwhere(scene.coarse.navigable)
-    centres = np.stack([scene.centre(tuple(c)) for c in cells])
+    centres = np.stack(scene.coarse.cell_centre(cells[:, 0], cells[:, 1], 0.0)[:2], 1)
     ok = scene.free_at(centres)
     cells, centres = cells[ok], centres[ok]
-    f = scene.fine
-    frows = np.floor((centres[:, 1] - f.origin[1]) / f.cell).astype(np.int64)
-    fcols = np.floor((centres[:, 0] - f.origin[0]) / f.cell).astype(np.int64)
+    frows, fcols = scene.fine.cells_at(centres)
     obstacle = (~scene.coarse.navigable).astype(np.uint8)
     out: list[dict] = []
     for _ in range(tries):
@@ -343,7 +337,7 @@ def run_episode(scene: AnytimeScene, episode: dict, planner: WindowedPlanner,
                 known[hit] = OBSTACLE
         path.append(pos.tolist())
         targets.append(list(target))
-    return Result(False, min(k, budget), length, seconds, path, targets, reason, known), frames
+    return Result(False, k, length, seconds, path, targets, reason, known), frames
 
 
 def spl(results: list[Result], episodes: list[dict]) -> float:

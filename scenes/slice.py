@@ -43,6 +43,13 @@ class SceneSlice:
         return (self.origin[0] + (col + 0.5) * self.cell, self.origin[1] + (row + 0.5) * self.cell,
                 self.floor_z + height)
 
+    def cells_at(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) int64 of the cells under world points (N, 2) of (x, y): the inverse of
+        :meth:`cell_centre` (the cells may lie off the grid)."""
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        return (np.floor((xy[:, 1] - self.origin[1]) / self.cell).astype(np.int64),
+                np.floor((xy[:, 0] - self.origin[0]) / self.cell).astype(np.int64))
+
     def save(self, path: str | Path) -> None:
         save_npz(path, {"navigable": self.navigable, "obstacle": self.obstacle,
                         "origin": np.array(self.origin, np.float64),
