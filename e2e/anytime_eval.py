@@ -47,8 +47,6 @@ from planners.exact import fmm_distance
 from planners.windowed import WindowedPlanner
 
 LEARNED = ("spt", "gppn", "vin")
-EXACT = ("fmm-window", "fmm", "fmm-true")
-PLANNERS = LEARNED + EXACT
 DEFAULT_SCENES = ("scenes/bookstore", "scenes/cafe", "scenes/clearpath_office")
 WINDOW = 15  # M of the exact window planner (the shipped learned planners' size)
 
@@ -75,15 +73,22 @@ def scene_meshes(paths: list[str]) -> list[Path]:
     return out
 
 
+#: The exact planners: (window size, None = the whole map; plans on the true map; kind).
+EXACT_SETTINGS = {
+    "fmm-window": (WINDOW, False, f"exact, {WINDOW}x{WINDOW} window"),
+    "fmm": (None, False, "exact, whole partial map"),
+    "fmm-true": (None, True, "exact, whole true map"),
+}
+
+
+PLANNERS = LEARNED + tuple(EXACT_SETTINGS)
+
+
 def make_planner(name: str, pattern: str) -> tuple[WindowedPlanner, bool, dict]:
     """A planner of the study: (windowed planner, plans on the true map, provenance)."""
-    if name == "fmm":
-        return WindowedPlanner(fmm_distance, None), False, {"kind": "exact, whole partial map"}
-    if name == "fmm-true":
-        return WindowedPlanner(fmm_distance, None), True, {"kind": "exact, whole true map"}
-    if name == "fmm-window":
-        return WindowedPlanner(fmm_distance, WINDOW), False, {"kind": f"exact, {WINDOW}x"
-                                                              f"{WINDOW} window"}
+    if name in EXACT_SETTINGS:
+        m, full, kind = EXACT_SETTINGS[name]
+        return WindowedPlanner(fmm_distance, m), full, {"kind": kind}
     from planners.plan import learned_distance
 
     checkpoint = Path(pattern.format(name=name))
@@ -128,21 +133,20 @@ def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict]
     from tqdm import tqdm
 
     planner, full, info = make_planner(name, pattern)
-    results, observers = [], {}
+    results, observer = [], None  # depth: one renderer at a time, for the current scene
     try:
         for e in tqdm(episodes, desc=name, unit="episode", disable=not progress):
             scene = scenes[e["scene"]]
-            obs = None
-            if observe == "depth" and not full:
-                if scene.name not in observers:
-                    for o in observers.values():
-                        o.close()
-                    observers = {scene.name: DepthObserver(scene)}
-                obs = observers[scene.name]
-            results.append(run_episode(scene, e, planner, full, budget, observe=obs)[0])
+            if observe == "depth" and not full and (observer is None or
+                                                   observer.scene is not scene):
+                if observer is not None:
+                    observer.close()
+                observer = DepthObserver(scene)
+            results.append(run_episode(scene, e, planner, full, budget,
+                                       observe=observer if observe == "depth" else None)[0])
     finally:
-        for o in observers.values():
-            o.close()
+        if observer is not None:
+            observer.close()
     out = {**summarise(results, episodes), **info, "by_scene": {}}
     for s in scenes:
         pick = [i for i, e in enumerate(episodes) if e["scene"] == s]
