@@ -144,6 +144,24 @@ def resize_views(views: np.ndarray, size: int) -> np.ndarray:
     return out.reshape(*views.shape[:-3], size, size, 3)
 
 
+def augment_views(images: torch.Tensor, kinds: list[str], rng: np.random.Generator
+                  ) -> torch.Tensor:
+    """Per-view random horizontal flips (the cell in front stays in front) and brightness /
+    contrast jitter (x0.7-1.3 each) of uint8 images (N, S, S, 3)."""
+    if "flip" in kinds:
+        flip = torch.from_numpy(rng.random(len(images)) < 0.5)
+        images = torch.where(flip[:, None, None, None], images.flip(2), images)
+    if "jitter" in kinds:
+        n = len(images)
+        gain = torch.from_numpy(rng.uniform(0.7, 1.3, n).astype(np.float32))
+        contrast = torch.from_numpy(rng.uniform(0.7, 1.3, n).astype(np.float32))
+        x = images.float()
+        mean = x.mean((1, 2, 3), keepdim=True)
+        x = (x - mean) * contrast[:, None, None, None] + mean * gain[:, None, None, None]
+        images = x.clamp_(0, 255).to(torch.uint8)
+    return images
+
+
 class RenderedDataset(torch.utils.data.Dataset):
     """Item i is a dict of tensors for one crop:
 

@@ -33,6 +33,28 @@ from fileio import atomic_write
 from planners.checkpoints import CheckpointError
 
 
+def classical(args: argparse.Namespace) -> tuple:
+    """The Classical baseline's mapper, planner, data and record (``e2e.classical``)."""
+    from e2e.classical import ClassicalMapper, ExactPlanner
+    from e2e.depth import load_depthnet
+
+    if args.baseline == "classical":
+        if not args.depth_checkpoint:
+            raise ValueError("--baseline classical needs --depth-checkpoint (e2e.depth train)")
+        net, dinfo = load_depthnet(args.depth_checkpoint)
+        source, size = net, net.cfg.image_size
+        record = {"depth_checkpoint": str(args.depth_checkpoint),
+                  "depth_validation": dinfo.get("validation")}
+    else:
+        if not args.depth_data:
+            raise ValueError("--baseline classical-rendered needs --depth-data (e2e.depth render)")
+        source, size, record = args.depth_data, None, {"depth_data": str(args.depth_data)}
+    mapper = ClassicalMapper(source, args.min_points, args.max_range, bf16=True)
+    data = RenderedScenes(args.data, scenes=args.scenes, image_size=size, cache_gb=args.cache_gb)
+    what = {"baseline": args.baseline, "planner": "exact BFS", **mapper.record(), **record}
+    return mapper, ExactPlanner(), data, what
+
+
 def run(args: argparse.Namespace) -> dict:
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -45,6 +67,8 @@ def run(args: argparse.Namespace) -> dict:
                               image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
         what = {"checkpoint": str(args.checkpoint), "planner": info["planner"],
                 "mapper": info["mapper"]}
+    elif args.baseline.startswith("classical"):
+        mapper, planner, data, what = classical(args)
     else:
         planner, pinfo = load_planner(args.planner, args.planner_checkpoint)
         planner = planner.to(args.device)
@@ -56,7 +80,7 @@ def run(args: argparse.Namespace) -> dict:
                           bf16=args.bf16, progress=True, unseen=args.unseen)
     return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
             "threads": torch.get_num_threads(), "bf16": args.bf16, "unseen": args.unseen,
-            "binary": mapper.cfg.binary if args.checkpoint else True}
+            "binary": mapper.cfg.binary if args.checkpoint else True}  # baselines: 0 / 1 maps
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -64,10 +88,19 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     what = ap.add_mutually_exclusive_group(required=True)
     what.add_argument("--checkpoint", help="an e2e.train checkpoint")
-    what.add_argument("--baseline", choices=("oracle", "trivial"))
+    what.add_argument("--baseline", choices=("oracle", "trivial", "classical",
+                                             "classical-rendered"))
     ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default="spt",
                     help="with --baseline: the planner (checkpoints/<planner>_nav15)")
     ap.add_argument("--planner-checkpoint", default=None)
+    ap.add_argument("--depth-checkpoint", default=None,
+                    help="--baseline classical: the depth network (e2e.depth train)")
+    ap.add_argument("--depth-data", default=None,
+                    help="--baseline classical-rendered: rendered depth (e2e.depth render)")
+    ap.add_argument("--min-points", type=int, default=2,
+                    help="classical: band points that make a cell an obstacle (2)")
+    ap.add_argument("--max-range", type=float, default=4.0,
+                    help="classical: depth used up to this many metres (4)")
     ap.add_argument("--data", required=True, nargs="+", help="rendered folder(s)")
     ap.add_argument("--scenes", nargs="*", default=None, help="only these scenes")
     ap.add_argument("--json", default=None, help="write the results here")

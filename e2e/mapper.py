@@ -73,6 +73,26 @@ def _norm_layer(kind: str):
     raise ValueError(f"unknown mapper norm '{kind}' (group or batch)")
 
 
+def make_trunk(norm: str = "batch") -> nn.Module:
+    """torchvision's ResNet18 convolutional trunk, no weights, 512-d output (the mapper's and
+    ``e2e.depth.DepthNet``'s, so one can start from the other's)."""
+    from torchvision.models import resnet18
+
+    trunk = resnet18(weights=None, norm_layer=_norm_layer(norm))
+    trunk.fc = nn.Identity()
+    return trunk.to(memory_format=torch.channels_last) if norm == "batch" else trunk
+
+
+def normalise(images: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, norm: str
+              ) -> torch.Tensor:
+    """uint8 images (N, S, S, 3) -> the trunk's float input (N, 3, S, S)."""
+    x = images.permute(0, 3, 1, 2).float().div_(255.0)
+    x = (x - mean) / std
+    # channels_last speeds BatchNorm nets up on CPU; GroupNorm runs faster without it
+    return x.contiguous(memory_format=torch.channels_last if norm == "batch"
+                        else torch.contiguous_format)
+
+
 class NavMapper(nn.Module):
     """``view_logits(images)``: one logit per view; ``forward(views, observed)``: the
     (B, M, M) map the planner is given (in [0, 1], or 0 / 1 with ``binary``) from a batch
@@ -82,15 +102,11 @@ class NavMapper(nn.Module):
                  hidden: tuple[int, ...] | list[int] = (256, 128),
                  unseen: str = "zero_view", binary: bool = False) -> None:
         super().__init__()
-        from torchvision.models import resnet18
-
         if unseen not in UNSEEN:
             raise ValueError(f"unknown unseen rule '{unseen}' (expected one of {UNSEEN})")
         self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen, binary)
         self.config = asdict(self.cfg)
-        trunk = resnet18(weights=None, norm_layer=_norm_layer(norm))
-        trunk.fc = nn.Identity()
-        self.trunk = trunk.to(memory_format=torch.channels_last) if norm == "batch" else trunk
+        self.trunk = make_trunk(norm)
         layers: list[nn.Module] = []
         width = 512
         for h in self.cfg.hidden:
@@ -105,11 +121,7 @@ class NavMapper(nn.Module):
         if images.shape[-3:] != (self.cfg.image_size, self.cfg.image_size, 3):
             raise ValueError(f"views are {tuple(images.shape[-3:])}, the mapper takes "
                              f"{self.cfg.image_size}x{self.cfg.image_size}x3")
-        x = images.permute(0, 3, 1, 2).float().div_(255.0)
-        x = (x - self.mean) / self.std
-        # channels_last speeds BatchNorm nets up on CPU; GroupNorm runs faster without it
-        x = x.contiguous(memory_format=torch.channels_last if self.cfg.norm == "batch"
-                         else torch.contiguous_format)
+        x = normalise(images, self.mean, self.std, self.cfg.norm)
         return self.head(self.trunk(x)).view(-1).float()
 
     @torch.no_grad()

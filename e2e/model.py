@@ -120,8 +120,9 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                     progress: bool = False, unseen: str | None = None) -> dict:
     """Score crops scene by scene: every view a scene's crops use is encoded once.
 
-    ``mapper`` may also be ``"oracle"`` (the true map goes to the planner) or ``"trivial"``
-    (a cell is free when a navigable cell inside the crop faces it, else an obstacle).
+    ``mapper`` may also be ``"oracle"`` (the true map goes to the planner), ``"trivial"``
+    (a cell is free when a navigable cell inside the crop faces it, else an obstacle) or an
+    ``e2e.classical.ClassicalMapper`` (the trivial map plus the cells its depth sees occupied).
     ``unseen`` overrides the mapper's rule for cells no navigable neighbour faces.
     Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
     ms_per_map (all time, views decoded and encoded included, over all maps), by_scene, and
@@ -130,7 +131,9 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     """
     from tqdm import tqdm
 
-    device = next(planner.parameters()).device
+    from e2e.classical import ClassicalMapper
+
+    device = next(iter(planner.parameters()), torch.zeros(0)).device
     planner.eval()
     if isinstance(mapper, NavMapper):
         mapper.eval()
@@ -142,7 +145,10 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
         crops = data.crops[s]
         n = min(len(crops["goals"]), max_maps or len(crops["goals"]))
         cells, local = used_cells(crops["cell_index"][:n])
-        if mapper == "trivial":  # every view says "free"; unseen cells are obstacles
+        evidence = None
+        if isinstance(mapper, ClassicalMapper):  # the trivial map + band-point obstacles
+            evidence = torch.from_numpy(mapper.obstacles(data, s, n)).float()
+        if mapper == "trivial" or evidence is not None:  # every view says "free"
             probs, zero = torch.zeros(len(cells), 4), torch.zeros(())
         elif isinstance(mapper, NavMapper):
             images = torch.from_numpy(data.views(s, cells)).to(device)
@@ -163,6 +169,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                                          unseen)
                     if isinstance(mapper, NavMapper):
                         pred_map = planner_input(pred_map, mapper.cfg.binary)
+                    if evidence is not None:
+                        pred_map = torch.maximum(pred_map, evidence[sl].to(device))
                 pred = planner(pred_map, goals).float()
             scorer.add(data.names[s], pred_map.cpu().numpy(), true_map, pred.cpu().numpy(),
                        crops["dist"][sl], faced_cells(torch.from_numpy(local[sl])).numpy())

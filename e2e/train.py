@@ -37,7 +37,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
-from e2e.dataset import RenderedDataError, RenderedScenes
+from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
 from e2e.mapper import NavMapper, crop_maps, planner_input, unseen_value
 from e2e.model import (
     e2e_tensors,
@@ -47,7 +47,8 @@ from e2e.model import (
     save_e2e,
     used_cells,
 )
-from planners.checkpoints import CheckpointError, read_pair, write_pair
+from fileio import sha256
+from planners.checkpoints import CheckpointError, read_pair, stem, write_pair
 from planners.train import (
     Logs,
     close_run,
@@ -79,6 +80,8 @@ class E2EConfig:
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
     eval_binary: bool = False  # train on soft maps; validate (select) and ship thresholded
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
+    init_trunk: str = ""  # start the trunk from a depth network's (e2e.depth train)
+    trunk_lr: float = 1.0  # the trunk's learning rate, a multiple of --lr
     logit_penalty: float = 1.0  # weight of sum(relu(|logit| - margin)^2) / (crops M^2)
     logit_margin: float = 3.0  # |logit| allowed free of penalty (p in 0.047..0.953)
     epochs: float = 10.0
@@ -114,24 +117,6 @@ def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
     near = near[near != anchor]
     rest = rng.choice(near, size=min(len(near), count - 1), replace=False)
     return s, np.concatenate([[anchor], np.sort(rest)]).astype(np.int64)
-
-
-def augment_views(images: torch.Tensor, kinds: list[str], rng: np.random.Generator
-                  ) -> torch.Tensor:
-    """Per-view random horizontal flips (the cell in front stays in front) and brightness /
-    contrast jitter (x0.7-1.3 each) of uint8 images (N, S, S, 3)."""
-    if "flip" in kinds:
-        flip = torch.from_numpy(rng.random(len(images)) < 0.5)
-        images = torch.where(flip[:, None, None, None], images.flip(2), images)
-    if "jitter" in kinds:
-        n = len(images)
-        gain = torch.from_numpy(rng.uniform(0.7, 1.3, n).astype(np.float32))
-        contrast = torch.from_numpy(rng.uniform(0.7, 1.3, n).astype(np.float32))
-        x = images.float()
-        mean = x.mean((1, 2, 3), keepdim=True)
-        x = (x - mean) * contrast[:, None, None, None] + mean * gain[:, None, None, None]
-        images = x.clamp_(0, 255).to(torch.uint8)
-    return images
 
 
 def group_batch(data: RenderedScenes, s: int, pick: np.ndarray, cfg: E2EConfig,
@@ -199,14 +184,32 @@ def build(cfg: E2EConfig, device: torch.device):
                        binary=cfg.binary or cfg.eval_binary)
     with torch.no_grad():
         mapper.head[-1].bias.fill_(cfg.init_logit)
+    trunk_info = init_trunk(mapper, cfg.init_trunk) if cfg.init_trunk else None
     mapper = mapper.to(device)
-    trainable = list(mapper.parameters())
+    groups = [{"params": list(mapper.trunk.parameters()), "scale": cfg.trunk_lr},
+              {"params": list(mapper.head.parameters()), "scale": 1.0}]
     if cfg.freeze:
         planner.eval().requires_grad_(False)
     else:
-        trainable += list(planner.parameters())
-    opt = torch.optim.AdamW(trainable, lr=cfg.lr, weight_decay=cfg.weight_decay)
-    return data, val, mapper, planner, {**planner_info, "frozen": cfg.freeze}, trainable, opt
+        groups.append({"params": list(planner.parameters()), "scale": 1.0})
+    trainable = [p for g in groups for p in g["params"]]
+    opt = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
+    return (data, val, mapper, planner, {**planner_info, "frozen": cfg.freeze,
+                                         "init_trunk": trunk_info}, trainable, opt)
+
+
+def init_trunk(mapper: NavMapper, path: str) -> dict:
+    """Copy a depth network's trunk into the mapper's; what the checkpoint records of it."""
+    from e2e.depth import load_depthnet
+
+    net, info = load_depthnet(path)
+    for k in ("image_size", "norm"):
+        if net.config[k] != mapper.config[k]:
+            raise CheckpointError(f"{path}: the depth network's {k} is {net.config[k]}, the "
+                                  f"mapper's {mapper.config[k]}")
+    mapper.trunk.load_state_dict(net.trunk.state_dict())
+    return {"path": str(path), "sha256": sha256(stem(path).with_suffix(".safetensors")),
+            "validation": info.get("validation"), "scenes": info.get("data", {}).get("scenes")}
 
 
 def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Module,
@@ -282,8 +285,9 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
         rng = np.random.default_rng([cfg.seed, step, rank])
         s, pick = sample_group(data, rng, cfg.crops_per_step, cfg.slack)
         batch = group_batch(data, s, pick, cfg, rng)
+        lr = cfg.lr * warmup_cosine(step, total, cfg.warmup_steps)
         for g in opt.param_groups:
-            g["lr"] = lr = cfg.lr * warmup_cosine(step, total, cfg.warmup_steps)
+            g["lr"] = lr * g["scale"]
         opt.zero_grad(set_to_none=True)
         loss, images = step_gradients(mapper, planner, batch, cfg, device)
         if world > 1:
