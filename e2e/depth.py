@@ -290,6 +290,27 @@ def depth_batch(data: DepthViews, step: int, cfg: DepthTrainConfig
     return augment_views(images, ["jitter"], rng), depth
 
 
+def load_resume(resume: Path, cfg: DepthTrainConfig, net: DepthNet,
+                opt: torch.optim.Optimizer) -> dict:
+    """Restore weights and optimiser from a run's resume state; its step, best, seconds."""
+    state = {"step": 0, "best": {}, "seconds": 0.0}
+    if not resume.with_suffix(".json").exists():
+        return state
+    tensors, info = read_pair(resume)
+    if info["config"]["depth"] != cfg.depth:
+        raise ValueError(f"{resume}.json belongs to another run (on {info['config']['depth']})")
+    net.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("net.")})
+    restore_optimizer(opt, tensors, info["optimizer"])
+    return {k: info[k] for k in state}
+
+
+def save_resume(resume: Path, cfg: DepthTrainConfig, net: DepthNet,
+                opt: torch.optim.Optimizer, state: dict) -> None:
+    opt_tensors, opt_info = optimizer_state(opt)
+    write_pair(resume, {f"net.{k}": v for k, v in net.state_dict().items()} | opt_tensors,
+               {"config": asdict(cfg), "optimizer": opt_info, **state})
+
+
 def train_depth(cfg: DepthTrainConfig, progress: bool = True) -> dict:
     """Train (or resume) a depth network; returns the best validation metrics."""
     from tqdm import tqdm
@@ -305,14 +326,7 @@ def train_depth(cfg: DepthTrainConfig, progress: bool = True) -> dict:
     run_dir = Path(cfg.run_dir or Path("runs") / Path(cfg.out).name)
     run_dir.mkdir(parents=True, exist_ok=True)
     resume = run_dir / "resume"
-    state = {"step": 0, "best": {}, "seconds": 0.0}
-    if resume.with_suffix(".json").exists():
-        tensors, rinfo = read_pair(resume)
-        if rinfo["config"]["depth"] != cfg.depth:
-            raise ValueError(f"{resume}.json belongs to another run (on {rinfo['config']['depth']})")
-        net.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("net.")})
-        restore_optimizer(opt, tensors, rinfo["optimizer"])
-        state = {k: rinfo[k] for k in state}
+    state = load_resume(resume, cfg, net, opt)
     total = max(1, round(cfg.epochs * len(data) / cfg.batch_size))
     info = {"training": asdict(cfg), "seed": cfg.seed, "git_commit": git_commit(),
             "data": {"depth": data.summary | {"per_scene": None}, "scenes": data.names,
@@ -358,9 +372,7 @@ def train_depth(cfg: DepthTrainConfig, progress: bool = True) -> dict:
                                              "selected_on": "validation l1_log"})
         stop = bool(cfg.max_minutes) and state["seconds"] > 60 * cfg.max_minutes
         if step % cfg.save_every == 0 or step == total or stop:
-            opt_tensors, opt_info = optimizer_state(opt)
-            write_pair(resume, {f"net.{k}": v for k, v in net.state_dict().items()}
-                       | opt_tensors, {"config": asdict(cfg), "optimizer": opt_info, **state})
+            save_resume(resume, cfg, net, opt, state)
         if stop:
             bar.write(f"stopping at step {step}; rerun the same command to resume")
             break

@@ -1,9 +1,10 @@
 """The end-to-end navigation table and figure: ``python -m e2e.report``.
 
 Reads ``RESULTS/<row>_<split>.json`` (written by ``e2e.evaluate --json``; rows ``trivial``,
-``classical``, ``vin``, ``gppn``, ``spt``, ``oracle_spt``), rewrites the README's table between
-``<!-- e2e:start -->`` and ``<!-- e2e:end -->`` (map / plan accuracy in %, all test crops and
-per scene, the paper's Table 3 navigation numbers in brackets), and with ``--figure`` draws
+``classical``, ``classical_rendered``, ``vin``, ``gppn``, ``spt``, ``oracle_spt``), rewrites
+the README's table between ``<!-- e2e:start -->`` and ``<!-- e2e:end -->`` (map / plan
+accuracy in %, all test crops and per scene, the paper's Table 3 navigation numbers in
+brackets), and with ``--figure`` draws
 three test crops through a checkpoint: a strip of views, true map, predicted map, the
 planner's distances and the ground truth.
 """
@@ -23,6 +24,7 @@ from planners.report import rewrite_readme
 ROWS = (
     ("trivial", "Trivial map (free where a navigable cell faces it; no learning) + SPT", None),
     ("classical", "Classical (depth network -> map -> BFS)", (64.43, 45.20)),
+    ("classical_rendered", "Classical on rendered depth (upper bound of the pipeline)", None),
     ("vin", "VIN (mapper through frozen VIN)", (60.92, 47.77)),
     ("gppn", "GPPN (mapper through frozen GPPN)", (69.06, 45.70)),
     ("spt", "SPT (mapper through frozen SPT)", (82.58, 66.16)),

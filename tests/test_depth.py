@@ -142,3 +142,22 @@ def test_depth_training_lowers_the_error_and_resumes_bit_identically(room, tmp_p
         init_trunk(NavMapper(64), str(tmp_path / "a" / "ck" / "depth"))
     with pytest.raises(CheckpointError, match="not a DepthNet"):
         load_depthnet(REPO / "checkpoints" / "spt_nav15")
+
+
+def test_probe_labels_and_auc(room):
+    from e2e.probe import auc, facing_labels
+
+    with np.load(room / "r" / "a" / "grid.npz") as z:
+        nav, cells = z["navigable"], z["cells"]
+    labels = facing_labels(room / "r" / "a", np.arange(len(cells)))
+    from planners.grid import ACTIONS
+
+    for i in (0, len(cells) // 2, len(cells) - 1):
+        r, c = cells[i]
+        for k, (dr, dc) in enumerate(ACTIONS):
+            inside = 0 <= r + dr < nav.shape[0] and 0 <= c + dc < nav.shape[1]
+            assert labels[i, k] == (not inside or not nav[r + dr, c + dc])
+    rng = np.random.default_rng(0)
+    score, y = rng.normal(size=60), rng.random(60) < 0.4
+    pairs = [(a > b) + 0.5 * (a == b) for a in score[y] for b in score[~y]]
+    assert auc(score, y) == pytest.approx(np.mean(pairs))
