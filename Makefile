@@ -41,6 +41,13 @@ demo: setup
 	# the frozen shipped SPT (two generated scenes; the third validates)
 	$(PY) -m e2e.evaluate --baseline oracle --data $(DEMO)/rendered --json $(DEMO)/e2e_oracle.json
 	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/rendered --json $(DEMO)/e2e_trivial.json
+	# the Classical pipeline (depth -> open3d points -> map -> BFS) on rendered depth, and on
+	# the shipped depth network's (the small house is one of its training scenes)
+	$(PY) -m e2e.depth render $(DEMO)/rendered --out $(DEMO)/depth --cells 100000
+	$(PY) -m e2e.evaluate --baseline classical-rendered --depth-data $(DEMO)/depth \
+		--data $(DEMO)/rendered --json $(DEMO)/e2e_classical_rendered.json
+	$(PY) -m e2e.evaluate --baseline classical --depth-checkpoint checkpoints/depth_nav64 \
+		--data $(DEMO)/rendered --json $(DEMO)/e2e_classical.json
 	mkdir -p $(DEMO)/e2e_split/train $(DEMO)/e2e_split/val
 	ln -sfn ../../rendered_generated/generated_0000__scene $(DEMO)/e2e_split/train/generated_0000
 	ln -sfn ../../rendered_generated/generated_0001__scene $(DEMO)/e2e_split/train/generated_0001

@@ -100,6 +100,7 @@ class ClassicalMapper:
         self.depth, self.min_points, self.max_range = depth, min_points, max_range
         self.chunk, self.bf16 = chunk, bf16
         self.kind = "predicted" if isinstance(depth, nn.Module) else "rendered"
+        self._evidence: dict = {}  # (scene dir, crops, max_range) -> ViewEvidence, for sweeps
 
     def scene_depth(self, data: RenderedScenes, s: int, cells: np.ndarray) -> np.ndarray:
         """Depth (n, 4, D, D) of the views of ``cells`` of scene s."""
@@ -128,8 +129,12 @@ class ClassicalMapper:
         """uint8 (n, M, M): 1 where the first n crops of scene s see band points."""
         crops = data.crops[s]
         cells, local = used_cells(crops["cell_index"][:n])
-        evidence = ViewEvidence(data.dirs[s], cells, self.scene_depth(data, s, cells),
-                                data.info[s], self.max_range)
+        key = (str(data.dirs[s]), n, self.max_range)
+        if key not in self._evidence:
+            self._evidence[key] = ViewEvidence(data.dirs[s], cells,
+                                               self.scene_depth(data, s, cells),
+                                               data.info[s], self.max_range)
+        evidence = self._evidence[key]
         m = crops["maps"].shape[-1]
         out = np.zeros((n, m, m), np.uint8)
         for i in range(n):

@@ -65,6 +65,13 @@ LOG_FIELDS = ("step", "epoch", "lr", "train_loss", "crops", "images", "val_loss"
               "val_map_accuracy", "val_plan_accuracy", "seconds")
 
 
+#: --select: the validation metric that picks the checkpoint, and +1 = higher is better.
+#: mse is the training loss itself (on the validation crops); plan accuracy, the paper's
+#: metric, hardly moves when walls are missed but drops for every free cell marked occupied.
+SELECT = {"plan_accuracy": ("plan_accuracy", 1), "mse": ("mse", -1),
+          "map_accuracy": ("map_accuracy", 1)}
+
+
 @dataclass
 class E2EConfig:
     data: list[str]
@@ -95,6 +102,7 @@ class E2EConfig:
     bf16: bool = True  # bf16 autocast for the mapper (CPU and GPU)
     chunk: int = 128  # images per mapper forward
     cache_gb: float = 6.0  # decoded training views kept in memory
+    select: str = "plan_accuracy"  # the validation metric the shipped checkpoint is best on
     val_every: int = 0  # steps; 0 = once per epoch
     val_maps: int = 0  # validation crops per scene; 0 = all
     save_every: int = 20
@@ -268,7 +276,8 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
         bar.write(f"step {row['step']}: val map accuracy {metrics['map_accuracy']:.4f}, "
                   f"plan accuracy {metrics['plan_accuracy']:.4f}, mse {metrics['mse']:.3f}")
         best = state["best"]
-        if not best or metrics["plan_accuracy"] > best["plan_accuracy"]:
+        key, sign = SELECT[cfg.select]
+        if not best or sign * metrics[key] > sign * best[key]:
             state["best"] = {k: v for k, v in metrics.items()} | {
                 "step": row["step"], "epoch": row["epoch"], "seconds": row["seconds"]}
             save_e2e(out, mapper, planner, {**common, "validation": state["best"]})
@@ -334,11 +343,13 @@ def parse_args(argv: list[str] | None = None) -> E2EConfig:
     ap.add_argument("--val", required=True, help="rendered validation folder")
     ap.add_argument("--out", required=True, help="checkpoint path without suffix")
     ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default=defaults.planner)
+    ap.add_argument("--select", choices=sorted(SELECT), default=defaults.select,
+                    help="validation metric of the kept checkpoint (plan_accuracy)")
     ap.add_argument("--augment", nargs="*", choices=("flip", "jitter"),
                     default=defaults.augment, help="view augmentations (flip jitter); none: "
                     "give the flag alone")
     for f in E2EConfig.__dataclass_fields__.values():
-        if f.name in ("data", "val", "out", "planner", "augment"):
+        if f.name in ("data", "val", "out", "planner", "augment", "select"):
             continue
         default = getattr(defaults, f.name)
         flag = "--" + f.name.replace("_", "-")

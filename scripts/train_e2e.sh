@@ -53,13 +53,16 @@ case ${1:?name} in
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64t --run-dir runs/e2e_spt_nav15_64t ;;
     e2e_spt_nav15_64d)  # as _64p, the trunk started from the depth network
         # (bash scripts/train_depth.sh; trained on RGB-D renders of the training scenes, no maps):
-        # the runs above point at a trunk from scratch whose features cannot tell views apart
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.3 \
+        # the runs above point at a trunk from scratch whose features cannot tell views apart;
+        # kept on the validation loss (--select mse; stopped at step 60 and resumed with it:
+        # plan accuracy had kept step 25, the trivial map, over step 50's better map and loss)
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.3 --select mse \
             --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 25 --val-maps 60 \
             --init-trunk checkpoints/depth_nav64 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64d --run-dir runs/e2e_spt_nav15_64d ;;
     e2e_spt_nav15_64e)  # as _64s (binary planner input, which stayed at the trivial map from
-        # scratch), the trunk started from the depth network
+        # scratch), the trunk started from the depth network: the trivial map at steps 25 and
+        # 50 again (stopped at 50)
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.3 --binary \
             --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 25 --val-maps 60 \
             --init-trunk checkpoints/depth_nav64 \

@@ -311,3 +311,18 @@ def test_tiny_overfit_on_simple_room(tmp_path):
     print(f"tiny overfit: {time.perf_counter() - t0:.0f} s")
     trivial = evaluate_scenes("trivial", planner, RenderedScenes(out))
     assert res["map_accuracy"] >= 0.9, (res, trivial)
+
+
+def test_select_keeps_the_checkpoint_best_on_the_chosen_metric(rendered, tmp_path):
+    import csv
+
+    best = train(config(rendered, tmp_path, select="mse", val_every=1, epochs=1),
+                 progress=False)
+    with (tmp_path / "run" / "log.csv").open() as f:
+        rows = [r for r in csv.DictReader(f) if r["val_loss"]]
+    assert len(rows) >= 3
+    low = min(rows, key=lambda r: float(r["val_loss"]))
+    assert best["step"] == int(low["step"])
+    assert best["mse"] == pytest.approx(float(low["val_loss"]))
+    _, _, info = load_e2e(tmp_path / "ck" / "e2e")
+    assert info["validation"]["step"] == best["step"] and info["training"]["select"] == "mse"
