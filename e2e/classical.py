@@ -95,8 +95,8 @@ class ClassicalMapper:
     """Crop maps of band-point obstacles, scene by scene (see the module docstring).
     ``depth`` is a DepthNet (predicted depth) or a depth folder (rendered depth)."""
 
-    def __init__(self, depth: nn.Module | str | Path, min_points: int = 2,
-                 max_range: float = 4.0, chunk: int = 256, bf16: bool = True) -> None:
+    def __init__(self, depth: nn.Module | str | Path, min_points: int = 1024,
+                 max_range: float = 1.0, chunk: int = 256, bf16: bool = True) -> None:
         self.depth, self.min_points, self.max_range = depth, min_points, max_range
         self.chunk, self.bf16 = chunk, bf16
         self.kind = "predicted" if isinstance(depth, nn.Module) else "rendered"

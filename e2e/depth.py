@@ -170,13 +170,14 @@ class DepthNet(nn.Module):
     @torch.no_grad()
     def predict(self, images: torch.Tensor, chunk: int = 256, bf16: bool = True
                 ) -> torch.Tensor:
-        """Depth in metres (N, D, D), ``chunk`` images at a time, in eval mode."""
+        """Depth in metres (N, D, D), clipped to the targets' range, ``chunk`` images at a
+        time, in eval mode."""
         mode = self.training
         self.eval()
         out = [torch.zeros(0, self.cfg.size, self.cfg.size)]
         for i in range(0, len(images), chunk):
             with torch.autocast(images.device.type, torch.bfloat16, enabled=bf16):
-                out.append(self(images[i: i + chunk]).exp().cpu())
+                out.append(self(images[i: i + chunk]).exp().clamp(DEPTH_MIN, DEPTH_MAX).cpu())
         self.train(mode)
         return torch.cat(out)
 
@@ -268,7 +269,7 @@ def depth_metrics(net: DepthNet, data: DepthViews, chunk: int = 256, bf16: bool 
     1.25x over pixels that hit something within 5 m (where the maps are made)."""
     pred = net.predict(data.images, chunk, bf16)
     target = log_target(data.depth)
-    l1 = float((pred.clamp(DEPTH_MIN, DEPTH_MAX).log() - target).abs().mean())
+    l1 = float((pred.log() - target).abs().mean())
     d = data.depth.float()
     near = (d > 0) & (d <= 5.0)
     p, t = pred[near], d[near]

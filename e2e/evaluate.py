@@ -97,10 +97,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="--baseline classical: the depth network (e2e.depth train)")
     ap.add_argument("--depth-data", default=None,
                     help="--baseline classical-rendered: rendered depth (e2e.depth render)")
-    ap.add_argument("--min-points", type=int, default=2,
-                    help="classical: band points that make a cell an obstacle (2)")
-    ap.add_argument("--max-range", type=float, default=4.0,
-                    help="classical: depth used up to this many metres (4)")
+    ap.add_argument("--min-points", type=int, default=1024,
+                    help="classical: band points that make a cell an obstacle (1024, chosen "
+                    "on validation: scripts/select_classical.py)")
+    ap.add_argument("--max-range", type=float, default=1.0,
+                    help="classical: depth used up to this many metres (1.0, chosen likewise)")
     ap.add_argument("--data", required=True, nargs="+", help="rendered folder(s)")
     ap.add_argument("--scenes", nargs="*", default=None, help="only these scenes")
     ap.add_argument("--json", default=None, help="write the results here")

@@ -12,8 +12,8 @@ mkdir -p $R
 $PY -m e2e.evaluate --baseline trivial --data $T --json $R/trivial_test.json
 $PY -m e2e.evaluate --baseline oracle --planner spt --data $T --json $R/oracle_spt_test.json
 $PY -m e2e.evaluate --baseline classical --depth-checkpoint ${DEPTH:-checkpoints/depth_nav64} \
-    --min-points ${MIN_POINTS:-2} --max-range ${MAX_RANGE:-4} --data $T --json $R/classical_test.json
+    --min-points ${MIN_POINTS:-1024} --max-range ${MAX_RANGE:-1} --data $T --json $R/classical_test.json
 $PY -m e2e.evaluate --baseline classical-rendered --depth-data data/e2e/depth_test \
-    --min-points ${MIN_POINTS:-2} --max-range ${MAX_RANGE:-4} --data $T --json $R/classical_rendered_test.json
+    --min-points ${MIN_POINTS:-1024} --max-range ${MAX_RANGE:-1} --data $T --json $R/classical_rendered_test.json
 $PY -m e2e.evaluate --checkpoint "$CK" --data $T --bf16 --json $R/spt_test.json
 $PY -m e2e.report --results $R --split test --figure "$CK" $T

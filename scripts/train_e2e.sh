@@ -67,5 +67,20 @@ case ${1:?name} in
             --unseen obstacle --init-logit -3 --logit-margin 4 --val-every 25 --val-maps 60 \
             --init-trunk checkpoints/depth_nav64 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64e --run-dir runs/e2e_spt_nav15_64e ;;
+    e2e_spt_nav15_64f)  # _64d's map peaked at step 50 (89.8% against the trivial 83.4) and
+        # then, as _64p's, fell while the loss still fell (in-between values the planner never
+        # saw: 81.5% at step 100, the lowest loss; stopped at about 110): validated, kept and
+        # shipped on the thresholded map (--eval-binary), whose loss such values cannot lower,
+        # at half the learning rate, validated every 10 steps on 30 crops per scene
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.15 \
+            --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 10 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64f --run-dir runs/e2e_spt_nav15_64f ;;
+    e2e_spt_nav15_64g)  # as _64f at _64d's learning rate (2e-4): _64f's thresholded map was
+        # still the trivial one at step 50
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.15 \
+            --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 10 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64g --run-dir runs/e2e_spt_nav15_64g ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

@@ -76,7 +76,8 @@ def test_classical_pipeline_on_rendered_depth_recovers_the_true_map(room, tmp_pa
     the box included, where the trivial map misses them."""
     out = tmp_path / "c.json"
     assert evaluate.main(["--baseline", "classical-rendered", "--depth-data", str(room / "d"),
-                          "--data", str(room / "r"), "--json", str(out)]) == 0
+                          "--data", str(room / "r"), "--json", str(out), "--min-points", "2",
+                          "--max-range", "4"]) == 0
     res = json.loads(out.read_text())
     planner, _ = load_planner("spt", None)
     trivial = evaluate_scenes("trivial", planner, RenderedScenes(room / "r"))

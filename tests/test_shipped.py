@@ -53,3 +53,45 @@ def test_shipped_e2e_mapper():
     with torch.no_grad():  # every all-zero view gives the one prediction it has for them
         logits = mapper.eval().view_logits(torch.zeros(3, size, size, 3, dtype=torch.uint8))
     assert logits.shape == (3,) and torch.all(logits == logits[0])
+
+
+@pytest.mark.skipif(not (REPO.parent / "shared" / "data" / "meshes" / "rmf_clinic").is_dir(),
+                    reason="shared meshes not found")
+def test_shipped_depth_network_against_rendered_depth():
+    """The shipped depth network on views of a mesh it never saw (rmf_clinic, in no split)
+    against the renderer's depth: the validation error it recorded, give or take."""
+    import numpy as np
+
+    from e2e.dataset import resize_views
+    from e2e.depth import DEPTH_MAX, load_depthnet
+    from e2e.views import VIEW_DIRECTIONS
+    from renderers.offscreen import ViewRenderer
+    from scenes.mesh import load_mesh
+    from scenes.slice import slice_mesh
+
+    if not (CHECKPOINTS / "depth_nav64.json").exists():
+        pytest.skip("checkpoints/depth_nav64 is not shipped yet")
+    net, _ = load_depthnet(CHECKPOINTS / "depth_nav64")
+    mesh = load_mesh(REPO.parent / "shared" / "data" / "meshes" / "rmf_clinic" / "scene.glb")
+    grid = slice_mesh(mesh, cell=0.25)
+    cells = np.argwhere(grid.navigable)
+    cells = cells[np.random.default_rng(0).choice(len(cells), 40, replace=False)]
+    size = net.config["size"]
+    poses = [(grid.cell_centre(int(r), int(c), 1.25), d) for r, c in cells
+             for d in VIEW_DIRECTIONS]
+    with ViewRenderer(mesh.parts, image_size=128) as rgb:  # one offscreen context at a time
+        images = [rgb.render(p, d, pitch=-30.0) for p, d in poses]
+    with ViewRenderer(mesh.parts, image_size=size) as dep:
+        depths = [dep.render(p, d, depth=True, pitch=-30.0)[1] for p, d in poses]
+    views = resize_views(np.stack(images), net.config["image_size"])
+    pred = net.predict(torch.from_numpy(views)).numpy()
+    true = np.stack(depths)
+    near = (true > 0) & (true <= 5.0)
+    rel = np.abs(pred[near] - true[near]) / true[near]
+    ratio = np.maximum(pred[near] / true[near], true[near] / pred[near])
+    assert pred.shape == true.shape and (pred > 0).all() and pred.max() <= DEPTH_MAX
+    # recorded on validation: median error ~2%, 89.5% of pixels within 1.25x; this unseen
+    # building measured (40 cells, seed 0) a 1.7% median, 66% within 1.25x, mean error 40%:
+    # most pixels are right, a third far off (a generalisation gap the README reports)
+    assert np.median(rel) < 0.1
+    assert (ratio < 1.25).mean() > 0.6
