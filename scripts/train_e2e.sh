@@ -82,5 +82,12 @@ case ${1:?name} in
             --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
             --val-every 10 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64g --run-dir runs/e2e_spt_nav15_64g ;;
+    e2e_spt_nav15_64h)  # as _64g with the depth trunk's weights fixed (--trunk-lr 0: only
+        # the head learns; BatchNorm statistics still follow the views): _64g's maps swung
+        # from 92% to 68% between validations
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.15 \
+            --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 10 --val-maps 30 --init-trunk checkpoints/depth_nav64 --trunk-lr 0 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64h --run-dir runs/e2e_spt_nav15_64h ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac
