@@ -43,6 +43,7 @@ from fileio import atomic_write, save_npz
 from planners.checkpoints import CheckpointError, read_pair, stem, write_pair
 from planners.train import (
     Logs,
+    add_config_flags,
     git_commit,
     machine_info,
     optimizer_state,
@@ -395,17 +396,10 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--workers", type=int, default=1)
     r.add_argument("--gl", choices=("auto", "egl", "osmesa"), default="auto")
     t = sub.add_parser("train", help="train a depth network")
-    d = DepthTrainConfig("", "", "", "", "")
-    for f in ("depth", "views", "val_depth", "val_views", "out"):
+    paths = ("depth", "views", "val_depth", "val_views", "out")
+    for f in paths:
         t.add_argument("--" + f.replace("_", "-"), required=True)
-    for f, v in asdict(d).items():
-        if f in ("depth", "views", "val_depth", "val_views", "out"):
-            continue
-        flag = "--" + f.replace("_", "-")
-        if isinstance(v, bool):
-            t.add_argument(flag, action=argparse.BooleanOptionalAction, default=v)
-        else:
-            t.add_argument(flag, type=type(v) if v is not None else str, default=v)
+    add_config_flags(t, DepthTrainConfig("", "", "", "", ""), paths)
     args = ap.parse_args(argv)
     try:
         if args.command == "train":

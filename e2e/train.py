@@ -51,6 +51,7 @@ from fileio import sha256
 from planners.checkpoints import CheckpointError, read_pair, stem, write_pair
 from planners.train import (
     Logs,
+    add_config_flags,
     close_run,
     git_commit,
     init_distributed,
@@ -348,16 +349,7 @@ def parse_args(argv: list[str] | None = None) -> E2EConfig:
     ap.add_argument("--augment", nargs="*", choices=("flip", "jitter"),
                     default=defaults.augment, help="view augmentations (flip jitter); none: "
                     "give the flag alone")
-    for f in E2EConfig.__dataclass_fields__.values():
-        if f.name in ("data", "val", "out", "planner", "augment", "select"):
-            continue
-        default = getattr(defaults, f.name)
-        flag = "--" + f.name.replace("_", "-")
-        if isinstance(default, bool):
-            ap.add_argument(flag, action=argparse.BooleanOptionalAction, default=default)
-        else:
-            ap.add_argument(flag, type=type(default) if default is not None else str,
-                            default=default, help=f"default {default}")
+    add_config_flags(ap, defaults, ("data", "val", "out", "planner", "augment", "select"))
     return E2EConfig(**vars(ap.parse_args(argv)))
 
 

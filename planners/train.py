@@ -23,7 +23,7 @@ import platform
 import subprocess
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -446,6 +446,22 @@ def close_run(bar, logs: Logs | None, world: int) -> None:
         dist.destroy_process_group()
 
 
+def add_config_flags(ap: argparse.ArgumentParser, defaults, skip: tuple[str, ...] = ()
+                     ) -> None:
+    """A ``--flag`` per field of the dataclass instance ``defaults`` (underscores as dashes,
+    its value the default; booleans as ``--x / --no-x``), except the fields in ``skip``."""
+    for f in fields(defaults):
+        if f.name in skip:
+            continue
+        default = getattr(defaults, f.name)
+        flag = "--" + f.name.replace("_", "-")
+        if isinstance(default, bool):
+            ap.add_argument(flag, action=argparse.BooleanOptionalAction, default=default)
+        else:
+            ap.add_argument(flag, type=type(default) if default is not None else str,
+                            default=default, help=f"default {default}")
+
+
 def parse_args(argv: list[str] | None = None) -> TrainConfig:
     ap = argparse.ArgumentParser(prog="python -m planners.train", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -454,13 +470,7 @@ def parse_args(argv: list[str] | None = None) -> TrainConfig:
     ap.add_argument("--data", required=True, help="training dataset .npz")
     ap.add_argument("--val", required=True, help="validation dataset .npz")
     ap.add_argument("--out", required=True, help="checkpoint path without suffix")
-    for f in TrainConfig.__dataclass_fields__.values():
-        if f.name in ("model", "data", "val", "out", "model_args"):
-            continue
-        default = getattr(defaults, f.name)
-        kind = type(default) if default is not None else str
-        ap.add_argument("--" + f.name.replace("_", "-"), type=kind, default=default,
-                        help=f"default {default}")
+    add_config_flags(ap, defaults, ("model", "data", "val", "out", "model_args"))
     ap.add_argument("--model-arg", action="append", default=[], metavar="KEY=VALUE",
                     help="model setting, e.g. d=64 layers=5 k=20 kernel=3 (repeatable)")
     args = vars(ap.parse_args(argv))
