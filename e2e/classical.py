@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from e2e.dataset import RenderedDataError, RenderedScenes
+from e2e.dataset import RenderedDataError, RenderedScenes, scene_grid
 from e2e.model import used_cells
 from e2e.views import VIEW_DIRECTIONS
 from planners.exact import action_distances
@@ -52,11 +52,10 @@ class ViewEvidence:
     def __init__(self, scene_dir: Path, cells: np.ndarray, depth: np.ndarray, info: dict,
                  max_range: float) -> None:
         from renderers.offscreen import camera_pose
-        from scenes.slice import BAND, SceneSlice
+        from scenes.slice import BAND
 
-        grid = SceneSlice.load(scene_dir / "grid.npz")
-        with np.load(scene_dir / "grid.npz", allow_pickle=False) as z:
-            rc = z["cells"][cells]
+        grid, all_cells = scene_grid(scene_dir)
+        rc = all_cells[cells]
         self.width = grid.navigable.shape[1]
         ptr, flat, counts = [0], [], []
         for i, (r, c) in enumerate(rc):

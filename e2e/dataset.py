@@ -28,6 +28,15 @@ class RenderedDataError(ValueError):
 VIEW_SETTINGS = ("image_size", "cell", "hfov", "camera_height", "pitch", "size")
 
 
+def scene_grid(scene_dir: str | Path):
+    """A rendered scene's slice (``scenes.slice.SceneSlice``) and ``cells`` int (n, 2), its
+    navigable cells in view order, from its ``grid.npz`` (read once)."""
+    from scenes.slice import SceneSlice
+
+    with np.load(Path(scene_dir) / "grid.npz", allow_pickle=False) as z:
+        return SceneSlice.from_arrays(z), z["cells"]
+
+
 class RenderedScenes:
     """The scenes of one or more rendered folders (``roots``), checked for consistency.
 

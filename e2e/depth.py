@@ -36,7 +36,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
+from e2e.dataset import RenderedDataError, RenderedScenes, augment_views, scene_grid
 from e2e.mapper import MEAN, STD, make_trunk, normalise
 from e2e.views import VIEW_DIRECTIONS
 from fileio import atomic_write, save_npz
@@ -69,13 +69,10 @@ def render_scene_depth(scene_dir: Path, out: Path, count: int, size: int, seed: 
     """Depth of the four views of ``count`` cells of one rendered scene, at its camera."""
     from renderers.offscreen import ViewRenderer
     from scenes.mesh import load_mesh
-    from scenes.slice import SceneSlice
 
     t0 = time.perf_counter()
     info = json.loads((scene_dir / "scene.json").read_text())
-    grid = SceneSlice.load(scene_dir / "grid.npz")
-    with np.load(scene_dir / "grid.npz", allow_pickle=False) as z:
-        cells = z["cells"]
+    grid, cells = scene_grid(scene_dir)
     pick = pick_cells(scene_dir.name, count, len(cells), seed)
     depth = np.zeros((len(pick), 4, size, size), np.float16)
     mesh = load_mesh(info["mesh"])

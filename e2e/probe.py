@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from e2e.dataset import RenderedScenes
+from e2e.dataset import RenderedScenes, scene_grid
 from e2e.depth import pick_cells
 from e2e.mapper import NavMapper, normalise
 from planners.grid import ACTIONS
@@ -28,8 +28,8 @@ from planners.grid import ACTIONS
 
 def facing_labels(scene_dir: Path, cells: np.ndarray) -> np.ndarray:
     """(n, 4) bool: view k of cell i faces an obstacle (off the grid counts as one)."""
-    with np.load(scene_dir / "grid.npz", allow_pickle=False) as z:
-        nav, rc = z["navigable"], z["cells"][cells]
+    grid, all_cells = scene_grid(scene_dir)
+    nav, rc = grid.navigable, all_cells[cells]
     h, w = nav.shape
     out = np.ones((len(rc), 4), bool)
     for k, (dr, dc) in enumerate(ACTIONS):

@@ -58,8 +58,14 @@ class SceneSlice:
     @classmethod
     def load(cls, path: str | Path) -> SceneSlice:
         with np.load(path, allow_pickle=False) as z:
-            return cls(z["navigable"], z["obstacle"], tuple(z["origin"].tolist()),
-                       float(z["cell"]), float(z["floor_z"]))
+            return cls.from_arrays(z)
+
+    @classmethod
+    def from_arrays(cls, z) -> SceneSlice:
+        """From the entries of a slice file (or any mapping holding them, e.g. an open
+        ``np.load`` of a rendered scene's ``grid.npz``)."""
+        return cls(z["navigable"], z["obstacle"], tuple(z["origin"].tolist()),
+                   float(z["cell"]), float(z["floor_z"]))
 
 
 def _face_geometry(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
