@@ -171,21 +171,16 @@ class DepthObserver:
         2.5 cm, within ``radius`` m of the agent horizontally."""
         import open3d as o3d
 
-        from renderers.offscreen import camera_pose
+        from renderers.offscreen import backproject_open3d, camera_pose
         from renderers.settings import COMPASS
 
-        s, hfov = self.settings.image_size, self.settings.hfov
-        f = s / 2 / math.tan(math.radians(hfov) / 2)
-        intrinsic = o3d.camera.PinholeCameraIntrinsic(s, s, f, f, s / 2 - 0.5, s / 2 - 0.5)
-        flip = np.diag([1.0, -1.0, -1.0, 1.0])  # open3d's camera (y down, z ahead) to pyrender's
         eye = np.array([pos[0], pos[1], self.scene.coarse.floor_z + self.settings.camera_height])
-        cloud = o3d.geometry.PointCloud()
+        parts = []
         for direction in COMPASS:
             _, depth = self.renderer.render(eye, direction, depth=True, pitch=self.settings.pitch)
-            pose = camera_pose(eye, direction, self.settings.pitch) @ flip
-            cloud += o3d.geometry.PointCloud.create_from_depth_image(
-                o3d.geometry.Image(np.ascontiguousarray(depth)), intrinsic,
-                np.linalg.inv(pose), depth_scale=1.0, depth_trunc=self.radius / 0.5)
+            parts.append(backproject_open3d(depth, camera_pose(eye, direction, self.settings.pitch),
+                                            self.settings.hfov, self.radius / 0.5))
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(parts)))
         pts = np.asarray(cloud.voxel_down_sample(0.025).points)
         return pts[np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.radius]
 

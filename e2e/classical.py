@@ -13,7 +13,6 @@ the RGB views (``--baseline classical --depth-checkpoint``), or the renderer's
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -25,24 +24,6 @@ from e2e.model import used_cells
 from e2e.views import VIEW_DIRECTIONS
 from planners.exact import action_distances
 
-#: open3d's camera axes (x right, y down, z ahead) to the renderer's (x right, y up, -z ahead)
-_FLIP = np.diag([1.0, -1.0, -1.0, 1.0])
-
-
-def view_points(depth: np.ndarray, pose: np.ndarray, hfov: float, max_range: float
-                ) -> np.ndarray:
-    """World points (K, 3) of a depth image (D, D; metres along the camera axis, 0 = no hit)
-    seen from ``pose`` (``renderers.offscreen.camera_pose``), up to ``max_range`` m deep."""
-    import open3d as o3d
-
-    s = depth.shape[0]
-    f = s / 2 / math.tan(math.radians(hfov) / 2)
-    intrinsic = o3d.camera.PinholeCameraIntrinsic(s, s, f, f, s / 2 - 0.5, s / 2 - 0.5)
-    cloud = o3d.geometry.PointCloud.create_from_depth_image(
-        o3d.geometry.Image(np.ascontiguousarray(depth, np.float32)), intrinsic,
-        np.linalg.inv(pose @ _FLIP), depth_scale=1.0, depth_trunc=max_range)
-    return np.asarray(cloud.points)
-
 
 class ViewEvidence:
     """Per view of a scene, the scene cells holding band points and how many: CSR arrays
@@ -51,7 +32,7 @@ class ViewEvidence:
 
     def __init__(self, scene_dir: Path, cells: np.ndarray, depth: np.ndarray, info: dict,
                  max_range: float) -> None:
-        from renderers.offscreen import camera_pose
+        from renderers.offscreen import backproject_open3d, camera_pose
         from scenes.slice import BAND
 
         grid, all_cells = scene_grid(scene_dir)
@@ -61,8 +42,8 @@ class ViewEvidence:
         for i, (r, c) in enumerate(rc):
             eye = np.array(grid.cell_centre(int(r), int(c), info["camera_height"]))
             for k, d in enumerate(VIEW_DIRECTIONS):
-                pts = view_points(depth[i, k], camera_pose(eye, d, info["pitch"]),
-                                  info["hfov"], max_range)
+                pts = backproject_open3d(depth[i, k], camera_pose(eye, d, info["pitch"]),
+                                         info["hfov"], max_range)
                 h = pts[:, 2] - grid.floor_z
                 pts = pts[(h >= BAND[0]) & (h <= BAND[1])]
                 rows, cols = grid.cells_at(pts[:, :2])

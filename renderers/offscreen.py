@@ -162,6 +162,23 @@ def backproject(depth: np.ndarray, pose: np.ndarray, hfov: float = 90.0) -> np.n
     return cam @ pose[:3, :3].T + pose[:3, 3]
 
 
+def backproject_open3d(depth: np.ndarray, pose: np.ndarray, hfov: float = 90.0,
+                       max_depth: float = 1e9) -> np.ndarray:
+    """:func:`backproject` through open3d (``PointCloud.create_from_depth_image``, as the
+    mapping pipelines do): world points (K, 3) of the pixels of ``depth`` that hit something
+    no deeper than ``max_depth`` m along the camera axis."""
+    import open3d as o3d
+
+    s = depth.shape[0]
+    f = s / 2 / math.tan(math.radians(hfov) / 2)
+    intrinsic = o3d.camera.PinholeCameraIntrinsic(s, s, f, f, s / 2 - 0.5, s / 2 - 0.5)
+    flip = np.diag([1.0, -1.0, -1.0, 1.0])  # open3d's camera (y down, z ahead) to ours
+    cloud = o3d.geometry.PointCloud.create_from_depth_image(
+        o3d.geometry.Image(np.ascontiguousarray(depth, np.float32)), intrinsic,
+        np.linalg.inv(pose @ flip), depth_scale=1.0, depth_trunc=max_depth)
+    return np.asarray(cloud.points)
+
+
 class ViewRenderer:
     """One pyrender scene and offscreen context, reused for every view of a mesh.
 

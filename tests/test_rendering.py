@@ -100,7 +100,7 @@ def test_four_views_differ_and_are_not_blank(renderer_parts):
 def test_pitch_and_backprojection(renderer_parts):
     """Points back-projected from a tilted camera's depth land on the room's surfaces, and
     tilting down brings the floor in front into view."""
-    from renderers.offscreen import ViewRenderer, backproject, camera_pose
+    from renderers.offscreen import ViewRenderer, backproject, backproject_open3d, camera_pose
     from renderers.settings import COMPASS
 
     pos = np.array([1.5, 1.9, 1.25])
@@ -117,6 +117,10 @@ def test_pitch_and_backprojection(renderer_parts):
                 | (np.abs(pts[:, 0] - 2.9) < 0.02)  # the wall faced (y = 0.1) and the sides
             in_box = (np.abs(pts[:, 0] - 1.25) <= 0.21) & (np.abs(pts[:, 1] - 1.25) <= 0.21)
             assert (on_floor | on_wall | in_box).mean() > 0.97
+            # open3d's back-projection (the mapping pipelines') gives the same points
+            np.testing.assert_allclose(backproject_open3d(depth, pose), pts, atol=1e-5)
+            near = backproject_open3d(depth, pose, max_depth=1.0)
+            assert 0 < len(near) == ((depth > 0) & (depth <= 1.0)).sum()
             nearest_floor = 1.9 - pts[on_floor, 1].max()
             # level, the lowest ray meets the floor 1.25 m ahead; 30 degrees down, 0.33 m
             assert nearest_floor == pytest.approx(1.25 if pitch == 0 else 1.25 / np.tan(
