@@ -39,31 +39,32 @@ def facing_labels(scene_dir: Path, cells: np.ndarray) -> np.ndarray:
     return out
 
 
-def load_trunk(spec: str, image_size: int) -> torch.nn.Module:
-    """``random`` (seed 0), ``depth:CHECKPOINT`` or ``mapper:CHECKPOINT`` (e2e.train)."""
+def load_model(spec: str, image_size: int) -> torch.nn.Module:
+    """The model whose trunk is probed: ``random`` (an untrained mapper, seed 0),
+    ``depth:CHECKPOINT`` (e2e.depth train) or ``mapper:CHECKPOINT`` (e2e.train)."""
     if spec == "random":
         torch.manual_seed(0)
-        return NavMapper(image_size).trunk.eval()
+        return NavMapper(image_size).eval()
     kind, _, path = spec.partition(":")
     if kind == "depth":
         from e2e.depth import load_depthnet
 
-        return load_depthnet(path)[0].trunk.eval()
+        return load_depthnet(path)[0].eval()
     if kind == "mapper":
         from e2e.model import load_e2e
 
-        return load_e2e(path)[0].trunk.eval()
+        return load_e2e(path)[0].eval()
     raise ValueError(f"unknown trunk '{spec}' (random, depth:PATH or mapper:PATH)")
 
 
 @torch.no_grad()
-def features(trunk: torch.nn.Module, images: torch.Tensor, chunk: int = 256) -> torch.Tensor:
-    mean = torch.tensor((0.485, 0.456, 0.406)).view(1, 3, 1, 1)
-    std = torch.tensor((0.229, 0.224, 0.225)).view(1, 3, 1, 1)
+def features(model: torch.nn.Module, images: torch.Tensor, chunk: int = 256) -> torch.Tensor:
+    """The 512-d trunk features (N, 512) of uint8 views, normalised as the model does."""
     out = []
     for i in range(0, len(images), chunk):
         with torch.autocast("cpu", torch.bfloat16):
-            out.append(trunk(normalise(images[i: i + chunk], mean, std, "batch")).float())
+            x = normalise(images[i: i + chunk], model.mean, model.std, model.cfg.norm)
+            out.append(model.trunk(x).float())
     return torch.cat(out)
 
 
@@ -111,7 +112,7 @@ def probe(specs: list[str], data_dir: str, fit: list[str], cells: int, image_siz
     out = {"data": data_dir, "fit_scenes": fit, "views": int(len(y)),
            "obstacle_fraction": float(y.mean()), "trunks": {}}
     for spec in specs:
-        x = features(load_trunk(spec, image_size), images)
+        x = features(load_model(spec, image_size), images)
         w, b, mu, sd = fit_probe(x[on], torch.from_numpy(y[on]).float())
         score = (((x[~on] - mu) / sd) @ w + b).numpy()
         yt = y[~on]
