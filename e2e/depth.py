@@ -38,6 +38,7 @@ from torch import nn
 
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views, scene_grid
 from e2e.mapper import MEAN, STD, make_trunk, normalise
+from e2e.render_dataset import map_jobs
 from e2e.views import VIEW_DIRECTIONS
 from fileio import atomic_write, save_npz
 from planners.checkpoints import CheckpointError, read_pair, stem, write_pair
@@ -68,6 +69,7 @@ def render_scene_depth(scene_dir: Path, out: Path, count: int, size: int, seed: 
                        gl: str = "auto") -> dict:
     """Depth of the four views of ``count`` cells of one rendered scene, at its camera."""
     from renderers.offscreen import ViewRenderer
+    from renderers.settings import ViewSettings
     from scenes.mesh import load_mesh
 
     t0 = time.perf_counter()
@@ -77,7 +79,7 @@ def render_scene_depth(scene_dir: Path, out: Path, count: int, size: int, seed: 
     depth = np.zeros((len(pick), 4, size, size), np.float16)
     mesh = load_mesh(info["mesh"])
     with ViewRenderer(mesh.parts, image_size=size, hfov=info["hfov"], gl=gl,
-                      cluster=info.get("cluster", 0.02)) as renderer:
+                      cluster=info.get("cluster", ViewSettings.cluster)) as renderer:
         for i, (r, c) in enumerate(cells[pick]):
             pos = grid.cell_centre(int(r), int(c), info["camera_height"])
             for k, d in enumerate(VIEW_DIRECTIONS):
@@ -104,15 +106,7 @@ def render_depth(root: str | Path, out: str | Path, count: int, size: int = 32,
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(d, out, count, size, seed, gl) for d in data.dirs
             if not (out / f"{d.name}.npz").exists()]
-    if workers > 1 and len(jobs) > 1:
-        import multiprocessing as mp
-        import os
-
-        os.environ.setdefault("LP_NUM_THREADS", "1")
-        with mp.get_context("spawn").Pool(workers) as pool:
-            results = list(pool.imap_unordered(_render_job, jobs))
-    else:
-        results = [_render_job(j) for j in jobs]
+    results = map_jobs(_render_job, jobs, workers)
     failed = [r for r in results if isinstance(r, str)]
     for r in results:
         print(f"error: {r}" if isinstance(r, str) else

@@ -126,6 +126,19 @@ def write_summary(out: Path) -> dict:
     return summary
 
 
+def map_jobs(fn, jobs: list, workers: int) -> list:
+    """``[fn(j) for j in jobs]``, over ``workers`` spawned processes when more than one (each
+    with one llvmpipe raster thread: with a process per core they would otherwise compete,
+    as measured in renderers.benchmark); ``fn`` must be importable (module level)."""
+    if workers > 1 and len(jobs) > 1:
+        import multiprocessing as mp
+
+        os.environ.setdefault("LP_NUM_THREADS", "1")
+        with mp.get_context("spawn").Pool(workers) as pool:
+            return list(pool.imap_unordered(fn, jobs))
+    return [fn(j) for j in jobs]
+
+
 def _job(job: tuple) -> tuple[str, dict | str]:
     mesh, out_dir, args, seed = job
     try:
@@ -179,16 +192,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         jobs.append((mesh, out_dir, args, int(seeds[k])))
     failed = []
-    if args.workers > 1 and len(jobs) > 1:
-        import multiprocessing as mp
-
-        # one llvmpipe raster thread per process: with a process per core they would
-        # otherwise compete (measured in renderers.benchmark)
-        os.environ.setdefault("LP_NUM_THREADS", "1")
-        with mp.get_context("spawn").Pool(args.workers) as pool:
-            results = list(pool.imap_unordered(_job, jobs))
-    else:
-        results = [_job(j) for j in jobs]
+    results = map_jobs(_job, jobs, args.workers)
     for name, res in results:
         if isinstance(res, str):
             failed.append(res)
