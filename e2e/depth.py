@@ -210,7 +210,7 @@ class DepthViews:
             raise RenderedDataError(f"{depth_dir}: no summary.json (run e2e.depth render)")
         self.summary = json.loads((depth_dir / "summary.json").read_text())
         scenes = RenderedScenes(views_dir, image_size=image_size, cache_gb=0.0)
-        images, depths, self.scene = [], [], []
+        images, depths = [], []
         for s, name in enumerate(scenes.names):
             f = depth_dir / f"{name}.npz"
             if not f.exists():
@@ -222,7 +222,6 @@ class DepthViews:
                 cells, depth = cells[keep], depth[keep]
             images.append(scenes.views(s, cells).reshape(-1, image_size, image_size, 3))
             depths.append(depth.reshape(-1, *depth.shape[-2:]))
-            self.scene += [name] * (4 * len(cells))
         self.images = torch.from_numpy(np.concatenate(images))
         self.depth = torch.from_numpy(np.concatenate(depths))
         self.names = scenes.names
