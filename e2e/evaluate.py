@@ -1,8 +1,17 @@
-"""Score an end-to-end navigation model (or a baseline) on rendered crops.
+"""Score an end-to-end model (or a baseline) on rendered crops or on a manipulation set.
 
     python -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --data DIR --json OUT.json
     python -m e2e.evaluate --baseline oracle --planner spt --data DIR --json OUT.json
     python -m e2e.evaluate --baseline trivial --planner spt --data DIR --json OUT.json
+    python -m e2e.evaluate --checkpoint checkpoints/e2e_spt_manip18 --data data/manip18_test.npz
+    python -m e2e.evaluate --baseline oracle --planner spt --data data/manip18_test.npz
+
+Manipulation (``--data`` a planner ``.npz`` with ``workspace``, see ``e2e.arm``): the fields
+are ``map_accuracy`` over all M^2 configurations, ``plan_accuracy`` (wrap-around), ``mse``,
+``maps``, ``cells``, ``ms_per_map``; baselines ``oracle`` (the true configuration space) and
+``free`` (every configuration free: what the planner does knowing only the goal).
+
+Navigation:
 
 Fields: ``map_accuracy`` (per crop, the fraction of its M^2 cells whose prediction, obstacle
 iff p >= 0.5, matches the true map; averaged over crops), ``plan_accuracy`` (the paper's
@@ -26,9 +35,11 @@ from pathlib import Path
 
 import torch
 
+from e2e.arm import ArmData, evaluate_arm
 from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
+from e2e.train import is_arm_data
 from fileio import atomic_write
 from planners.checkpoints import CheckpointError
 
@@ -55,11 +66,44 @@ def classical(args: argparse.Namespace) -> tuple:
     return mapper, ExactPlanner(), data, what
 
 
+def run_arm(args: argparse.Namespace) -> dict:
+    """A manipulation checkpoint or baseline on a manipulation planner dataset."""
+    if args.baseline not in (None, "oracle", "free"):
+        raise ValueError(f"--baseline {args.baseline} is for navigation; a manipulation set "
+                         "takes oracle or free")
+    data = ArmData(args.data[0], args.max_maps)
+    if args.checkpoint:
+        mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_manip")
+        if args.binary is not None:
+            mapper.cfg.binary = args.binary
+        if (mapper.cfg.workspace, mapper.cfg.size) != (data.workspace_size, data.size):
+            raise ValueError(f"{args.data[0]}: workspace {data.workspace_size} px, M = "
+                             f"{data.size}; the checkpoint {args.checkpoint} takes "
+                             f"{mapper.cfg.workspace} px, M = {mapper.cfg.size}")
+        what = {"checkpoint": str(args.checkpoint), "planner": info["planner"],
+                "mapper": info["mapper"], "supervision": info["training"]["supervision"]}
+    else:
+        planner, pinfo = load_planner(args.planner, args.planner_checkpoint, torus=True)
+        planner = planner.to(args.device)
+        mapper = args.baseline
+        what = {"baseline": args.baseline, "planner": pinfo}
+    t0 = time.perf_counter()
+    out = evaluate_arm(mapper, planner, data, batch=args.batch_size, bf16=args.bf16,
+                       progress=True)
+    return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
+            "threads": torch.get_num_threads(), "bf16": args.bf16,
+            "binary": mapper.cfg.binary if args.checkpoint else True}
+
+
 def run(args: argparse.Namespace) -> dict:
     if args.threads:
         torch.set_num_threads(args.threads)
+    if is_arm_data(args.data):
+        return run_arm(args)
+    if args.baseline == "free":
+        raise ValueError("--baseline free is for manipulation sets; navigation has trivial")
     if args.checkpoint:
-        mapper, planner, info = load_e2e(args.checkpoint, args.device)
+        mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
         if args.binary is not None:
             mapper.cfg.binary = args.binary
         expect = dict(info["view_settings"])
@@ -89,9 +133,10 @@ def main(argv: list[str] | None = None) -> int:
     what = ap.add_mutually_exclusive_group(required=True)
     what.add_argument("--checkpoint", help="an e2e.train checkpoint")
     what.add_argument("--baseline", choices=("oracle", "trivial", "classical",
-                                             "classical-rendered"))
+                                             "classical-rendered", "free"))
     ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default="spt",
-                    help="with --baseline: the planner (checkpoints/<planner>_nav15)")
+                    help="with --baseline: the planner (checkpoints/<planner>_nav15, or "
+                    "_manip18 on a manipulation set)")
     ap.add_argument("--planner-checkpoint", default=None)
     ap.add_argument("--depth-checkpoint", default=None,
                     help="--baseline classical: the depth network (e2e.depth train)")
@@ -102,10 +147,12 @@ def main(argv: list[str] | None = None) -> int:
                     "on validation: scripts/select_classical.py)")
     ap.add_argument("--max-range", type=float, default=1.0,
                     help="classical: depth used up to this many metres (1.0, chosen likewise)")
-    ap.add_argument("--data", required=True, nargs="+", help="rendered folder(s)")
+    ap.add_argument("--data", required=True, nargs="+",
+                    help="rendered folder(s), or one manipulation .npz")
     ap.add_argument("--scenes", nargs="*", default=None, help="only these scenes")
     ap.add_argument("--json", default=None, help="write the results here")
-    ap.add_argument("--max-maps", type=int, default=0, help="crops per scene (0 = all)")
+    ap.add_argument("--max-maps", type=int, default=0,
+                    help="crops per scene; manipulation: the first N maps (0 = all)")
     ap.add_argument("--batch-size", type=int, default=64)
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast for the mapper")
     ap.add_argument("--unseen", choices=UNSEEN, default=None,
@@ -122,10 +169,15 @@ def main(argv: list[str] | None = None) -> int:
     except (RenderedDataError, CheckpointError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(f"map accuracy {res['map_accuracy']:.4f} (faced cells "
-          f"{res['map_accuracy_faced']:.4f}), plan accuracy {res['plan_accuracy']:.4f}, "
-          f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop)")
-    for name, r in res["by_scene"].items():
+    if "by_scene" not in res:  # manipulation
+        print(f"map accuracy {res['map_accuracy']:.4f}, plan accuracy "
+              f"{res['plan_accuracy']:.4f}, mse {res['mse']:.3f} on {res['maps']} maps "
+              f"({res['ms_per_map']:.1f} ms/map)")
+    else:
+        print(f"map accuracy {res['map_accuracy']:.4f} (faced cells "
+              f"{res['map_accuracy_faced']:.4f}), plan accuracy {res['plan_accuracy']:.4f}, "
+              f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop)")
+    for name, r in res.get("by_scene", {}).items():
         print(f"  {name}: map {r['map_accuracy']:.4f}, plan {r['plan_accuracy']:.4f} "
               f"({r['maps']} crops)")
     if args.json:

@@ -1,5 +1,6 @@
-"""The end-to-end navigation model: a mapper in front of a (pretrained) planner, its
-checkpoints, and the scene-at-a-time evaluation that ``e2e.train`` and ``e2e.evaluate`` share.
+"""The end-to-end model: a mapper (navigation ``NavMapper`` or the arm's ``ArmMapper``) in
+front of a (pretrained) planner, its checkpoints, and the scene-at-a-time navigation
+evaluation that ``e2e.train`` and ``e2e.evaluate`` share.
 
 A checkpoint ``NAME.safetensors`` holds ``mapper.*`` and ``planner.*`` weights (the planner's
 too, so a fine-tuned one is kept and a frozen one needs no second file); ``NAME.json`` holds
@@ -15,12 +16,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from e2e.arm import ArmMapper
 from e2e.dataset import RenderedScenes
 from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
 from fileio import sha256
 from planners.checkpoints import (
     CheckpointError,
-    load_navigation_planner,
+    load_domain_planner,
     read_pair,
     stem,
     write_pair,
@@ -28,45 +30,57 @@ from planners.checkpoints import (
 from planners.metrics import action_correct
 from planners.models import MODELS, GridPlanner
 
-KIND = "e2e_nav"
+#: The checkpoint kinds: the mapper class each one holds.
+KINDS = {"e2e_nav": NavMapper, "e2e_manip": ArmMapper}
 
 
-def load_planner(name: str, checkpoint: str | Path | None) -> tuple[GridPlanner, dict]:
-    """A shipped (or given) planner checkpoint, with its provenance for the e2e JSON."""
-    planner, _, path = load_navigation_planner(name, checkpoint)
+def load_planner(name: str, checkpoint: str | Path | None, torus: bool = False
+                 ) -> tuple[GridPlanner, dict]:
+    """A shipped (or given) planner checkpoint, with its provenance for the e2e JSON:
+    ``checkpoints/NAME_nav15`` by default, ``NAME_manip18`` with ``torus``."""
+    planner, _, path = load_domain_planner(name, checkpoint, torus)
     return planner, {"model": name, "config": planner.config, "checkpoint": str(path),
                      "sha256": sha256(path.with_suffix(".safetensors"))}
 
 
-def e2e_tensors(mapper: NavMapper, planner: GridPlanner) -> dict[str, torch.Tensor]:
+Mapper = NavMapper | ArmMapper
+
+
+def e2e_tensors(mapper: Mapper, planner: GridPlanner) -> dict[str, torch.Tensor]:
     """Both modules' weights, prefixed ``mapper.`` / ``planner.`` (checkpoints, resume)."""
     return {f"mapper.{k}": v for k, v in mapper.state_dict().items()} | \
         {f"planner.{k}": v for k, v in planner.state_dict().items()}
 
 
-def load_e2e_tensors(mapper: NavMapper, planner: GridPlanner, tensors: dict) -> None:
+def load_e2e_tensors(mapper: Mapper, planner: GridPlanner, tensors: dict) -> None:
     """The inverse of ``e2e_tensors`` (other keys, e.g. an optimiser's, are ignored)."""
     mapper.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("mapper.")})
     planner.load_state_dict({k[8:]: v for k, v in tensors.items() if k.startswith("planner.")})
 
 
-def save_e2e(path: str | Path, mapper: NavMapper, planner: GridPlanner, info: dict) -> None:
+def save_e2e(path: str | Path, mapper: Mapper, planner: GridPlanner, info: dict) -> None:
+    kind = next(k for k, v in KINDS.items() if type(mapper) is v)
     write_pair(path, e2e_tensors(mapper, planner),
-               {"kind": KIND, "mapper": mapper.config, **info})
+               {"kind": kind, "mapper": mapper.config, **info})
 
 
-def load_e2e(path: str | Path, map_location: str = "cpu"
-             ) -> tuple[NavMapper, GridPlanner, dict]:
+def load_e2e(path: str | Path, map_location: str = "cpu",
+             kind: str | None = None) -> tuple[Mapper, GridPlanner, dict]:
+    """An ``e2e.train`` checkpoint's mapper and planner (eval mode) and its record;
+    ``kind`` (``e2e_nav`` / ``e2e_manip``) refuses the other domain's."""
     tensors, info = read_pair(path)
     weights = stem(path).with_suffix(".safetensors")
-    if info.get("kind") != KIND:
-        raise CheckpointError(f"{weights}: not an end-to-end navigation checkpoint (kind "
+    if info.get("kind") not in KINDS:
+        raise CheckpointError(f"{weights}: not an end-to-end checkpoint (kind "
                               f"{info.get('kind')!r}; planner checkpoints load with "
                               "planners.evaluate)")
+    if kind is not None and info["kind"] != kind:
+        raise CheckpointError(f"{weights}: a {info['kind']} checkpoint, not {kind} (navigation "
+                              "takes rendered folders, manipulation a planner .npz)")
     p = info["planner"]
     if p.get("model") not in MODELS:
         raise CheckpointError(f"{weights}: unknown planner '{p.get('model')}'")
-    mapper = NavMapper(**info["mapper"])
+    mapper = KINDS[info["kind"]](**info["mapper"])
     planner = MODELS[p["model"]](**p["config"])
     try:
         load_e2e_tensors(mapper, planner, tensors)

@@ -1,21 +1,28 @@
-"""Train the navigation mapper through a pretrained planner, from action distances only.
+"""Train a mapper through a pretrained planner, from action distances only.
 
     python -m e2e.train --planner spt --freeze --data DIR --val DIR --out checkpoints/e2e_spt_nav15
+    python -m e2e.train --planner spt --freeze --data data/manip18_train.npz \
+        --val data/manip18_val.npz --out checkpoints/e2e_spt_manip18 [--supervision noisy-sparse]
 
-DIR: folders written by ``e2e.render_dataset`` (``--data`` takes several). The planner is the
-shipped ``checkpoints/<planner>_nav15`` unless ``--planner-checkpoint`` names another;
-``--freeze`` keeps its weights fixed and it in eval mode, otherwise it is fine-tuned jointly.
-The loss is the planner-training MSE between predicted and true action distances (-1 on
-obstacles and unreachable cells); the true map is never read.
+The domain follows from the data: folders written by ``e2e.render_dataset`` (``--data`` takes
+several) train the navigation mapper (``NavTask``); a manipulation planner dataset (``.npz``
+with ``workspace``) trains the arm's workspace -> configuration-space mapper (``ArmTask``,
+``e2e.arm``). The planner is the shipped ``checkpoints/<planner>_nav15`` (or ``_manip18``)
+unless ``--planner-checkpoint`` names another; ``--freeze`` keeps its weights fixed and it in
+eval mode, otherwise it is fine-tuned jointly. The loss is the planner-training MSE between
+predicted and true action distances (-1 on obstacles and unreachable cells; the arm's
+``--supervision`` makes them noisy and/or sparse); the true map is never read.
 
-One step takes a scene and a group of up to ``--crops-per-step`` of its crops whose windows lie
-within ``--slack`` cells of a random anchor crop's, so they share most of their cells. It
-encodes each view those crops use once, without gradient; plans every crop from the views'
-predictions; back-propagates the loss to the per-view predictions; then re-encodes, with
+Navigation: one step takes a scene and a group of up to ``--crops-per-step`` of its crops
+whose windows lie within ``--slack`` cells of a random anchor crop's, so they share most of
+their cells. It encodes each view those crops use once, without gradient; plans every crop
+from the views' predictions; back-propagates the loss to the per-view predictions; then re-encodes, with
 gradient, only the views whose prediction the loss depends on (the max over facing views
 passes gradient to one view per cell) and back-propagates into the mapper. The gradient is the
 one plain per-crop training would compute for the same crops, at a fraction of the images
 (``python -m e2e.benchmark`` measures both). An epoch is ceil(crops / --crops-per-step) steps.
+Manipulation: one step is ``--batch-size`` maps of an epoch's permutation of the first
+``--max-train-maps`` maps (all if 0).
 
 Logs (CSV, TensorBoard) and the resume state go to ``--run-dir`` (default ``runs/NAME``);
 rerun the same command after a kill to resume. ``torchrun --nproc_per_node N -m e2e.train``
@@ -37,6 +44,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
+from e2e.arm import SUPERVISION, ArmData, ArmMapper, evaluate_arm, masked_mse, supervision
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
 from e2e.mapper import NavMapper, crop_maps, planner_input, unseen_value
 from e2e.model import (
@@ -92,6 +100,10 @@ class E2EConfig:
     trunk_lr: float = 1.0  # the trunk's learning rate, a multiple of --lr
     logit_penalty: float = 1.0  # weight of sum(relu(|logit| - margin)^2) / (crops M^2)
     logit_margin: float = 3.0  # |logit| allowed free of penalty (p in 0.047..0.953)
+    # the margin at the end of the run, reached linearly from --logit-margin (0 = constant);
+    # the arm starts narrow (1.4: p in 0.2..0.8, where the frozen planner's gradient points
+    # at the obstacles, unlike near 0) and widens it so the final map can be near binary
+    logit_margin_final: float = 0.0
     epochs: float = 10.0
     crops_per_step: int = 32
     slack: int = 6  # crops of a step lie within this many cells of the anchor's window
@@ -112,6 +124,10 @@ class E2EConfig:
     seed: int = 0
     threads: int = 0
     device: str = "auto"
+    # manipulation only (e2e.arm)
+    supervision: str = "dense"  # dense | noisy | sparse | noisy-sparse (paper Section 5)
+    batch_size: int = 32  # maps per step
+    max_train_maps: int = 0  # train on the first N maps of --data (0 = all)
 
 
 def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
@@ -181,30 +197,160 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     return float(loss.detach()), len(used)
 
 
+class NavTask:
+    """Navigation: rendered scenes, the view mapper, a step = a group of nearby crops."""
+
+    def __init__(self, cfg: E2EConfig) -> None:
+        self.cfg = cfg
+        self.data = RenderedScenes(cfg.data, image_size=cfg.image_size, cache_gb=cfg.cache_gb)
+        self.val = RenderedScenes(cfg.val, image_size=cfg.image_size, expect=self.data.settings,
+                                  cache_gb=min(cfg.cache_gb, 1.0))
+
+    def planner(self) -> tuple[nn.Module, dict]:
+        return load_planner(self.cfg.planner, self.cfg.planner_checkpoint or None)
+
+    def mapper(self) -> tuple[NavMapper, dict]:
+        cfg = self.cfg
+        mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen,
+                           binary=cfg.binary or cfg.eval_binary)
+        with torch.no_grad():
+            mapper.head[-1].bias.fill_(cfg.init_logit)
+        trunk_info = init_trunk(mapper, cfg.init_trunk) if cfg.init_trunk else None
+        return mapper, {"init_trunk": trunk_info}
+
+    def param_groups(self, mapper: NavMapper) -> list[dict]:
+        return [{"params": list(mapper.trunk.parameters()), "scale": self.cfg.trunk_lr},
+                {"params": list(mapper.head.parameters()), "scale": 1.0}]
+
+    def steps_per_epoch(self, world: int) -> int:
+        return max(1, math.ceil(self.data.maps / self.cfg.crops_per_step / world))
+
+    def summary(self) -> dict:
+        return {"data": self.data.summary(), "val_data": self.val.summary(),
+                "view_settings": self.data.settings}
+
+    def step(self, mapper: NavMapper, planner: nn.Module, step: int, rank: int, world: int,
+             device: torch.device) -> tuple[float, int, int]:
+        """Accumulate one step's gradients; the loss, crops and images with gradient."""
+        cfg = self.cfg
+        rng = np.random.default_rng([cfg.seed, step, rank])
+        s, pick = sample_group(self.data, rng, cfg.crops_per_step, cfg.slack)
+        batch = group_batch(self.data, s, pick, cfg, rng)
+        loss, images = step_gradients(mapper, planner, batch, cfg, device)
+        return loss, len(pick), images
+
+    def validate(self, mapper: NavMapper, planner: nn.Module) -> dict:
+        return evaluate_scenes(mapper, planner, self.val, self.cfg.val_maps,
+                               chunk=self.cfg.chunk, bf16=self.cfg.bf16)
+
+
+class ArmTask:
+    """Manipulation: workspace images -> configuration space (``e2e.arm``); a step =
+    ``--batch-size`` maps of an epoch's permutation, with the run's supervision."""
+
+    def __init__(self, cfg: E2EConfig) -> None:
+        if len(cfg.data) != 1:
+            raise ValueError("manipulation training takes one --data set")
+        if cfg.supervision not in SUPERVISION:
+            raise ValueError(f"unknown --supervision '{cfg.supervision}'")
+        self.cfg = cfg
+        self.data = ArmData(cfg.data[0], cfg.max_train_maps)
+        self.val = ArmData(cfg.val, cfg.val_maps)
+        for k in ("size", "workspace_size"):
+            if getattr(self.data, k) != getattr(self.val, k):
+                raise ValueError(f"{cfg.val}: {k} {getattr(self.val, k)} differs from the "
+                                 f"training set's {getattr(self.data, k)}")
+
+    def planner(self) -> tuple[nn.Module, dict]:
+        return load_planner(self.cfg.planner, self.cfg.planner_checkpoint or None, torus=True)
+
+    def mapper(self) -> tuple[ArmMapper, dict]:
+        mapper = ArmMapper(self.data.workspace_size, self.data.size,
+                           binary=self.cfg.binary or self.cfg.eval_binary)
+        with torch.no_grad():
+            mapper.decoder.bias.fill_(self.cfg.init_logit)
+        return mapper, {}
+
+    def param_groups(self, mapper: ArmMapper) -> list[dict]:
+        return [{"params": list(mapper.parameters()), "scale": 1.0}]
+
+    def steps_per_epoch(self, world: int) -> int:
+        return max(1, math.ceil(len(self.data) / self.cfg.batch_size))
+
+    def summary(self) -> dict:
+        return {"data": self.data.summary(), "val_data": self.val.summary(),
+                "supervision": self.cfg.supervision}
+
+    def batch(self, step: int, rank: int = 0, world: int = 1
+              ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """This process's maps of ``step`` (an epoch's permutation from the seed), their
+        targets and supervision mask (from the seed and map index: the same for any planner)."""
+        cfg, n = self.cfg, len(self.data)
+        epoch, i = divmod(step, self.steps_per_epoch(world))
+        perm = torch.randperm(n, generator=torch.Generator().manual_seed(
+            cfg.seed * 100003 + epoch))
+        idx = perm[i * cfg.batch_size: (i + 1) * cfg.batch_size]
+        per_rank = math.ceil(len(idx) / world)
+        idx = idx[rank * per_rank: (rank + 1) * per_rank]
+        target, mask = supervision(cfg.supervision, self.data.dist[idx], self.data.goals[idx],
+                                   idx, cfg.seed)
+        return idx, target, mask
+
+    def step(self, mapper: ArmMapper, planner: nn.Module, step: int, rank: int, world: int,
+             device: torch.device) -> tuple[float, int, int]:
+        """Accumulate one step's gradients; the loss, maps and workspace images encoded."""
+        cfg = self.cfg
+        idx, target, mask = self.batch(step, rank, world)
+        with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
+            logits = mapper.logits(self.data.workspace[idx].to(device))
+            maps = planner_input(torch.sigmoid(logits), mapper.cfg.binary)
+            pred = planner(maps, self.data.goals[idx].to(device))
+        loss = masked_mse(pred, target.to(device), mask.to(device))
+        if cfg.logit_penalty:  # label-free: keeps the map out of the planner's flat region
+            margin = self.margin(step, world)
+            loss = loss + cfg.logit_penalty * ((logits.abs() - margin).clamp(min=0) ** 2).mean()
+        loss.backward()
+        return float(loss.detach()), len(idx), len(idx)
+
+    def margin(self, step: int, world: int) -> float:
+        """The logit bound at ``step``: --logit-margin, moving linearly to
+        --logit-margin-final over the run when that is set."""
+        cfg = self.cfg
+        if not cfg.logit_margin_final:
+            return cfg.logit_margin
+        total = max(1, round(cfg.epochs * self.steps_per_epoch(world)))
+        return cfg.logit_margin + (cfg.logit_margin_final - cfg.logit_margin) * min(
+            step / total, 1.0)
+
+    def validate(self, mapper: ArmMapper, planner: nn.Module) -> dict:
+        return evaluate_arm(mapper, planner, self.val, bf16=self.cfg.bf16)
+
+
+def is_arm_data(paths: list[str]) -> bool:
+    """Whether ``--data`` is a manipulation planner dataset (a ``.npz``, or a folder of
+    ``.npz`` shards) rather than rendered navigation folders (with ``summary.json``)."""
+    p = Path(paths[0])
+    return p.suffix == ".npz" or (p.is_dir() and not (p / "summary.json").exists()
+                                  and any(p.glob("*.npz")))
+
+
 def build(cfg: E2EConfig, device: torch.device):
-    """The datasets, mapper, planner and optimiser of a run."""
-    data = RenderedScenes(cfg.data, image_size=cfg.image_size, cache_gb=cfg.cache_gb)
-    val = RenderedScenes(cfg.val, image_size=cfg.image_size, expect=data.settings,
-                         cache_gb=min(cfg.cache_gb, 1.0))
-    planner, planner_info = load_planner(cfg.planner, cfg.planner_checkpoint or None)
+    """The task (data), mapper, planner and optimiser of a run."""
+    task = ArmTask(cfg) if is_arm_data(cfg.data) else NavTask(cfg)
+    planner, planner_info = task.planner()
     planner = planner.to(device)
     torch.manual_seed(cfg.seed)
-    mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen,
-                       binary=cfg.binary or cfg.eval_binary)
-    with torch.no_grad():
-        mapper.head[-1].bias.fill_(cfg.init_logit)
-    trunk_info = init_trunk(mapper, cfg.init_trunk) if cfg.init_trunk else None
+    mapper, mapper_info = task.mapper()
     mapper = mapper.to(device)
-    groups = [{"params": list(mapper.trunk.parameters()), "scale": cfg.trunk_lr},
-              {"params": list(mapper.head.parameters()), "scale": 1.0}]
+    groups = task.param_groups(mapper)
     if cfg.freeze:
         planner.eval().requires_grad_(False)
     else:
         groups.append({"params": list(planner.parameters()), "scale": 1.0})
     trainable = [p for g in groups for p in g["params"]]
     opt = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
-    return (data, val, mapper, planner, {**planner_info, "frozen": cfg.freeze,
-                                         "init_trunk": trunk_info}, trainable, opt)
+    return (task, mapper, planner, {**planner_info, "frozen": cfg.freeze, **mapper_info},
+            trainable, opt)
 
 
 def init_trunk(mapper: NavMapper, path: str) -> dict:
@@ -242,12 +388,12 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
 
     world, rank, cfg.device = init_distributed(cfg.device, cfg.threads)
     device = torch.device(cfg.device)
-    data, val, mapper, planner, planner_info, trainable, opt = build(cfg, device)
+    task, mapper, planner, planner_info, trainable, opt = build(cfg, device)
     out = Path(cfg.out)
     run_dir = Path(cfg.run_dir or Path("runs") / out.name)
     resume = run_dir / "resume"
     state = load_resume(resume, cfg, mapper, planner, opt)
-    steps_per_epoch = max(1, math.ceil(data.maps / cfg.crops_per_step / world))
+    steps_per_epoch = task.steps_per_epoch(world)
     total = max(1, round(cfg.epochs * steps_per_epoch))
     val_every = cfg.val_every or steps_per_epoch
     logs = None
@@ -255,8 +401,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
         logs = Logs(run_dir, LOG_FIELDS, resumed_at=state["step"])
-    common = {"planner": planner_info, "data": data.summary(), "val_data": val.summary(),
-              "view_settings": data.settings, "training": asdict(cfg), "seed": cfg.seed,
+    common = {"planner": planner_info, **task.summary(), "training": asdict(cfg), "seed": cfg.seed,
               "world_size": world, "git_commit": git_commit(), "torch": torch.__version__,
               "machine": machine_info(device)}
 
@@ -267,8 +412,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
                        {"config": asdict(cfg), "optimizer": opt_info, **state})
 
     def validate(row: dict) -> None:
-        metrics = evaluate_scenes(mapper, planner, val, cfg.val_maps, chunk=cfg.chunk,
-                                  bf16=cfg.bf16)
+        metrics = task.validate(mapper, planner)
         mapper.train()
         planner.train(not cfg.freeze)
         row = {**row, "val_loss": metrics["mse"], "val_map_accuracy": metrics["map_accuracy"],
@@ -292,14 +436,11 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     running = [0.0, 0, 0, 0]  # loss sum, steps, crops, images with gradient
     while state["step"] < total:
         step = state["step"]
-        rng = np.random.default_rng([cfg.seed, step, rank])
-        s, pick = sample_group(data, rng, cfg.crops_per_step, cfg.slack)
-        batch = group_batch(data, s, pick, cfg, rng)
         lr = cfg.lr * warmup_cosine(step, total, cfg.warmup_steps)
         for g in opt.param_groups:
             g["lr"] = lr * g["scale"]
         opt.zero_grad(set_to_none=True)
-        loss, images = step_gradients(mapper, planner, batch, cfg, device)
+        loss, crops, images = task.step(mapper, planner, step, rank, world, device)
         if world > 1:
             for p in trainable:
                 if p.grad is not None:
@@ -310,7 +451,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
         opt.step()
         state["step"] = step = step + 1
         state["seconds"] = time.perf_counter() - t_start
-        running = [running[0] + loss, running[1] + 1, running[2] + len(pick),
+        running = [running[0] + loss, running[1] + 1, running[2] + crops,
                    running[3] + images]
         bar.update(1)
         row = {"step": step, "epoch": step / steps_per_epoch, "lr": lr,
@@ -344,12 +485,15 @@ def parse_args(argv: list[str] | None = None) -> E2EConfig:
     ap.add_argument("--val", required=True, help="rendered validation folder")
     ap.add_argument("--out", required=True, help="checkpoint path without suffix")
     ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default=defaults.planner)
+    ap.add_argument("--supervision", choices=SUPERVISION, default=defaults.supervision,
+                    help="manipulation: the distance targets (dense; e2e.arm)")
     ap.add_argument("--select", choices=sorted(SELECT), default=defaults.select,
                     help="validation metric of the kept checkpoint (plan_accuracy)")
     ap.add_argument("--augment", nargs="*", choices=("flip", "jitter"),
                     default=defaults.augment, help="view augmentations (flip jitter); none: "
                     "give the flag alone")
-    add_config_flags(ap, defaults, ("data", "val", "out", "planner", "augment", "select"))
+    add_config_flags(ap, defaults, ("data", "val", "out", "planner", "augment", "select",
+                                     "supervision"))
     return E2EConfig(**vars(ap.parse_args(argv)))
 
 

@@ -86,13 +86,23 @@ def load_model(path: str | Path, expect: str | None = None,
     return model.to(map_location), info
 
 
+def load_domain_planner(name: str, checkpoint: str | Path | None = None, torus: bool = False
+                        ) -> tuple[GridPlanner, dict, Path]:
+    """A learned planner: ``checkpoint``, else the shipped ``checkpoints/NAME_nav15`` (bounded
+    navigation maps) or, with ``torus``, ``NAME_manip18`` (wrap-around); checks that it was
+    trained on maps of that kind. Returns the model, its info and the checkpoint's stem."""
+    path = stem(checkpoint or SHIPPED / f"{name}_{'manip18' if torus else 'nav15'}")
+    model, info = load_model(path, expect=name)
+    trained = bool(info.get("train_meta", {}).get("torus"))
+    if trained != torus:
+        raise CheckpointError(f"{path}.safetensors: trained on "
+                              f"{'wrap-around' if trained else 'bounded'} maps; these maps are "
+                              f"{'wrap-around' if torus else 'bounded'}")
+    return model, info, path
+
+
 def load_navigation_planner(name: str, checkpoint: str | Path | None = None
                             ) -> tuple[GridPlanner, dict, Path]:
     """A learned planner for bounded (navigation) maps: ``checkpoint``, else the shipped
     ``checkpoints/NAME_nav15``; returns the model, its info and the checkpoint's stem."""
-    path = stem(checkpoint or SHIPPED / f"{name}_nav15")
-    model, info = load_model(path, expect=name)
-    if info.get("train_meta", {}).get("torus"):
-        raise CheckpointError(f"{path}.safetensors: trained on wrap-around maps; navigation "
-                              "maps are bounded")
-    return model, info, path
+    return load_domain_planner(name, checkpoint, torus=False)

@@ -1,0 +1,249 @@
+"""End-to-end manipulation (paper Sections 3.2 and 5): workspace image -> configuration space.
+
+The arm sees only a top-down P x P image of its workspace. ``ArmMapper`` turns it into the
+probability that each of the M x M joint configurations collides; the predicted
+configuration space goes to a frozen planner with the goal, as the navigation mapper's map
+does. The mapper is the SPT architecture (``planners.models.spt``: N post-LayerNorm layers,
+h heads, d-dimensional tokens, sinusoidal positional encoding) behind an encoder of 3x3
+convolutions:
+
+    conv3x3(1 -> c1), ReLU, conv3x3(c1 -> c2), ReLU      at P x P (a pixel's 5x5 context)
+    max-pool to M x M (adaptive; P = 90 -> M = 18 is exact 5x5 windows: "is a circle here")
+    conv3x3(c2 -> d), ReLU, conv3x3(d -> d), ReLU        at M x M
+
+then one token per M x M cell. A token starts as the workspace patch at its position and
+ends as the configuration at its position: the patch -> configuration correspondence (an
+arm pose sweeps a curve through the workspace) is non-local, and attention learns it. A
+shared linear decoder gives one logit per configuration.
+
+Supervision (``--supervision``, paper Section 5), reproducible from the run's seed and each
+map's index so that every planner is trained on exactly the same targets:
+
+- ``dense``: every cell's true action distance (-1 on colliding and unreachable cells);
+- ``noisy``: N(0, 1) noise added to every cell's target, the -1 targets included (they are
+  labels like the others; nothing tells the learner which cells they were);
+- ``sparse``: only the cells of 5 shortest paths to the goal from random reachable start
+  cells (wrap-around, ties broken at random), traced on the true distances, so the -1 targets
+  are never supervised; the loss is averaged over supervised cells only;
+- ``noisy-sparse``: the sparse cells with noisy targets.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from e2e.mapper import planner_input
+from planners.datasets import DatasetError, is_torus, load_dataset
+from planners.grid import ACTIONS
+from planners.metrics import action_correct
+from planners.models.spt import TransformerLayer, positional_encoding
+
+SUPERVISION = ("dense", "noisy", "sparse", "noisy-sparse")
+PATHS = 5  # trajectories per map under sparse supervision (the paper's)
+NOISE_SIGMA = 1.0  # the paper's
+
+
+@dataclass
+class ArmMapperConfig:
+    workspace: int = 90  # P: the workspace image's side in pixels
+    size: int = 18  # M: the configuration space's side
+    channels: tuple[int, int] = (16, 32)  # c1, c2 of the full-resolution 3x3 convolutions
+    d: int = 64
+    layers: int = 5
+    heads: int = 8
+    d_fc: int = 512
+    # the planner sees the configuration space thresholded at 0.5 (straight-through in
+    # training; as ``e2e.mapper.MapperConfig.binary``)
+    binary: bool = False
+
+
+class ArmMapper(nn.Module):
+    """``forward(workspace)``: uint8 / float (B, P, P), 1 inside an obstacle -> (B, M, M)
+    collision probabilities; ``logits`` the same before the sigmoid."""
+
+    def __init__(self, workspace: int = 90, size: int = 18,
+                 channels: tuple[int, int] | list[int] = (16, 32), d: int = 64,
+                 layers: int = 5, heads: int = 8, d_fc: int = 512, binary: bool = False
+                 ) -> None:
+        super().__init__()
+        if workspace < size:
+            raise ValueError(f"workspace of {workspace} px is smaller than the {size}x{size} "
+                             "configuration space")
+        self.cfg = ArmMapperConfig(workspace, size, tuple(channels), d, layers, heads, d_fc,
+                                   binary)
+        self.config = asdict(self.cfg)
+        c1, c2 = self.cfg.channels
+        self.encoder = nn.Sequential(
+            nn.Conv2d(1, c1, 3, padding=1), nn.ReLU(), nn.Conv2d(c1, c2, 3, padding=1), nn.ReLU(),
+            nn.AdaptiveMaxPool2d(size),
+            nn.Conv2d(c2, d, 3, padding=1), nn.ReLU(), nn.Conv2d(d, d, 3, padding=1), nn.ReLU())
+        self.layers = nn.ModuleList(TransformerLayer(d, heads, d_fc, 0.0) for _ in range(layers))
+        self.decoder = nn.Linear(d, 1)
+        self.register_buffer("pe", positional_encoding(size, d), persistent=False)
+
+    def logits(self, workspace: torch.Tensor) -> torch.Tensor:
+        p, m = self.cfg.workspace, self.cfg.size
+        if workspace.shape[-2:] != (p, p):
+            raise ValueError(f"workspace images are {tuple(workspace.shape[-2:])}, the mapper "
+                             f"takes {p}x{p}")
+        x = self.encoder(workspace.float()[:, None])  # (B, d, M, M)
+        z = x.flatten(2).transpose(1, 2) + self.pe.to(x.dtype)  # position j = row * M + col
+        for layer in self.layers:
+            z = layer(z)
+        return self.decoder(z).view(len(workspace), m, m).float()
+
+    def forward(self, workspace: torch.Tensor) -> torch.Tensor:
+        return torch.sigmoid(self.logits(workspace))
+
+
+class ArmData:
+    """A manipulation planner dataset (``planners.make_dataset --domain manip``) for
+    end-to-end training: workspaces, goals and distances as tensors; the true
+    configuration spaces are kept apart (``maps``) and only evaluation reads them."""
+
+    def __init__(self, path: str | Path, limit: int = 0) -> None:
+        data = load_dataset(path)
+        if "workspace" not in data:
+            raise DatasetError(f"{path}: not a manipulation dataset (no 'workspace' array)")
+        if not is_torus(data["meta"]):
+            raise DatasetError(f"{path}: manipulation maps must wrap around (meta torus)")
+        n = min(len(data["maps"]), limit or len(data["maps"]))
+        self.path, self.meta = str(path), data["meta"]
+        self.workspace = torch.from_numpy(data["workspace"][:n])
+        self.goals = torch.from_numpy(data["goals"][:n]).long()
+        self.dist = torch.from_numpy(data["dist"][:n]).float()
+        self.maps = data["maps"][:n]  # evaluation only
+
+    def __len__(self) -> int:
+        return len(self.goals)
+
+    @property
+    def size(self) -> int:
+        return self.maps.shape[-1]
+
+    @property
+    def workspace_size(self) -> int:
+        return self.workspace.shape[-1]
+
+    def summary(self) -> dict:
+        return {"path": self.path, "maps": len(self), "size": self.size,
+                "workspace": self.workspace_size, "meta": self.meta}
+
+
+def map_rng(seed: int, index: int, stream: int) -> np.random.Generator:
+    """The generator of map ``index``'s supervision: stream 0 = noise, 1 = paths."""
+    return np.random.default_rng([seed, index, stream])
+
+
+def shortest_path(dist: np.ndarray, start: tuple[int, int], ties: np.ndarray
+                  ) -> list[tuple[int, int]]:
+    """The cells from ``start`` to the goal (``dist == 0``), each step to a wrap-around
+    neighbour one closer; among several, the one whose ``ties[step, action]`` is largest."""
+    m = dist.shape[-1]
+    r, c = start
+    path = [(r, c)]
+    for step in range(int(dist[r, c])):
+        here, best = dist[r, c], -1.0
+        for a, (dr, dc) in enumerate(ACTIONS):
+            nr, nc = (r + dr) % m, (c + dc) % m
+            if dist[nr, nc] == here - 1 and ties[step, a] > best:
+                best, nxt = ties[step, a], (nr, nc)
+        r, c = nxt
+        path.append((r, c))
+    return path
+
+
+def sparse_paths(dist: np.ndarray, rng: np.random.Generator, paths: int = PATHS
+                 ) -> list[list[tuple[int, int]]]:
+    """``paths`` shortest paths to the goal from start cells drawn uniformly (with
+    replacement) from the reachable cells other than the goal (``dist > 0``), ties broken at
+    random; none when the goal reaches no cell. Only ``dist`` is read, never the map."""
+    m = dist.shape[-1]
+    starts = np.flatnonzero(dist.reshape(-1) > 0)
+    # fixed-size draws, so a map's paths do not depend on how long they are
+    picks = rng.integers(max(len(starts), 1), size=paths)
+    ties = rng.random((paths, m * m, len(ACTIONS)))
+    if not len(starts):
+        return []
+    return [shortest_path(dist, divmod(int(starts[p]), m), ties[k])
+            for k, p in enumerate(picks)]
+
+
+def sparse_mask(dist: np.ndarray, goal: np.ndarray, rng: np.random.Generator,
+                paths: int = PATHS) -> np.ndarray:
+    """(M, M) bool: the goal and the cells of ``sparse_paths``."""
+    mask = np.zeros(dist.shape, bool)
+    mask[goal[0], goal[1]] = True
+    for path in sparse_paths(dist, rng, paths):
+        for r, c in path:
+            mask[r, c] = True
+    return mask
+
+
+def supervision(kind: str, dist: torch.Tensor, goals: torch.Tensor, index: torch.Tensor,
+                seed: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Targets and a float mask (1 = supervised) for maps ``index`` of a training set."""
+    if kind not in SUPERVISION:
+        raise ValueError(f"unknown supervision '{kind}' (expected one of {SUPERVISION})")
+    target, mask = dist.clone(), torch.ones_like(dist)
+    if kind == "dense":
+        return target, mask
+    d_np, g_np = dist.numpy(), goals.numpy()
+    for b, i in enumerate(index.tolist()):
+        if "noisy" in kind:
+            noise = map_rng(seed, i, 0).standard_normal(d_np.shape[1:]) * NOISE_SIGMA
+            target[b] += torch.from_numpy(noise).float()
+        if "sparse" in kind:
+            mask[b] = torch.from_numpy(sparse_mask(d_np[b], g_np[b], map_rng(seed, i, 1)))
+    return target, mask
+
+
+def masked_mse(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """The mean squared error over supervised cells (all cells under dense supervision)."""
+    return (((pred.float() - target) ** 2) * mask).sum() / mask.sum().clamp(min=1.0)
+
+
+@torch.no_grad()
+def evaluate_arm(mapper: ArmMapper | str, planner: nn.Module, data: ArmData, max_maps: int = 0,
+                 batch: int = 256, bf16: bool = False, progress: bool = False) -> dict:
+    """The ``e2e.evaluate`` fields on a manipulation set: ``map_accuracy`` (per map, the
+    fraction of its M^2 configurations whose prediction, colliding iff p >= 0.5, is right;
+    averaged over maps), ``plan_accuracy`` (the paper's metric, wrap-around, against the true
+    distances on the true configuration space), ``mse`` (all cells, dense true targets),
+    ``maps``, ``cells``, ``ms_per_map``. ``mapper`` may be ``"oracle"`` (the true
+    configuration space goes to the planner) or ``"free"`` (every configuration free)."""
+    from tqdm import tqdm
+
+    device = next(iter(planner.parameters()), torch.zeros(0)).device
+    planner.eval()
+    if isinstance(mapper, ArmMapper):
+        mapper.eval()
+    n = min(len(data), max_maps or len(data))
+    right = correct = counted = 0
+    sq, t0 = 0.0, time.perf_counter()
+    for i in tqdm(range(0, n, batch), disable=not progress, desc="maps", unit="batch"):
+        sl = slice(i, min(i + batch, n))
+        true_map, dist = data.maps[sl], data.dist[sl].numpy()
+        if mapper == "oracle":
+            pred_map = torch.from_numpy(true_map).float().to(device)
+        elif mapper == "free":
+            pred_map = torch.zeros(true_map.shape, device=device)
+        else:
+            with torch.autocast(device.type, torch.bfloat16, enabled=bf16):
+                pred_map = planner_input(mapper(data.workspace[sl].to(device)).float(),
+                                         mapper.cfg.binary)
+        pred = planner(pred_map, data.goals[sl].to(device)).float().cpu().numpy()
+        ok, cnt = action_correct(pred, dist, true_map, torus=True)
+        right += float(((pred_map.cpu().numpy() >= 0.5) == (true_map == 1)).mean((1, 2)).sum())
+        correct, counted = correct + int(ok.sum()), counted + int(cnt.sum())
+        sq += float(((pred.astype(np.float64) - dist) ** 2).sum())
+    m = data.size
+    return {"map_accuracy": right / n, "plan_accuracy": correct / counted if counted else
+            float("nan"), "mse": sq / (n * m * m), "maps": n, "cells": counted,
+            "ms_per_map": 1000 * (time.perf_counter() - t0) / max(n, 1)}

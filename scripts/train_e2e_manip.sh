@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# End-to-end manipulation mapper runs (issue 10): the arm's workspace image -> configuration
+# space, trained through a frozen shipped planner from action distances only.
+# Usage: bash scripts/train_e2e_manip.sh NAME (rerun to resume; THREADS=1 when two run at once).
+# Measured on the 2-core machine: one step of 32 maps, SPT mapper + frozen SPT, fp32,
+# 1.3 s at 2 threads, 2.2 s at 1 thread (bf16 autocast is slower here: 2.0 / 3.6 s);
+# validating 1,000 maps about 26 s at 2 threads.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
+mk manip18_train --domain manip --size 18 --count 100000 --seed 200 --workers 2
+mk manip18_val   --domain manip --size 18 --count 5000 --seed 201
+common=(--data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32 --lr 5e-4
+        --warmup-steps 200 --val-every 250 --val-maps 1000 --save-every 50 --no-bf16 --seed 0
+        --threads ${THREADS:-2})
+# Without a logit bound the mapper collapses within 50 steps to "every configuration free"
+# (validation 76.09 / 95.85 %, the all-free map's figures to the digit, for 250 steps of both
+# runs of the first attempt): near p = 0 the frozen SPT's response to a cell is flat, so the
+# gradient no longer points at the obstacles (README). The bound (weight 10, |logit| <= 1.4,
+# widening to 4 over the run) keeps the map where it does.
+bound=(--logit-penalty 10 --logit-margin 1.4 --logit-margin-final 4)
+name=${1:?name}
+case $name in
+    e2e_spt_manip18)  # dense supervision, 0.8 epoch of the 100k training maps (2,500 steps)
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \
+            --out runs/cand/$name --run-dir runs/$name ;;
+    e2e_spt_manip18_noisy_sparse)  # 5 paths per map, N(0, 1) noise on their targets
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \
+            --supervision noisy-sparse --out runs/cand/$name --run-dir runs/$name ;;
+    *) echo "unknown run $name" >&2; exit 2 ;;
+esac

@@ -1,0 +1,213 @@
+"""End-to-end manipulation (e2e.arm): the workspace -> configuration-space mapper, sparse and
+noisy supervision, training through a frozen planner without the true configuration space,
+resume, evaluation."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from conftest import is_commit
+from safetensors.torch import load_file
+
+from e2e import evaluate
+from e2e.arm import (
+    ArmData,
+    ArmMapper,
+    evaluate_arm,
+    map_rng,
+    shortest_path,
+    sparse_mask,
+    sparse_paths,
+    supervision,
+)
+from e2e.model import load_e2e, load_planner
+from e2e.train import ArmTask, E2EConfig, train
+from planners.checkpoints import CheckpointError
+from planners.datasets import DatasetSpec, generate, save_dataset
+from planners.exact import action_distances
+from planners.grid import ACTIONS
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def arm_sets(tmp_path_factory):
+    root = tmp_path_factory.mktemp("arm")
+    for name, count, seed, p in (("train", 8, 1, 90), ("val", 4, 2, 90), ("p60", 4, 3, 60)):
+        spec = DatasetSpec(domain="manip", size=18, count=count, seed=seed, workspace_size=p)
+        save_dataset(root / f"{name}.npz", generate(spec, progress=False))
+    return root
+
+
+def config(root, tmp_path, **kw) -> E2EConfig:
+    base = dict(data=[str(root / "train.npz")], val=str(root / "val.npz"),
+                out=str(tmp_path / "ck" / "arm"), run_dir=str(tmp_path / "run"), freeze=True,
+                epochs=1, batch_size=4, warmup_steps=1, save_every=1, log_every=1,
+                val_every=2, threads=1, seed=3, bf16=False)
+    return E2EConfig(**{**base, **kw})
+
+
+def test_mapper_shapes_and_a_workspace_of_the_wrong_size():
+    for p, m in ((90, 18), (60, 12)):
+        mapper = ArmMapper(p, m, layers=1)
+        out = mapper(torch.randint(0, 2, (3, p, p), dtype=torch.uint8))
+        assert out.shape == (3, m, m) and 0 <= out.min() and out.max() <= 1
+    with pytest.raises(ValueError, match="60x60"):
+        ArmMapper(60, 12, layers=1)(torch.zeros(1, 90, 90))
+    with pytest.raises(ValueError, match="smaller"):
+        ArmMapper(10, 18)
+
+
+def torus_neighbours(a, b, m):
+    return any(((a[0] + dr) % m, (a[1] + dc) % m) == tuple(b) for dr, dc in ACTIONS)
+
+
+def test_sparse_mask_is_exactly_five_shortest_paths_to_the_goal(arm_sets):
+    data = ArmData(arm_sets / "train.npz")
+    m = data.size
+    for i in range(len(data)):
+        dist = data.dist[i].numpy()
+        goal = tuple(data.goals[i].tolist())
+        paths = sparse_paths(dist, map_rng(7, i, 1))
+        assert len(paths) == 5
+        union = np.zeros((m, m), bool)
+        union[goal] = True
+        for path in paths:
+            assert dist[path[0]] > 0 and tuple(path[-1]) == goal
+            assert len(path) == dist[path[0]] + 1  # shortest
+            for a, b in zip(path, path[1:], strict=False):
+                assert torus_neighbours(a, b, m) and dist[b] == dist[a] - 1
+                assert data.maps[i][b] == 0  # the path stays in free space
+            for cell in path:
+                union[cell] = True
+        np.testing.assert_array_equal(sparse_mask(dist, data.goals[i].numpy(),
+                                                  map_rng(7, i, 1)), union)
+    # wrap-around: on an empty torus the corner is two steps from the goal at the origin
+    dist = action_distances(np.zeros((m, m), np.uint8), (0, 0), torus=True)
+    rng = np.random.default_rng(0)
+    seen = {tuple(shortest_path(dist, (m - 1, m - 1), rng.random((m * m, 4))))
+            for _ in range(20)}
+    assert seen == {((m - 1, m - 1), (0, m - 1), (0, 0)), ((m - 1, m - 1), (m - 1, 0), (0, 0))}
+
+
+def test_supervision_comes_from_seed_and_map_index_only(arm_sets):
+    data = ArmData(arm_sets / "train.npz")
+    idx = torch.tensor([5, 2, 7])
+    target, mask = supervision("noisy-sparse", data.dist[idx], data.goals[idx], idx, seed=4)
+    for b, i in enumerate(idx.tolist()):  # alone, in another batch: the same
+        t1, m1 = supervision("noisy-sparse", data.dist[i: i + 1], data.goals[i: i + 1],
+                             torch.tensor([i]), seed=4)
+        assert torch.equal(t1[0], target[b]) and torch.equal(m1[0], mask[b])
+    other, _ = supervision("noisy-sparse", data.dist[idx], data.goals[idx], idx, seed=5)
+    assert not torch.equal(other, target)
+    noise = supervision("noisy", data.dist, data.goals, torch.arange(len(data)), seed=4)[0] \
+        - data.dist
+    assert abs(float(noise.mean())) < 0.05 and abs(float(noise.std()) - 1.0) < 0.05
+    # the -1 targets (colliding, unreachable) are noisy too; sparse never supervises them
+    assert float(noise[data.dist < 0].abs().min()) > 0
+    assert float(data.dist[idx][mask > 0].min()) >= 0 and float(mask.mean()) < 0.5
+    dense_t, dense_m = supervision("dense", data.dist[idx], data.goals[idx], idx, seed=4)
+    assert torch.equal(dense_t, data.dist[idx]) and bool((dense_m == 1).all())
+    # the batches and targets of a run do not depend on its planner
+    a = ArmTask(config(arm_sets, arm_sets, supervision="noisy-sparse", planner="spt"))
+    b = ArmTask(config(arm_sets, arm_sets, supervision="noisy-sparse", planner="vin"))
+    for step in range(4):
+        for x, y in zip(a.batch(step), b.batch(step), strict=True):
+            assert torch.equal(x, y)
+
+
+def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(arm_sets, tmp_path):
+    best = train(config(arm_sets, tmp_path, epochs=2), progress=False)
+    mapper, planner, info = load_e2e(tmp_path / "ck" / "arm")
+    assert info["kind"] == "e2e_manip" and isinstance(mapper, ArmMapper)
+    again = evaluate_arm(mapper, planner, ArmData(arm_sets / "val.npz"))
+    assert again["plan_accuracy"] == pytest.approx(best["plan_accuracy"], abs=1e-6)
+    assert again["map_accuracy"] == pytest.approx(best["map_accuracy"], abs=1e-6)
+    shipped, pinfo = load_planner("spt", None, torus=True)
+    for k, v in shipped.state_dict().items():
+        assert torch.equal(planner.state_dict()[k], v), k
+    assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    assert info["planner"]["checkpoint"].endswith("spt_manip18")
+    assert info["data"]["maps"] == 8 and info["supervision"] == "dense"
+    assert info["seed"] == 3 and is_commit(info["git_commit"])
+    rows = [r.split(",") for r in (tmp_path / "run" / "log.csv").read_text().splitlines()[1:]]
+    assert [r[0] for r in rows if r[3]] == ["1", "2", "3", "4"]  # 2 epochs of 2 steps
+    assert [r[0] for r in rows if r[8]] == ["2", "4"]  # validation rows
+    with pytest.raises(CheckpointError, match="e2e_manip checkpoint, not e2e_nav"):
+        load_e2e(tmp_path / "ck" / "arm", kind="e2e_nav")
+
+
+def test_true_configuration_space_never_reaches_the_loss(arm_sets, tmp_path):
+    with np.load(arm_sets / "train.npz") as z:
+        entries = {k: z[k] for k in z.files}
+    entries["maps"] = np.zeros_like(entries["maps"])  # every configuration free
+    np.savez(tmp_path / "blank.npz", **entries)
+    for name, data in (("a", arm_sets / "train.npz"), ("b", tmp_path / "blank.npz")):
+        train(config(arm_sets, tmp_path / name, data=[str(data)], val_every=100,
+                     supervision="noisy-sparse"), progress=False)
+    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
+    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+
+def test_killed_run_resumes_to_the_same_weights(arm_sets, tmp_path):
+    train(config(arm_sets, tmp_path / "a"), progress=False)
+    train(config(arm_sets, tmp_path / "b", max_minutes=1e-9), progress=False)
+    assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 1
+    train(config(arm_sets, tmp_path / "b"), progress=False)
+    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
+    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+
+def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
+        arm_sets, tmp_path, capsys):
+    train(config(arm_sets, tmp_path, epochs=0.5, val_every=1), progress=False)
+    out = tmp_path / "e.json"
+    assert evaluate.main(["--checkpoint", str(tmp_path / "ck" / "arm"), "--data",
+                          str(arm_sets / "val.npz"), "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    for k in ("map_accuracy", "plan_accuracy", "mse", "maps", "ms_per_map"):
+        assert k in res
+    assert res["maps"] == 4 and 0 <= res["plan_accuracy"] <= 1
+    for baseline, lo in (("oracle", 0.97), ("free", 0.0)):
+        assert evaluate.main(["--baseline", baseline, "--data", str(arm_sets / "val.npz"),
+                              "--json", str(out)]) == 0
+        res = json.loads(out.read_text())
+        assert res["plan_accuracy"] >= lo and (res["map_accuracy"] == 1.0) == (
+            baseline == "oracle")
+    capsys.readouterr()
+    assert evaluate.main(["--checkpoint", str(tmp_path / "ck" / "arm"), "--data",
+                          str(arm_sets / "p60.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "p60.npz" in err and "60 px" in err and "takes 90 px" in err
+    assert evaluate.main(["--baseline", "trivial", "--data", str(arm_sets / "val.npz")]) == 2
+
+
+def test_tiny_overfit_learns_the_configuration_space(arm_sets):
+    """A small mapper through the frozen shipped SPT, 4 maps, distances only, with the logit
+    bound of e2e.train (|logit| <= 1.4): its map beats the all-free map on the maps it was fit
+    to (without the bound it collapses to the all-free map: README)."""
+    data = ArmData(arm_sets / "train.npz", limit=4)
+    planner, _ = load_planner("spt", None, torus=True)
+    planner.eval().requires_grad_(False)
+    torch.manual_seed(0)
+    mapper = ArmMapper(90, 18, d=32, layers=2, heads=4, d_fc=128)
+    opt = torch.optim.Adam(mapper.parameters(), lr=1e-3)
+    for _ in range(200):
+        opt.zero_grad()
+        logits = mapper.logits(data.workspace)
+        loss = ((planner(torch.sigmoid(logits), data.goals) - data.dist) ** 2).mean() + \
+            10 * ((logits.abs() - 1.4).clamp(min=0) ** 2).mean()
+        loss.backward()
+        opt.step()
+    fit = evaluate_arm(mapper, planner, data)
+    free = evaluate_arm("free", planner, data)
+    assert fit["mse"] < 0.7 * free["mse"]
+    assert fit["map_accuracy"] > free["map_accuracy"] + 0.02
