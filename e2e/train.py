@@ -13,14 +13,14 @@ eval mode, otherwise it is fine-tuned jointly. The loss is the planner-training 
 predicted and true action distances (-1 on obstacles and unreachable cells; the arm's
 ``--supervision`` makes them noisy and/or sparse); the true map is never read.
 
-Navigation: one step takes a scene and a group of up to ``--crops-per-step`` of its crops
-whose windows lie within ``--slack`` cells of a random anchor crop's, so they share most of
-their cells. It encodes each view those crops use once, without gradient; plans every crop
-from the views' predictions; back-propagates the loss to the per-view predictions; then re-encodes, with
-gradient, only the views whose prediction the loss depends on (the max over facing views
-passes gradient to one view per cell) and back-propagates into the mapper. The gradient is the
-one plain per-crop training would compute for the same crops, at a fraction of the images
-(``python -m e2e.benchmark`` measures both). An epoch is ceil(crops / --crops-per-step) steps.
+Navigation: one step takes a scene and a group of up to ``--crops-per-step`` of its crops whose
+windows lie within ``--slack`` cells of a random anchor crop's, so they share most of their
+cells. It encodes each view those crops use once, without gradient; plans every crop from the
+views' predictions; back-propagates the loss to the per-view predictions; then re-encodes, with
+gradient, only the views whose prediction the loss depends on (the max over facing views passes
+gradient to one view per cell) and back-propagates into the mapper. The gradient is the one
+plain per-crop training would compute for the same crops, at a fraction of the images (``python
+-m e2e.benchmark`` measures both). An epoch is ceil(crops / --crops-per-step) steps.
 Manipulation: one step is ``--batch-size`` maps of an epoch's permutation of the first
 ``--max-train-maps`` maps (all if 0).
 
