@@ -1,4 +1,8 @@
-"""The end-to-end navigation table and figure: ``python -m e2e.report``.
+"""The end-to-end tables and figures: ``python -m e2e.report``.
+
+Manipulation: ``--arm results/e2e_manip`` writes the table between ``<!-- e2e_manip:start -->``
+markers (the paper's Tables 3 and 4, manipulation); ``--arm-figure CHECKPOINT DATA PNG`` draws
+examples like the paper's Appendix E. Navigation:
 
 Reads ``RESULTS/<row>_<split>.json`` (written by ``e2e.evaluate --json``; rows ``trivial``,
 ``classical``, ``classical_rendered``, ``vin``, ``gppn``, ``spt``, ``oracle_spt``), rewrites
@@ -105,6 +109,94 @@ def fmm_table(results: Path) -> str:
     return "\n".join(lines)
 
 
+#: Manipulation (issue 10): planners and supervisions of the rows, the paper's map / plan %
+#: (Table 3 for dense, Table 4 for the others).
+ARM_PAPER = {
+    "dense": {"vin": (81.25, 66.45), "gppn": (85.57, 82.13), "spt": (98.96, 98.42)},
+    "noisy": {"vin": (75.68, 60.78), "gppn": (80.13, 76.11), "spt": (96.35, 95.83)},
+    "sparse": {"vin": (70.16, 60.23), "gppn": (72.73, 75.13), "spt": (80.15, 97.18)},
+    "noisy-sparse": {"vin": (70.22, 58.97), "gppn": (70.08, 72.85), "spt": (77.17, 94.34)},
+}
+ARM_LABELS = {"spt": "SPT", "gppn": "GPPN", "vin": "VIN"}
+
+
+def arm_stem(planner: str, supervision: str) -> str:
+    """The checkpoint (and result) name of a manipulation mapper."""
+    tail = "" if supervision == "dense" else "_" + supervision.replace("-", "_")
+    return f"e2e_{planner}_manip18{tail}"
+
+
+def arm_table(results: Path, split: str = "test") -> str:
+    """Map / plan accuracy (%) of the manipulation mappers and baselines, ours beside the
+    paper's, from ``RESULTS/<stem>_<split>.json`` (``e2e.evaluate --json``)."""
+    def cell(stem: str) -> str | None:
+        f = results / f"{stem}_{split}.json"
+        if not f.exists():
+            return None
+        r = json.loads(f.read_text())
+        return f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"
+
+    lines = ["| Mapper | supervision | ours: map / plan accuracy (%) | paper |",
+             "|---|---|---|---|"]
+    for stem, label in (("free_spt", "none: every configuration free + SPT"),
+                        ("oracle_spt", "none: true configuration space + SPT")):
+        if cell(stem):
+            lines.append(f"| {label} | - | {cell(stem)} | - |")
+    for sup, rows in ARM_PAPER.items():
+        for planner, paper in rows.items():
+            ours = cell(arm_stem(planner, sup))
+            lines.append(f"| {ARM_LABELS[planner]} (through frozen {ARM_LABELS[planner]}) | "
+                         f"{sup} | {ours or 'not trained yet'} | {paper[0]:.2f} / "
+                         f"{paper[1]:.2f} |")
+    return "\n".join(lines)
+
+
+def arm_figure(checkpoint: Path, data: Path, out: Path, maps: int = 3, seed: int = 0) -> None:
+    """The paper's Appendix E examples: workspace, true and predicted configuration space,
+    the planner's distances from the prediction and the true distances."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import torch
+
+    from e2e.arm import ArmData
+    from e2e.model import load_e2e
+
+    mapper, planner, info = load_e2e(checkpoint, kind="e2e_manip")
+    ds = ArmData(data)
+    pick = np.random.default_rng(seed).choice(len(ds), size=maps, replace=False)
+    fig, axes = plt.subplots(maps, 5, figsize=(11, 2.3 * maps))
+    for row, i in zip(np.atleast_2d(axes), pick, strict=True):
+        with torch.no_grad():
+            pred_map = mapper(ds.workspace[i: i + 1])
+            pred = planner(pred_map, ds.goals[i: i + 1])[0].numpy()
+        g, dist = ds.goals[i].numpy(), ds.dist[i].numpy()
+        vmax = float(dist.max())
+        row[0].imshow(ds.workspace[i].numpy(), cmap="gray_r", origin="lower")
+        row[0].set_title("workspace", fontsize=8)
+        for ax, img, title, kw in (
+                (row[1], ds.maps[i], "true configuration space", dict(cmap="gray_r", vmin=0,
+                                                                      vmax=1)),
+                (row[2], pred_map[0].numpy(), "predicted (p collision)",
+                 dict(cmap="gray_r", vmin=0, vmax=1)),
+                (row[3], pred, "planner distances", dict(cmap="viridis", vmin=-1, vmax=vmax)),
+                (row[4], dist, "ground truth", dict(cmap="viridis", vmin=-1, vmax=vmax))):
+            ax.imshow(img, **kw)
+            ax.plot(g[1], g[0], "r*", ms=9)
+            ax.set_title(title, fontsize=8)
+        for ax in row:
+            ax.set_xticks([])
+            ax.set_yticks([])
+    sup = info["training"]["supervision"]
+    fig.suptitle(f"{Path(checkpoint).stem} ({sup} supervision) on {Path(data).name}; rows: "
+                 "theta1, columns: theta2; red star: goal", fontsize=9)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+
+
 def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 0) -> None:
     """Three crops: four views of one cell, true map, predicted map, the planner's distances
     from the predicted map, and the true distances."""
@@ -172,7 +264,23 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --anytime: the README markers to write between")
     ap.add_argument("--fmm", default=None, metavar="DIR",
                     help="write the FMM-target table (between fmm markers) from DIR")
+    ap.add_argument("--arm", default=None, metavar="DIR",
+                    help="write the manipulation table (between e2e_manip markers) from DIR")
+    ap.add_argument("--arm-figure", nargs=3, metavar=("CHECKPOINT", "DATA", "PNG"),
+                    action="append", default=[], help="draw manipulation examples")
     args = ap.parse_args(argv)
+    if args.arm or args.arm_figure:
+        if args.arm:
+            text = arm_table(Path(args.arm), args.split)
+            print(text)
+            if not Path(args.readme).is_file() or not rewrite_readme(
+                    Path(args.readme), text, marker="e2e_manip"):
+                print(f"{args.readme}: no <!-- e2e_manip:start --> markers; table not written",
+                      file=sys.stderr)
+        for ck, data, png in args.arm_figure:
+            arm_figure(Path(ck), Path(data), Path(png))
+            print(f"wrote {png}")
+        return 0
     if args.fmm:
         text = fmm_table(Path(args.fmm))
         print(text)

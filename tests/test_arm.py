@@ -12,7 +12,7 @@ import torch
 from conftest import is_commit
 from safetensors.torch import load_file
 
-from e2e import evaluate
+from e2e import evaluate, report
 from e2e.arm import (
     ArmData,
     ArmMapper,
@@ -140,6 +140,23 @@ def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(arm_sets, tmp_p
         load_e2e(tmp_path / "ck" / "arm", kind="e2e_nav")
 
 
+@pytest.mark.parametrize("planner", ["vin", "gppn"])
+def test_every_planner_trains_a_mapper(arm_sets, tmp_path, planner):
+    train(config(arm_sets, tmp_path, planner=planner, epochs=0.5, val_every=1), progress=False)
+    mapper, net, info = load_e2e(tmp_path / "ck" / "arm")
+    shipped, pinfo = load_planner(planner, None, torus=True)
+    assert info["planner"]["model"] == planner and info["planner"]["sha256"] == pinfo["sha256"]
+    for k, v in shipped.state_dict().items():
+        assert torch.equal(net.state_dict()[k], v), k
+
+
+def test_logit_bound_widens_linearly_over_the_run(arm_sets, tmp_path):
+    task = ArmTask(config(arm_sets, tmp_path, epochs=2, logit_margin=1.4,
+                          logit_margin_final=4.0))  # 2 epochs of 2 steps
+    assert [task.margin(s, 1) for s in (0, 2, 4, 9)] == pytest.approx([1.4, 2.7, 4.0, 4.0])
+    assert ArmTask(config(arm_sets, tmp_path, logit_margin=2.0)).margin(3, 1) == 2.0
+
+
 def test_true_configuration_space_never_reaches_the_loss(arm_sets, tmp_path):
     with np.load(arm_sets / "train.npz") as z:
         entries = {k: z[k] for k in z.files}
@@ -188,6 +205,21 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     err = capsys.readouterr().err
     assert "p60.npz" in err and "60 px" in err and "takes 90 px" in err
     assert evaluate.main(["--baseline", "trivial", "--data", str(arm_sets / "val.npz")]) == 2
+    # the report: our row beside the paper's, rows not trained yet say so; the figure draws
+    results = tmp_path / "results"
+    results.mkdir()
+    assert evaluate.main(["--checkpoint", str(tmp_path / "ck" / "arm"), "--data",
+                          str(arm_sets / "val.npz"), "--json",
+                          str(results / "e2e_spt_manip18_noisy_sparse_test.json")]) == 0
+    r = json.loads((results / "e2e_spt_manip18_noisy_sparse_test.json").read_text())
+    text = report.arm_table(results)
+    row = next(line for line in text.splitlines() if "SPT" in line and "noisy-sparse" in line)
+    assert f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}" in row
+    assert "77.17 / 94.34" in row and text.count("not trained yet") == 11
+    png = tmp_path / "fig.png"
+    assert report.main(["--arm-figure", str(tmp_path / "ck" / "arm"), str(arm_sets / "val.npz"),
+                        str(png), "--readme", str(tmp_path / "none.md")]) == 0
+    assert png.stat().st_size > 10_000
 
 
 def test_tiny_overfit_learns_the_configuration_space(arm_sets):

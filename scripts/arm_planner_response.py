@@ -1,0 +1,70 @@
+"""Why an arm mapper trained through the frozen SPT collapses to "every configuration free"
+without a logit bound: the planner's response to a soft configuration space.
+
+    .venv/bin/python scripts/arm_planner_response.py --data data/manip18_val.npz
+
+Validation maps only. Prints (1) for uniform maps of value p, how well the gradient of the
+training loss with respect to each cell ranks the true obstacles (AUC of -d loss / d cell: 0.5 =
+no information), and (2) the planner's output at one true obstacle cell, in the otherwise
+all-free map, as that cell's value goes from 0 to 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import torch
+
+from e2e.arm import ArmData
+from e2e.model import load_planner
+
+
+def auc(labels: np.ndarray, scores: np.ndarray) -> float:
+    """Area under the ROC curve (rank form; ties get arbitrary ranks, scores are continuous)."""
+    rank = scores.argsort().argsort() + 1.0
+    pos, neg = (labels == 1).sum(), (labels == 0).sum()
+    return float((rank[labels == 1].sum() - pos * (pos + 1) / 2) / (pos * neg))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", default="data/manip18_val.npz")
+    ap.add_argument("--maps", type=int, default=256)
+    ap.add_argument("--planner", default="spt")
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    data = ArmData(args.data, args.maps)
+    planner, _ = load_planner(args.planner, None, torus=True)
+    planner.eval().requires_grad_(False)
+    true = torch.from_numpy(data.maps).float()
+    out = {"data": args.data, "maps": len(data), "gradient_auc": {}, "response": {}}
+    for v in (0.0, 0.05, 0.1, 0.25, 0.5):
+        x = torch.full(true.shape, v, requires_grad=True)
+        ((planner(x, data.goals) - data.dist) ** 2).mean().backward()
+        out["gradient_auc"][v] = auc(true.flatten().numpy(), -x.grad.flatten().numpy())
+        print(f"uniform map p = {v:.2f}: AUC of the gradient for the true obstacles "
+              f"{out['gradient_auc'][v]:.3f}")
+    rng = np.random.default_rng(0)
+    cells = [(b, *rng.permutation(np.argwhere(data.maps[b] == 1))[0])
+             for b in range(len(data)) if data.maps[b].any()]
+    for v in (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0):
+        x = torch.zeros_like(true)
+        for b, r, c in cells:
+            x[b, r, c] = v
+        with torch.no_grad():
+            pred = planner(x, data.goals)
+        out["response"][v] = float(np.mean([float(pred[b, r, c]) for b, r, c in cells]))
+        print(f"one obstacle cell at {v:.1f} in an all-free map: the planner's distance there "
+              f"{out['response'][v]:.2f} (true: -1)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
