@@ -57,6 +57,18 @@ demo: setup
 		--unseen obstacle --init-logit -3 --val-every 5 --max-minutes 1 \
 		--out $(DEMO)/e2e_spt_demo --run-dir $(DEMO)/e2e_spt_demo_run
 	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/e2e_split/val
+	# end to end, manipulation: 30 steps of the arm's mapper (workspace image -> configuration
+	# space) through the frozen shipped SPT, with the logit bound; the all-free map for scale
+	$(PY) -m planners.make_dataset --domain manip --size 18 --count 300 --seed 5 \
+		--out $(DEMO)/manip18_val.npz
+	$(PY) -m e2e.evaluate --baseline free --data $(DEMO)/manip18_val.npz \
+		--json $(DEMO)/e2e_manip_free.json
+	$(PY) -m e2e.train --planner spt --freeze --data $(DEMO)/manip18_test.npz \
+		--val $(DEMO)/manip18_val.npz --max-train-maps 1920 --epochs 0.5 --val-every 10 \
+		--logit-penalty 10 --logit-margin 1.4 --logit-margin-final 4 --no-bf16 --max-minutes 2 \
+		--out $(DEMO)/e2e_spt_manip_demo --run-dir $(DEMO)/e2e_spt_manip_demo_run
+	$(PY) -m e2e.evaluate --checkpoint $(DEMO)/e2e_spt_manip_demo --data $(DEMO)/manip18_val.npz \
+		--json $(DEMO)/e2e_manip_demo.json
 	# anytime navigation: the shipped SPT trained on Fast Marching distances, and exact Fast
 	# Marching, drive a point agent through the cafe on partial maps (120 moves; GIF + plot)
 	$(PY) -m e2e.anytime_eval --scenes scenes/cafe --episodes 4 --planner spt fmm fmm-true \

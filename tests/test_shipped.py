@@ -55,6 +55,32 @@ def test_shipped_e2e_mapper():
     assert logits.shape == (3,) and torch.all(logits == logits[0])
 
 
+def test_shipped_arm_mapper_on_fresh_maps():
+    """The shipped manipulation mapper (0.8 epoch, below the issue's targets; README) on maps
+    drawn with a seed no split uses: far above the all-free map in map accuracy, not below
+    it in plan accuracy, with the shipped SPT unchanged inside."""
+    from e2e.arm import ArmData, evaluate_arm
+    from e2e.model import load_e2e, load_planner
+    from planners.datasets import save_dataset
+
+    mapper, planner, info = load_e2e(CHECKPOINTS / "e2e_spt_manip18", kind="e2e_manip")
+    shipped, pinfo = load_planner("spt", None, torus=True)
+    assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    for k, v in shipped.state_dict().items():
+        assert torch.equal(planner.state_dict()[k], v), k
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = f"{tmp}/fresh.npz"
+        save_dataset(path, generate(DatasetSpec(domain="manip", size=18, count=300, seed=777),
+                                    progress=False))
+        data = ArmData(path)
+    torch.set_num_threads(1)
+    ours, free = evaluate_arm(mapper, planner, data), evaluate_arm("free", planner, data)
+    assert ours["map_accuracy"] >= 0.94 and ours["map_accuracy"] > free["map_accuracy"] + 0.15
+    assert ours["plan_accuracy"] >= free["plan_accuracy"] - 0.005
+
+
 @pytest.mark.skipif(not (REPO.parent / "shared" / "data" / "meshes" / "rmf_clinic").is_dir(),
                     reason="shared meshes not found")
 def test_shipped_depth_network_against_rendered_depth():
