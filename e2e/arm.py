@@ -136,6 +136,14 @@ class ArmData:
                 "workspace": self.workspace_size, "meta": self.meta}
 
 
+def is_arm_data(paths: list[str]) -> bool:
+    """Whether ``--data`` is a manipulation planner dataset (a ``.npz``, or a folder of
+    ``.npz`` shards) rather than rendered navigation folders (with ``summary.json``)."""
+    p = Path(paths[0])
+    return p.suffix == ".npz" or (p.is_dir() and not (p / "summary.json").exists()
+                                  and any(p.glob("*.npz")))
+
+
 def map_rng(seed: int, index: int, stream: int) -> np.random.Generator:
     """The generator of map ``index``'s supervision: stream 0 = noise, 1 = paths."""
     return np.random.default_rng([seed, index, stream])

@@ -35,11 +35,10 @@ from pathlib import Path
 
 import torch
 
-from e2e.arm import ArmData, evaluate_arm
+from e2e.arm import ArmData, evaluate_arm, is_arm_data
 from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
-from e2e.train import is_arm_data
 from fileio import atomic_write
 from planners.checkpoints import CheckpointError
 

@@ -44,7 +44,15 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
-from e2e.arm import SUPERVISION, ArmData, ArmMapper, evaluate_arm, masked_mse, supervision
+from e2e.arm import (
+    SUPERVISION,
+    ArmData,
+    ArmMapper,
+    evaluate_arm,
+    is_arm_data,
+    masked_mse,
+    supervision,
+)
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
 from e2e.mapper import NavMapper, crop_maps, planner_input, unseen_value
 from e2e.model import (
@@ -61,6 +69,7 @@ from planners.train import (
     Logs,
     add_config_flags,
     close_run,
+    epoch_batch,
     git_commit,
     init_distributed,
     machine_info,
@@ -285,13 +294,9 @@ class ArmTask:
               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """This process's maps of ``step`` (an epoch's permutation from the seed), their
         targets and supervision mask (from the seed and map index: the same for any planner)."""
-        cfg, n = self.cfg, len(self.data)
-        epoch, i = divmod(step, self.steps_per_epoch(world))
-        perm = torch.randperm(n, generator=torch.Generator().manual_seed(
-            cfg.seed * 100003 + epoch))
-        idx = perm[i * cfg.batch_size: (i + 1) * cfg.batch_size]
-        per_rank = math.ceil(len(idx) / world)
-        idx = idx[rank * per_rank: (rank + 1) * per_rank]
+        cfg = self.cfg
+        idx = epoch_batch(cfg.seed, step, self.steps_per_epoch(world), len(self.data),
+                          cfg.batch_size, rank, world)
         target, mask = supervision(cfg.supervision, self.data.dist[idx], self.data.goals[idx],
                                    idx, cfg.seed)
         return idx, target, mask
@@ -324,14 +329,6 @@ class ArmTask:
 
     def validate(self, mapper: ArmMapper, planner: nn.Module) -> dict:
         return evaluate_arm(mapper, planner, self.val, bf16=self.cfg.bf16)
-
-
-def is_arm_data(paths: list[str]) -> bool:
-    """Whether ``--data`` is a manipulation planner dataset (a ``.npz``, or a folder of
-    ``.npz`` shards) rather than rendered navigation folders (with ``summary.json``)."""
-    p = Path(paths[0])
-    return p.suffix == ".npz" or (p.is_dir() and not (p / "summary.json").exists()
-                                  and any(p.glob("*.npz")))
 
 
 def build(cfg: E2EConfig, device: torch.device):

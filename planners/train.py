@@ -338,16 +338,23 @@ def save_resume(run: Run, opt: torch.optim.Optimizer) -> None:
                 "best": run.best, "seconds": run.seconds})
 
 
+def epoch_batch(seed: int, step: int, steps_per_epoch: int, n: int, batch_size: int,
+                rank: int = 0, world: int = 1) -> torch.Tensor:
+    """This process's indices into ``n`` items for ``step``: batch ``step % steps_per_epoch``
+    of the epoch's permutation (from the seed and the epoch), split evenly across ranks."""
+    epoch, i = divmod(step, steps_per_epoch)
+    perm = torch.randperm(n, generator=torch.Generator().manual_seed(seed * 100003 + epoch))
+    per_rank = batch_size // world
+    idx = perm[i * batch_size: (i + 1) * batch_size]
+    return idx[rank * per_rank: (rank + 1) * per_rank]
+
+
 def batch_at(run: Run, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """This process's share of the batch of ``step``: an epoch's permutation from the seed,
     then one dihedral symmetry per batch (when augmenting), reproducible from seed + step."""
     cfg, (maps, goals, dists) = run.cfg, run.train_set
-    epoch, i = divmod(step, run.steps_per_epoch)
-    perm = torch.randperm(len(maps), generator=torch.Generator().manual_seed(
-        cfg.seed * 100003 + epoch))
-    per_rank = cfg.batch_size // run.world
-    idx = perm[i * cfg.batch_size: (i + 1) * cfg.batch_size]
-    idx = idx[run.rank * per_rank: (run.rank + 1) * per_rank].to(run.device)
+    idx = epoch_batch(cfg.seed, step, run.steps_per_epoch, len(maps), cfg.batch_size,
+                      run.rank, run.world).to(run.device)
     bm, bg, bd = maps[idx], goals[idx], dists[idx]
     if cfg.augment == "dihedral":
         pick = torch.randint(8, (1,), generator=torch.Generator().manual_seed(
