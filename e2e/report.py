@@ -151,6 +151,20 @@ def arm_table(results: Path, split: str = "test") -> str:
     return "\n".join(lines)
 
 
+def save_examples(fig, axes, title: str, out: Path) -> None:
+    """Finish an examples figure: no ticks, the title, saved to ``out`` (folders made)."""
+    import matplotlib.pyplot as plt
+
+    for ax in np.ravel(axes):
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+
+
 def arm_figure(checkpoint: Path, data: Path, out: Path, maps: int = 3, seed: int = 0) -> None:
     """The paper's Appendix E examples: workspace, true and predicted configuration space,
     the planner's distances from the prediction and the true distances."""
@@ -185,16 +199,9 @@ def arm_figure(checkpoint: Path, data: Path, out: Path, maps: int = 3, seed: int
             ax.imshow(img, **kw)
             ax.plot(g[1], g[0], "r*", ms=9)
             ax.set_title(title, fontsize=8)
-        for ax in row:
-            ax.set_xticks([])
-            ax.set_yticks([])
     sup = info["training"]["supervision"]
-    fig.suptitle(f"{Path(checkpoint).stem} ({sup} supervision) on {Path(data).name}; rows: "
-                 "theta1, columns: theta2; red star: goal", fontsize=9)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=80)
-    plt.close(fig)
+    save_examples(fig, axes, f"{Path(checkpoint).stem} ({sup} supervision) on "
+                  f"{Path(data).name}; rows: theta1, columns: theta2; red star: goal", out)
 
 
 def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 0) -> None:
@@ -238,15 +245,8 @@ def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 
             if ax in (row[4], row[5]):
                 ax.plot(c, r, "bs", ms=4, mfc="none")
             ax.set_title(title, fontsize=8)
-        for ax in row:
-            ax.set_xticks([])
-            ax.set_yticks([])
-    fig.suptitle(f"{Path(checkpoint).stem} on {Path(data).name} (red star: goal; blue square: "
-                 "the cell whose views are shown)", fontsize=9)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=80)
-    plt.close(fig)
+    save_examples(fig, axes, f"{Path(checkpoint).stem} on {Path(data).name} (red star: goal; "
+                  "blue square: the cell whose views are shown)", out)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,13 +19,7 @@ import torch
 
 from e2e.arm import ArmData
 from e2e.model import load_planner
-
-
-def auc(labels: np.ndarray, scores: np.ndarray) -> float:
-    """Area under the ROC curve (rank form; ties get arbitrary ranks, scores are continuous)."""
-    rank = scores.argsort().argsort() + 1.0
-    pos, neg = (labels == 1).sum(), (labels == 0).sum()
-    return float((rank[labels == 1].sum() - pos * (pos + 1) / 2) / (pos * neg))
+from e2e.probe import auc
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     for v in (0.0, 0.05, 0.1, 0.25, 0.5):
         x = torch.full(true.shape, v, requires_grad=True)
         ((planner(x, data.goals) - data.dist) ** 2).mean().backward()
-        out["gradient_auc"][v] = auc(true.flatten().numpy(), -x.grad.flatten().numpy())
+        out["gradient_auc"][v] = auc(-x.grad.flatten().numpy(), data.maps.reshape(-1) == 1)
         print(f"uniform map p = {v:.2f}: AUC of the gradient for the true obstacles "
               f"{out['gradient_auc'][v]:.3f}")
     rng = np.random.default_rng(0)
