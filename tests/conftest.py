@@ -19,6 +19,18 @@ def is_commit(value: str) -> bool:
     return re.fullmatch(r"[0-9a-f]{40}(-dirty)?", value) is not None
 
 
+def assert_same_resume(a: Path, b: Path) -> None:
+    """Two runs (run dirs ``a`` and ``b``) left resume states with the same keys and
+    bit-identical tensors (weights, optimiser, everything saved)."""
+    import torch
+    from safetensors.torch import load_file
+
+    ta, tb = load_file(a / "resume.safetensors"), load_file(b / "resume.safetensors")
+    assert ta.keys() == tb.keys()
+    for k in ta:
+        assert torch.equal(ta[k], tb[k]), k
+
+
 @pytest.fixture
 def shared_maps() -> Path:
     if not MAPS.is_dir():

@@ -9,8 +9,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from conftest import is_commit
-from safetensors.torch import load_file
+from conftest import assert_same_resume, is_commit
 
 from e2e import evaluate, report
 from e2e.arm import (
@@ -165,11 +164,7 @@ def test_true_configuration_space_never_reaches_the_loss(arm_sets, tmp_path):
     for name, data in (("a", arm_sets / "train.npz"), ("b", tmp_path / "blank.npz")):
         train(config(arm_sets, tmp_path / name, data=[str(data)], val_every=100,
                      supervision="noisy-sparse"), progress=False)
-    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
-    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
-    assert a.keys() == b.keys()
-    for k in a:
-        assert torch.equal(a[k], b[k]), k
+    assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
 
 
 def test_killed_run_resumes_to_the_same_weights(arm_sets, tmp_path):
@@ -177,10 +172,7 @@ def test_killed_run_resumes_to_the_same_weights(arm_sets, tmp_path):
     train(config(arm_sets, tmp_path / "b", max_minutes=1e-9), progress=False)
     assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 1
     train(config(arm_sets, tmp_path / "b"), progress=False)
-    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
-    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
-    for k in a:
-        assert torch.equal(a[k], b[k]), k
+    assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
 
 
 def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(

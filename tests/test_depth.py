@@ -9,8 +9,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from conftest import REPO
-from safetensors.torch import load_file
+from conftest import REPO, assert_same_resume
 from test_rendering import write_room
 
 from e2e import depth as depthmod
@@ -129,10 +128,7 @@ def test_depth_training_lowers_the_error_and_resumes_bit_identically(room, tmp_p
     train_depth(depth_config(room, tmp_path / "b", max_minutes=1e-9), progress=False)
     assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 1
     train_depth(depth_config(room, tmp_path / "b"), progress=False)
-    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
-    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
-    for k in a:
-        assert torch.equal(a[k], b[k]), k
+    assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
     # the mapper starts from the depth network's trunk; another input size is refused
     mapper = NavMapper(32)
     record = init_trunk(mapper, str(tmp_path / "a" / "ck" / "depth"))

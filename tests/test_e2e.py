@@ -10,8 +10,7 @@ import time
 import numpy as np
 import pytest
 import torch
-from conftest import REPO, SHARED, is_commit
-from safetensors.torch import load_file
+from conftest import REPO, SHARED, assert_same_resume, is_commit
 from test_rendering import write_room
 
 from e2e import render_dataset
@@ -198,11 +197,7 @@ def test_true_maps_never_reach_the_loss(rendered, tmp_path):
     train(config(rendered, tmp_path / "a", epochs=1, val_every=100), progress=False)
     train(config(rendered, tmp_path / "b", epochs=1, val_every=100, data=[str(noisy)]),
           progress=False)
-    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
-    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
-    assert a.keys() == b.keys()
-    for k in a:
-        assert torch.equal(a[k], b[k]), k
+    assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
 
 
 def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path):
@@ -213,10 +208,7 @@ def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path):
     log = tmp_path / "b" / "run" / "log.csv"
     log.write_text(log.read_text() + "2,0,0,123456.5,,,,,,0\n")
     train(config(rendered, tmp_path / "b", epochs=1), progress=False)
-    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
-    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
-    for k in a:
-        assert torch.equal(a[k], b[k]), k
+    assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
     steps = [line.split(",")[0] for line in log.read_text().splitlines()[1:]]
     assert "123456.5" not in log.read_text() and steps == sorted(steps, key=int)
 

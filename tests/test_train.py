@@ -8,8 +8,7 @@ import sys
 
 import pytest
 import torch
-from conftest import REPO, is_commit
-from safetensors.torch import load_file
+from conftest import REPO, assert_same_resume, is_commit
 
 from planners.datasets import DatasetSpec, generate, load_dataset, save_dataset
 from planners.evaluate import evaluate, model_planner
@@ -61,11 +60,7 @@ def test_killed_run_resumes_to_the_same_weights(tiny_sets, tmp_path):
     resume = json.loads((tmp_path / "b" / "run" / "resume.json").read_text())
     assert resume["step"] == 1
     train(config(tiny_sets, tmp_path / "b"), progress=False)
-    a = load_file(tmp_path / "a" / "run" / "resume.safetensors")
-    b = load_file(tmp_path / "b" / "run" / "resume.safetensors")
-    assert a.keys() == b.keys()
-    for k in a:
-        torch.testing.assert_close(a[k], b[k], rtol=0, atol=0)
+    assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
 
 
 def test_paper_defaults_and_schedules():
