@@ -56,8 +56,11 @@ from e2e.arm import (
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
 from e2e.mapper import NavMapper, crop_maps, planner_input, unseen_value
 from e2e.model import (
+    KINDS,
+    Mapper,
     e2e_tensors,
     evaluate_scenes,
+    load_e2e,
     load_e2e_tensors,
     load_planner,
     save_e2e,
@@ -106,6 +109,9 @@ class E2EConfig:
     eval_binary: bool = False  # train on soft maps; validate (select) and ship thresholded
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
     init_trunk: str = ""  # start the trunk from a depth network's (e2e.depth train)
+    # start the whole mapper from an e2e checkpoint of the same kind, mapper settings and planner
+    # (a second stage; fresh optimiser and schedule; the planner still from --planner-checkpoint)
+    init: str = ""
     trunk_lr: float = 1.0  # the trunk's learning rate, a multiple of --lr
     logit_penalty: float = 1.0  # weight of sum(relu(|logit| - margin)^2) / (crops M^2)
     logit_margin: float = 3.0  # |logit| allowed free of penalty (p in 0.047..0.953)
@@ -338,6 +344,8 @@ def build(cfg: E2EConfig, device: torch.device):
     planner = planner.to(device)
     torch.manual_seed(cfg.seed)
     mapper, mapper_info = task.mapper()
+    if cfg.init:
+        mapper_info["init"] = init_mapper(mapper, cfg.init, planner_info)
     mapper = mapper.to(device)
     groups = task.param_groups(mapper)
     if cfg.freeze:
@@ -362,6 +370,23 @@ def init_trunk(mapper: NavMapper, path: str) -> dict:
     mapper.trunk.load_state_dict(net.trunk.state_dict())
     return {"path": str(path), "sha256": sha256(stem(path).with_suffix(".safetensors")),
             "validation": info.get("validation"), "scenes": info.get("data", {}).get("scenes")}
+
+
+def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
+    """Copy an e2e checkpoint's mapper into ``mapper`` (same kind and settings, trained through
+    the same planner checkpoint); what the new checkpoint records of it."""
+    kind = next(k for k, v in KINDS.items() if type(mapper) is v)
+    start, _, info = load_e2e(path, kind=kind)
+    weights = stem(path).with_suffix(".safetensors")
+    if start.config != mapper.config:
+        raise CheckpointError(f"{weights}: mapper settings {start.config} differ from this "
+                              f"run's {mapper.config}")
+    if info["planner"]["sha256"] != planner_info["sha256"]:
+        raise CheckpointError(f"{weights}: trained through {info['planner']['checkpoint']}, "
+                              f"not this run's {planner_info['checkpoint']}")
+    mapper.load_state_dict(start.state_dict())
+    return {"path": str(path), "sha256": sha256(weights),
+            **{k: info.get(k) for k in ("training", "validation", "init", "git_commit")}}
 
 
 def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Module,

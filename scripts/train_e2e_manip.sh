@@ -21,12 +21,17 @@ common=(--data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32
 # widening to 4 over the run) keeps the map where it does.
 bound=(--logit-penalty 10 --logit-margin 1.4 --logit-margin-final 4)
 name=${1:?name}
-case $name in
-    e2e_spt_manip18)  # dense supervision, 0.8 epoch of the 100k training maps (2,500 steps)
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \
-            --out runs/cand/$name --run-dir runs/$name ;;
-    e2e_spt_manip18_noisy_sparse)  # 5 paths per map, N(0, 1) noise on their targets
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \
-            --supervision noisy-sparse --out runs/cand/$name --run-dir runs/$name ;;
-    *) echo "unknown run $name" >&2; exit 2 ;;
-esac
+# NAME = e2e_<planner>_manip18[_<supervision>]: planner spt | gppn | vin (the shipped
+# <planner>_manip18, frozen; the same mapper for all three), supervision dense (no suffix) |
+# noisy | sparse | noisy_sparse. Every run: 0.8 epoch of the 100k training maps (2,500 steps of
+# 32), the same seed, so all planners see exactly the same batches and supervision.
+# Measured here, two runs at once, one thread each: VIN 1.1 s / step, GPPN 2.1 s, SPT 2.2 s.
+if [[ $name =~ ^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?$ ]]; then
+    planner=${BASH_REMATCH[1]}
+    sup=${BASH_REMATCH[3]:-dense}
+else
+    echo "unknown run $name (e2e_<spt|gppn|vin>_manip18[_noisy|_sparse|_noisy_sparse])" >&2
+    exit 2
+fi
+$PY -m e2e.train --planner "$planner" --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \
+    --supervision "${sup/_/-}" --out "runs/cand/$name" --run-dir "runs/$name"

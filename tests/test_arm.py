@@ -149,6 +149,23 @@ def test_every_planner_trains_a_mapper(arm_sets, tmp_path, planner):
         assert torch.equal(net.state_dict()[k], v), k
 
 
+def test_init_starts_from_a_checkpoints_mapper_and_refuses_another_planner(arm_sets, tmp_path):
+    train(config(arm_sets, tmp_path / "a"), progress=False)
+    start = tmp_path / "a" / "ck" / "arm"
+    train(config(arm_sets, tmp_path / "b", init=str(start), lr=0.0), progress=False)
+    first, _, _ = load_e2e(start)
+    second, _, info = load_e2e(tmp_path / "b" / "ck" / "arm")
+    for k, v in first.state_dict().items():  # lr 0: the second stage keeps the start's weights
+        if not k.endswith("num_batches_tracked"):
+            assert torch.equal(second.state_dict()[k], v), k
+    assert info["planner"]["init"]["path"] == str(start)
+    assert info["planner"]["init"]["validation"]["step"] > 0
+    with pytest.raises(CheckpointError, match="not this run's"):
+        train(config(arm_sets, tmp_path / "c", init=str(start), planner="vin"), progress=False)
+    with pytest.raises(CheckpointError, match="mapper settings"):
+        train(config(arm_sets, tmp_path / "d", init=str(start), binary=True), progress=False)
+
+
 def test_logit_bound_widens_linearly_over_the_run(arm_sets, tmp_path):
     task = ArmTask(config(arm_sets, tmp_path, epochs=2, logit_margin=1.4,
                           logit_margin_final=4.0))  # 2 epochs of 2 steps
