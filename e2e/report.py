@@ -126,28 +126,35 @@ def arm_stem(planner: str, supervision: str) -> str:
     return f"e2e_{planner}_manip18{tail}"
 
 
-def arm_table(results: Path, split: str = "test") -> str:
-    """Map / plan accuracy (%) of the manipulation mappers and baselines, ours beside the
-    paper's, from ``RESULTS/<stem>_<split>.json`` (``e2e.evaluate --json``)."""
-    def cell(stem: str) -> str | None:
+def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
+    """Map / plan accuracy (%) of the manipulation mappers and the planner-only baselines on
+    each split (``RESULTS/<stem>_<split>.json``, ``e2e.evaluate --json``; the first split is
+    the paper's test set), ours beside the paper's."""
+    def cell(stem: str, split: str) -> str:
         f = results / f"{stem}_{split}.json"
         if not f.exists():
-            return None
+            return "-"
         r = json.loads(f.read_text())
         return f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"
 
-    lines = ["| Mapper | supervision | ours: map / plan accuracy (%) | paper |",
-             "|---|---|---|---|"]
-    for stem, label in (("free_spt", "none: every configuration free + SPT"),
-                        ("oracle_spt", "none: true configuration space + SPT")):
-        if cell(stem):
-            lines.append(f"| {label} | - | {cell(stem)} | - |")
+    heads = {"test": "test (0-5 circles)", "more": "More Obstacles (15-20)"}
+    lines = ["| Mapper | supervision | " + " | ".join(
+        f"ours, {heads.get(s, s)}: map / plan %" for s in splits) + " | paper (test) |",
+        "|---|---|" + "---|" * len(splits) + "---|"]
+    for stem, label in (("free", "none: every configuration free"),
+                        ("oracle", "none: true configuration space")):
+        for planner, name in ARM_LABELS.items():
+            cells = [cell(f"{stem}_{planner}", s) for s in splits]
+            if any(c != "-" for c in cells):
+                lines.append(f"| {label} + {name} | - | " + " | ".join(cells) + " | - |")
     for sup, rows in ARM_PAPER.items():
         for planner, paper in rows.items():
-            ours = cell(arm_stem(planner, sup))
+            cells = [cell(arm_stem(planner, sup), s) for s in splits]
+            if all(c == "-" for c in cells):
+                cells = ["not trained yet"] + ["-"] * (len(splits) - 1)
             lines.append(f"| {ARM_LABELS[planner]} (through frozen {ARM_LABELS[planner]}) | "
-                         f"{sup} | {ours or 'not trained yet'} | {paper[0]:.2f} / "
-                         f"{paper[1]:.2f} |")
+                         f"{sup} | " + " | ".join(cells) +
+                         f" | {paper[0]:.2f} / {paper[1]:.2f} |")
     return "\n".join(lines)
 
 
@@ -271,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.arm or args.arm_figure:
         if args.arm:
-            text = arm_table(Path(args.arm), args.split)
+            text = arm_table(Path(args.arm))
             print(text)
             if not Path(args.readme).is_file() or not rewrite_readme(
                     Path(args.readme), text, marker="e2e_manip"):

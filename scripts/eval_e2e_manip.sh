@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Score every shipped manipulation mapper (checkpoints/e2e_*_manip18*) and the planner-only
+# baselines (every configuration free / the true configuration space, through each frozen
+# planner) on the test set (seed 202, 0-5 circles) and on More Obstacles (seed 203, 15-20
+# circles: out of distribution, never trained or selected on). Rerun-safe: a result newer than
+# its checkpoint is kept. Then the README table: python -m e2e.report --arm results/e2e_manip
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+R=results/e2e_manip
+mkdir -p "$R"
+mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
+mk manip18_test --domain manip --size 18 --count 5000 --seed 202
+mk manip18_more --domain manip --size 18 --count 5000 --seed 203 --obstacles 15 20
+for split in test more; do
+    for ck in checkpoints/e2e_*_manip18*.safetensors; do
+        out=$R/$(basename "$ck" .safetensors)_$split.json
+        [ -f "$out" ] && [ "$out" -nt "$ck" ] && continue
+        $PY -m e2e.evaluate --checkpoint "${ck%.safetensors}" --data "data/manip18_$split.npz" \
+            --json "$out"
+    done
+    for planner in spt gppn vin; do
+        for b in free oracle; do
+            out=$R/${b}_${planner}_$split.json
+            [ -f "$out" ] || $PY -m e2e.evaluate --baseline $b --planner $planner \
+                --data "data/manip18_$split.npz" --json "$out"
+        done
+    done
+done
+$PY -m e2e.report --arm $R
