@@ -404,6 +404,45 @@ def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Mod
     return {k: info[k] for k in state}
 
 
+def log_validation(metrics: dict, row: dict, logs: Logs, bar) -> None:
+    """A validation row in the logs and a line under the progress bar."""
+    logs.write({**row, "val_loss": metrics["mse"], "val_map_accuracy": metrics["map_accuracy"],
+                "val_plan_accuracy": metrics["plan_accuracy"]})
+    bar.write(f"step {row['step']}: val map accuracy {metrics['map_accuracy']:.4f}, "
+              f"plan accuracy {metrics['plan_accuracy']:.4f}, mse {metrics['mse']:.3f}")
+
+
+def keep_best(metrics: dict, row: dict, state: dict, select: str) -> bool:
+    """Whether ``metrics`` beat the run's best on ``select`` (then they become it)."""
+    key, sign = SELECT[select]
+    best = state["best"]
+    if best and sign * metrics[key] <= sign * best[key]:
+        return False
+    state["best"] = dict(metrics) | {"step": row["step"], "epoch": row["epoch"],
+                                     "seconds": row["seconds"]}
+    return True
+
+
+def optimise(task, mapper: Mapper, planner: nn.Module, opt: torch.optim.Optimizer,
+             trainable: list[nn.Parameter], step: int, lr: float, cfg: E2EConfig, rank: int,
+             world: int, device: torch.device) -> tuple[float, int, int]:
+    """One optimiser step at ``lr`` (times each group's scale): the task's gradients,
+    averaged over ranks, clipped; its loss, crops and images with gradient."""
+    for g in opt.param_groups:
+        g["lr"] = lr * g["scale"]
+    opt.zero_grad(set_to_none=True)
+    loss, crops, images = task.step(mapper, planner, step, rank, world, device)
+    if world > 1:
+        for p in trainable:
+            if p.grad is not None:
+                dist.all_reduce(p.grad)
+                p.grad /= world
+    if cfg.grad_clip:
+        nn.utils.clip_grad_norm_(trainable, cfg.grad_clip)
+    opt.step()
+    return loss, crops, images
+
+
 def train(cfg: E2EConfig, progress: bool = True) -> dict:
     """Run (or resume) an end-to-end run; returns the best validation metrics."""
     from tqdm import tqdm
@@ -433,22 +472,6 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
             write_pair(resume, e2e_tensors(mapper, planner) | opt_tensors,
                        {"config": asdict(cfg), "optimizer": opt_info, **state})
 
-    def validate(row: dict) -> None:
-        metrics = task.validate(mapper, planner)
-        mapper.train()
-        planner.train(not cfg.freeze)
-        row = {**row, "val_loss": metrics["mse"], "val_map_accuracy": metrics["map_accuracy"],
-               "val_plan_accuracy": metrics["plan_accuracy"]}
-        logs.write(row)
-        bar.write(f"step {row['step']}: val map accuracy {metrics['map_accuracy']:.4f}, "
-                  f"plan accuracy {metrics['plan_accuracy']:.4f}, mse {metrics['mse']:.3f}")
-        best = state["best"]
-        key, sign = SELECT[cfg.select]
-        if not best or sign * metrics[key] > sign * best[key]:
-            state["best"] = {k: v for k, v in metrics.items()} | {
-                "step": row["step"], "epoch": row["epoch"], "seconds": row["seconds"]}
-            save_e2e(out, mapper, planner, {**common, "validation": state["best"]})
-
     mapper.train()
     planner.train(not cfg.freeze)
     bar = tqdm(total=total, initial=state["step"], unit="step", disable=not progress or rank,
@@ -459,18 +482,8 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     while state["step"] < total:
         step = state["step"]
         lr = cfg.lr * warmup_cosine(step, total, cfg.warmup_steps)
-        for g in opt.param_groups:
-            g["lr"] = lr * g["scale"]
-        opt.zero_grad(set_to_none=True)
-        loss, crops, images = task.step(mapper, planner, step, rank, world, device)
-        if world > 1:
-            for p in trainable:
-                if p.grad is not None:
-                    dist.all_reduce(p.grad)
-                    p.grad /= world
-        if cfg.grad_clip:
-            nn.utils.clip_grad_norm_(trainable, cfg.grad_clip)
-        opt.step()
+        loss, crops, images = optimise(task, mapper, planner, opt, trainable, step, lr, cfg,
+                                       rank, world, device)
         state["step"] = step = step + 1
         state["seconds"] = time.perf_counter() - t_start
         running = [running[0] + loss, running[1] + 1, running[2] + crops,
@@ -485,7 +498,12 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
             running = [0.0, 0, 0, 0]
         if step % val_every == 0 or step == total:
             if rank == 0:
-                validate(row)
+                metrics = task.validate(mapper, planner)
+                mapper.train()
+                planner.train(not cfg.freeze)
+                log_validation(metrics, row, logs, bar)
+                if keep_best(metrics, row, state, cfg.select):
+                    save_e2e(out, mapper, planner, {**common, "validation": state["best"]})
             if world > 1:
                 dist.barrier()
         stop = time_is_up(cfg.max_minutes, state["seconds"], world, device)
