@@ -61,7 +61,9 @@ class TrainConfig:
     save_every: int = 200  # steps between resume states
     log_every: int = 50
     max_minutes: float = 0.0  # stop (resumably) after this much wall time; 0 = no limit
-    augment: str = "none"  # none | dihedral (a random flip/transpose of each batch)
+    # none | dihedral (a random flip / transpose of each batch) | arm (a random turn / mirror of
+    # the arm's workspace: the configuration-space symmetries, wrap-around data only)
+    augment: str = "none"
     init: str = ""  # start from this checkpoint's weights (same model); fresh optimiser
     seed: int = 0
     threads: int = 0  # torch CPU threads; 0 = torch's default
@@ -209,6 +211,32 @@ def dihedral(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
     return maps.contiguous(), goals.contiguous(), dists.contiguous()
 
 
+def arm_symmetries(m: int) -> list[tuple[int, bool]]:
+    """The 2m symmetries of the arm's configuration-space distribution (each one of the
+    workspace, ``planners.domains.manip``): (k, mirror) = the workspace mirrored in the
+    line through the base when ``mirror``, then turned by 2*pi*k/m. Unlike the square's
+    dihedral group these map arm configuration spaces to arm configuration spaces."""
+    return [(k, mirror) for mirror in (False, True) for k in range(m)]
+
+
+def arm_symmetry(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
+                 which: tuple[int, bool]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Apply one arm symmetry to (B,M,M) wrap-around maps / distances and (B,2) goals: the
+    mirror takes cell (i, j) to (-i, -j) mod M, the turn rolls theta1 (rows) by k."""
+    k, mirror = which
+    m = maps.shape[-1]
+    if mirror:
+        neg = (-torch.arange(m)) % m
+        maps, dists, goals = maps[:, neg][:, :, neg], dists[:, neg][:, :, neg], (-goals) % m
+    maps, dists = maps.roll(k, 1), dists.roll(k, 1)
+    goals = torch.stack([(goals[:, 0] + k) % m, goals[:, 1]], 1)
+    return maps.contiguous(), goals.contiguous(), dists.contiguous()
+
+
+#: --augment: the symmetry group of a batch (from M) and how one element acts on it
+AUGMENT = {"dihedral": (lambda m: DIHEDRAL, dihedral), "arm": (arm_symmetries, arm_symmetry)}
+
+
 def init_distributed(device: str, threads: int = 0) -> tuple[int, int, str]:
     """(world size, rank, device) of this process; under torchrun, joins the process group
     (gloo on CPU, nccl on GPU, each process on the GPU of its LOCAL_RANK, made current so
@@ -278,10 +306,14 @@ def setup_run(cfg: TrainConfig) -> Run:
         raise ValueError(f"unknown model '{cfg.model}' (expected one of {sorted(MODELS)})")
     if cfg.batch_size % world:
         raise ValueError(f"batch size {cfg.batch_size} does not split over {world} processes")
-    if cfg.augment not in ("none", "dihedral"):
-        raise ValueError(f"unknown --augment '{cfg.augment}' (expected none or dihedral)")
+    if cfg.augment != "none" and cfg.augment not in AUGMENT:
+        raise ValueError(f"unknown --augment '{cfg.augment}' (expected none, "
+                         f"{' or '.join(AUGMENT)})")
     train_data, val_data = load_dataset(cfg.data), load_dataset(cfg.val)
     torus = is_torus(train_data["meta"])
+    if cfg.augment == "arm" and not torus:
+        raise DatasetError(f"{cfg.data}: --augment arm rolls theta1 around, which needs "
+                           "wrap-around (manipulation) maps")
     if is_torus(val_data["meta"]) != torus:
         raise DatasetError(f"{cfg.val}: wrap-around differs from the training set {cfg.data}")
     model_args = dict(cfg.model_args)
@@ -351,15 +383,17 @@ def epoch_batch(seed: int, step: int, steps_per_epoch: int, n: int, batch_size: 
 
 def batch_at(run: Run, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """This process's share of the batch of ``step``: an epoch's permutation from the seed,
-    then one dihedral symmetry per batch (when augmenting), reproducible from seed + step."""
+    then one symmetry per batch (when augmenting), reproducible from seed + step."""
     cfg, (maps, goals, dists) = run.cfg, run.train_set
     idx = epoch_batch(cfg.seed, step, run.steps_per_epoch, len(maps), cfg.batch_size,
                       run.rank, run.world).to(run.device)
     bm, bg, bd = maps[idx], goals[idx], dists[idx]
-    if cfg.augment == "dihedral":
-        pick = torch.randint(8, (1,), generator=torch.Generator().manual_seed(
+    if cfg.augment != "none":
+        group, apply = AUGMENT[cfg.augment]
+        elements = group(maps.shape[-1])
+        pick = torch.randint(len(elements), (1,), generator=torch.Generator().manual_seed(
             cfg.seed * 7919 + step)).item()
-        bm, bg, bd = dihedral(bm, bg, bd, DIHEDRAL[pick])
+        bm, bg, bd = apply(bm, bg, bd, elements[pick])
     return bm, bg, bd
 
 

@@ -135,6 +135,63 @@ def test_dihedral_symmetries_keep_exact_distances(torus):
     assert len(seen) == 8  # the eight symmetries give eight different batches
 
 
+def test_arm_symmetries_are_symmetries_of_the_workspace_and_the_planner(tmp_path):
+    """Each (k, mirror) of --augment arm is what turning / mirroring the workspace does to the
+    configuration-space builder's output, and keeps the exact wrap-around distances."""
+    import numpy as np
+
+    from planners.domains.manip import (
+        configuration_space,
+        mirror_circles,
+        random_circles,
+        rotate_circles,
+        workspace_image,
+    )
+    from planners.exact import action_distances
+    from planners.train import arm_symmetries, arm_symmetry
+
+    m = 18
+    circles = random_circles(np.random.default_rng(7), 40, 1, 5)
+    cs = configuration_space(circles, m)
+    assert cs.any(axis=(1, 2)).all() and not cs.all()
+    neg = (-np.arange(m)) % m
+    mirrored = configuration_space(mirror_circles(circles), m)
+    assert (mirrored == cs[:, neg][:, :, neg]).all()
+    assert (workspace_image(mirror_circles(circles), 90) ==
+            workspace_image(circles, 90)[:, ::-1]).all()  # the image's rows reversed
+    for k in (1, 5, 9, 17):
+        assert (configuration_space(rotate_circles(circles, k, m), m) == np.roll(cs, k, 1)).all()
+    # half a turn is also pixel-exact on the image
+    assert (workspace_image(rotate_circles(circles, m // 2, m), 90) ==
+            workspace_image(circles, 90)[:, ::-1, ::-1]).all()
+
+    data = generate(DatasetSpec("manip", m, 6, seed=5), progress=False)
+    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"]).long()
+    dists = torch.from_numpy(data["dist"].astype("float32"))
+    group, seen = arm_symmetries(m), set()
+    assert len(group) == 2 * m
+    for which in group:
+        mm, g, d = arm_symmetry(maps, goals, dists, which)
+        assert (mm[torch.arange(len(mm)), g[:, 0], g[:, 1]] == 0).all()  # goal still free
+        assert (action_distances(mm.numpy(), g.numpy(), torus=True) == d.numpy()).all(), which
+        seen.add(mm.numpy().tobytes())
+    assert len(seen) == 2 * m
+    # with the builder: the symmetry of the circles' C-space is the C-space of moved circles
+    k = 4
+    mm, _, _ = arm_symmetry(torch.from_numpy(cs), torch.zeros(len(cs), 2).long(),
+                            torch.zeros(cs.shape), (k, True))
+    moved = rotate_circles(mirror_circles(circles), k, m)
+    assert (mm.numpy() == configuration_space(moved, m)).all()
+    # training with it; bounded maps are refused (a roll is no symmetry there)
+    for name, seed in (("train", 1), ("val", 2)):
+        save_dataset(tmp_path / f"{name}.npz",
+                     generate(DatasetSpec("manip", 6, 20, seed=seed), progress=False))
+    arm = dict(model="spt", data=str(tmp_path / "train.npz"), val=str(tmp_path / "val.npz"),
+               out=str(tmp_path / "ck" / "a"), run_dir=str(tmp_path / "run"),
+               model_args=TINY_SPT, epochs=1, batch_size=10, threads=1, seed=3, augment="arm")
+    assert "val_accuracy" in train(TrainConfig(**arm), progress=False)
+
+
 def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
     first = config(tiny_sets, tmp_path / "a", epochs=2)
     train(first, progress=False)
@@ -154,3 +211,5 @@ def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
         train(other, progress=False)
     with pytest.raises(ValueError, match="augment"):
         train(config(tiny_sets, tmp_path / "f", augment="rotate"), progress=False)
+    with pytest.raises(ValueError, match="wrap-around"):
+        train(config(tiny_sets, tmp_path / "g", augment="arm"), progress=False)

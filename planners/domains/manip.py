@@ -65,6 +65,25 @@ def workspace_image(circles: np.ndarray, p: int) -> np.ndarray:
     return inside.astype(np.uint8)
 
 
+def rotate_circles(circles: np.ndarray, k: int, m: int) -> np.ndarray:
+    """The workspace turned by 2*pi*k/m about the arm's base: its configuration space is the
+    original's with theta1 shifted by k cells (rows rolled by k)."""
+    a = 2 * np.pi * k / m
+    c = circles.astype(np.float64).copy()
+    x, y = c[..., 0] - ARM_BASE[0], c[..., 1] - ARM_BASE[1]
+    c[..., 0] = ARM_BASE[0] + np.cos(a) * x - np.sin(a) * y
+    c[..., 1] = ARM_BASE[1] + np.sin(a) * x + np.cos(a) * y
+    return c
+
+
+def mirror_circles(circles: np.ndarray) -> np.ndarray:
+    """The workspace mirrored in the horizontal line through the base (y -> 1 - y, the
+    workspace image's rows reversed): (theta1, theta2) -> (-theta1, -theta2)."""
+    c = circles.astype(np.float64).copy()
+    c[..., 1] = 2 * ARM_BASE[1] - c[..., 1]
+    return c
+
+
 class Manipulation(Domain):
     name = "manip"
     torus = True
