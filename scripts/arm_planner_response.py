@@ -4,8 +4,8 @@ without a logit bound: the planner's response to a soft configuration space.
     .venv/bin/python scripts/arm_planner_response.py --data data/manip18_val.npz
 
 Validation maps only. Prints (1) for uniform maps of value p, how well the gradient of the
-training loss with respect to each cell ranks the true obstacles (AUC of -d loss / d cell: 0.5 =
-no information), and (2) the planner's output at one true obstacle cell, in the otherwise
+training loss (for each ``--supervision``; the mapper's runs use seed 0) with respect to each cell
+ranks the true obstacles (AUC of -d loss / d cell: 0.5 = no information), and (2) the planner's output at one true obstacle cell, in the otherwise
 all-free map, as that cell's value goes from 0 to 1.
 """
 
@@ -17,7 +17,7 @@ import json
 import numpy as np
 import torch
 
-from e2e.arm import ArmData
+from e2e.arm import SUPERVISION, ArmData, masked_mse, supervision
 from e2e.model import load_planner
 from e2e.probe import auc
 
@@ -28,6 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data", default="data/manip18_val.npz")
     ap.add_argument("--maps", type=int, default=256)
     ap.add_argument("--planner", default="spt")
+    ap.add_argument("--supervision", nargs="+", default=["dense"], choices=SUPERVISION)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
@@ -36,12 +37,17 @@ def main(argv: list[str] | None = None) -> int:
     planner.eval().requires_grad_(False)
     true = torch.from_numpy(data.maps).float()
     out = {"data": args.data, "maps": len(data), "gradient_auc": {}, "response": {}}
-    for v in (0.0, 0.05, 0.1, 0.25, 0.5):
-        x = torch.full(true.shape, v, requires_grad=True)
-        ((planner(x, data.goals) - data.dist) ** 2).mean().backward()
-        out["gradient_auc"][v] = auc(-x.grad.flatten().numpy(), data.maps.reshape(-1) == 1)
-        print(f"uniform map p = {v:.2f}: AUC of the gradient for the true obstacles "
-              f"{out['gradient_auc'][v]:.3f}")
+    index = torch.arange(len(data))
+    for kind in args.supervision:
+        target, mask = supervision(kind, data.dist, data.goals, index, seed=0)
+        key = "gradient_auc" if kind == "dense" else f"gradient_auc_{kind}"
+        out[key] = {}
+        for v in (0.0, 0.05, 0.1, 0.2, 0.25, 0.5):
+            x = torch.full(true.shape, v, requires_grad=True)
+            masked_mse(planner(x, data.goals), target, mask).backward()
+            out[key][v] = auc(-x.grad.flatten().numpy(), data.maps.reshape(-1) == 1)
+            print(f"{kind}, uniform map p = {v:.2f}: AUC of the gradient for the true "
+                  f"obstacles {out[key][v]:.3f}")
     rng = np.random.default_rng(0)
     cells = [(b, *rng.permutation(np.argwhere(data.maps[b] == 1))[0])
              for b in range(len(data)) if data.maps[b].any()]
