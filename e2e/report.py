@@ -130,12 +130,19 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
     """Map / plan accuracy (%) of the manipulation mappers and the planner-only baselines on
     each split (``RESULTS/<stem>_<split>.json``, ``e2e.evaluate --json``; the first split is
     the paper's test set), ours beside the paper's."""
-    def cell(stem: str, split: str) -> str:
+    def load(stem: str, split: str) -> dict | None:
         f = results / f"{stem}_{split}.json"
-        if not f.exists():
+        return json.loads(f.read_text()) if f.exists() else None
+
+    def cell(stem: str, split: str, planner: str | None = None) -> str:
+        r = load(stem, split)
+        if r is None:
             return "-"
-        r = json.loads(f.read_text())
-        return f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"
+        text = f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"
+        free = load(f"free_{planner}", split) if planner else None
+        if free and abs(r["map_accuracy"] - free["map_accuracy"]) < 0.001:
+            text += " (= the all-free map: nothing learned)"
+        return text
 
     heads = {"test": "test (0-5 circles)", "more": "More Obstacles (15-20)"}
     lines = ["| Mapper | supervision | " + " | ".join(
@@ -149,7 +156,7 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
                 lines.append(f"| {label} + {name} | - | " + " | ".join(cells) + " | - |")
     for sup, rows in ARM_PAPER.items():
         for planner, paper in rows.items():
-            cells = [cell(arm_stem(planner, sup), s) for s in splits]
+            cells = [cell(arm_stem(planner, sup), s, planner) for s in splits]
             if all(c == "-" for c in cells):
                 cells = ["not trained yet"] + ["-"] * (len(splits) - 1)
             lines.append(f"| {ARM_LABELS[planner]} (through frozen {ARM_LABELS[planner]}) | "

@@ -225,6 +225,11 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     row = next(line for line in text.splitlines() if "SPT" in line and "noisy-sparse" in line)
     assert f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}" in row
     assert "77.17 / 94.34" in row and text.count("not trained yet") == 11
+    assert "nothing learned" not in text
+    (results / "free_spt_test.json").write_text(json.dumps(r))  # a mapper no better than it
+    row = next(line for line in report.arm_table(results).splitlines()
+               if "SPT" in line and "noisy-sparse" in line)
+    assert "(= the all-free map: nothing learned)" in row
     png = tmp_path / "fig.png"
     assert report.main(["--arm-figure", str(tmp_path / "ck" / "arm"), str(arm_sets / "val.npz"),
                         str(png), "--readme", str(tmp_path / "none.md")]) == 0
