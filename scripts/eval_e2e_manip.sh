@@ -7,6 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
+T=(--threads "${THREADS:-0}")  # THREADS=1 beside a training run
 R=results/e2e_manip
 mkdir -p "$R"
 mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
@@ -17,13 +18,13 @@ for split in test more; do
         out=$R/$(basename "$ck" .safetensors)_$split.json
         [ -f "$out" ] && [ "$out" -nt "$ck" ] && continue
         $PY -m e2e.evaluate --checkpoint "${ck%.safetensors}" --data "data/manip18_$split.npz" \
-            --json "$out"
+            --json "$out" "${T[@]}"
     done
     for planner in spt gppn vin; do
         for b in free oracle; do
             out=$R/${b}_${planner}_$split.json
             [ -f "$out" ] || $PY -m e2e.evaluate --baseline $b --planner $planner \
-                --data "data/manip18_$split.npz" --json "$out"
+                --data "data/manip18_$split.npz" --json "$out" "${T[@]}"
         done
     done
 done
