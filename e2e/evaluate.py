@@ -40,7 +40,7 @@ from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
 from fileio import atomic_write
-from planners.checkpoints import CheckpointError
+from planners.checkpoints import CheckpointError, stem
 
 
 def classical(args: argparse.Namespace) -> tuple:
@@ -126,6 +126,34 @@ def run(args: argparse.Namespace) -> dict:
             "binary": mapper.cfg.binary if args.checkpoint else True}  # baselines: 0 / 1 maps
 
 
+def choose_binary(args: argparse.Namespace) -> int:
+    """Score the checkpoint on its validation set with soft and thresholded maps; write the
+    rule with the better plan accuracy (soft on a tie) and both scores into its JSON."""
+    if not args.checkpoint:
+        raise ValueError("--choose-binary needs --checkpoint")
+    path = stem(args.checkpoint).with_suffix(".json")
+    info = json.loads(path.read_text())
+    val = info["training"]["val"]
+    if [str(Path(d)) for d in args.data] != [str(Path(v)) for v in (
+            val if isinstance(val, list) else [val])]:
+        raise ValueError(f"--choose-binary decides on the run's validation set ({val}), not "
+                         f"{' '.join(args.data)}")
+    scores = {}
+    for rule, binary in (("soft", False), ("binary", True)):
+        args.binary = binary
+        res = run(args)
+        scores[rule] = {k: res[k] for k in ("map_accuracy", "plan_accuracy", "mse", "maps")}
+        print(f"{rule}: map accuracy {res['map_accuracy']:.4f}, plan accuracy "
+              f"{res['plan_accuracy']:.4f} on {res['maps']} validation maps")
+    chosen = "binary" if scores["binary"]["plan_accuracy"] > scores["soft"]["plan_accuracy"] \
+        else "soft"
+    info["mapper"]["binary"] = chosen == "binary"
+    info["binary_choice"] = {"data": args.data, **scores, "chosen": chosen}
+    atomic_write(path, lambda t: Path(t).write_text(json.dumps(info, indent=2)))
+    print(f"{path}: plans on the {'thresholded' if chosen == 'binary' else 'soft'} map")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m e2e.evaluate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -159,11 +187,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--binary", action=argparse.BooleanOptionalAction, default=None,
                     help="override the checkpoint's rule: plan on the map thresholded at 0.5 "
                     "(--binary) or on the probabilities (--no-binary)")
+    ap.add_argument("--choose-binary", action="store_true",
+                    help="with --checkpoint and its own validation set as --data: score the "
+                    "soft and the thresholded map, and record the better plan accuracy's rule "
+                    "in the checkpoint's JSON (e2e.evaluate follows it from then on)")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--cache-gb", type=float, default=2.0)
     args = ap.parse_args(argv)
     try:
+        if args.choose_binary:
+            return choose_binary(args)
         res = run(args)
     except (RenderedDataError, CheckpointError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -230,6 +230,23 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     row = next(line for line in report.arm_table(results).splitlines()
                if "SPT" in line and "noisy-sparse" in line)
     assert "(= the all-free map: nothing learned)" in row
+    # soft or thresholded: decided on the run's own validation set, recorded, then followed
+    ck = str(tmp_path / "ck" / "arm")
+    assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "p60.npz"),
+                          "--choose-binary"]) == 2
+    assert "validation set" in capsys.readouterr().err
+    assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "val.npz"),
+                          "--choose-binary"]) == 0
+    info = json.loads((tmp_path / "ck" / "arm.json").read_text())
+    choice = info["binary_choice"]
+    assert info["mapper"]["binary"] == (choice["chosen"] == "binary")
+    assert (choice["binary"]["plan_accuracy"] > choice["soft"]["plan_accuracy"]) == (
+        choice["chosen"] == "binary")
+    assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "val.npz"), "--json",
+                          str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["binary"] == info["mapper"]["binary"]
+    assert res["plan_accuracy"] == pytest.approx(choice[choice["chosen"]]["plan_accuracy"])
     png = tmp_path / "fig.png"
     assert report.main(["--arm-figure", str(tmp_path / "ck" / "arm"), str(arm_sets / "val.npz"),
                         str(png), "--readme", str(tmp_path / "none.md")]) == 0

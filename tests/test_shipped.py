@@ -55,30 +55,64 @@ def test_shipped_e2e_mapper():
     assert logits.shape == (3,) and torch.all(logits == logits[0])
 
 
-def test_shipped_arm_mapper_on_fresh_maps():
-    """The shipped manipulation mapper (0.8 epoch, below the issue's targets; README) on maps
-    drawn with a seed no split uses: far above the all-free map in map accuracy, not below
-    it in plan accuracy, with the shipped SPT unchanged inside."""
-    from e2e.arm import ArmData, evaluate_arm
-    from e2e.model import load_e2e, load_planner
+#: the shipped dense manipulation mappers, each through its own frozen planner
+ARM_MAPPERS = ("spt", "gppn", "vin")
+
+
+@pytest.fixture(scope="module")
+def fresh_arm_maps(tmp_path_factory):
+    """300 arm maps drawn with a seed no split uses."""
+    from e2e.arm import ArmData
     from planners.datasets import save_dataset
 
-    mapper, planner, info = load_e2e(CHECKPOINTS / "e2e_spt_manip18", kind="e2e_manip")
-    shipped, pinfo = load_planner("spt", None, torus=True)
-    assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
-    for k, v in shipped.state_dict().items():
-        assert torch.equal(planner.state_dict()[k], v), k
-    import tempfile
+    path = tmp_path_factory.mktemp("arm") / "fresh.npz"
+    save_dataset(path, generate(DatasetSpec(domain="manip", size=18, count=300, seed=777),
+                                progress=False))
+    return ArmData(path)
 
-    with tempfile.TemporaryDirectory() as tmp:
-        path = f"{tmp}/fresh.npz"
-        save_dataset(path, generate(DatasetSpec(domain="manip", size=18, count=300, seed=777),
-                                    progress=False))
-        data = ArmData(path)
-    torch.set_num_threads(1)
-    ours, free = evaluate_arm(mapper, planner, data), evaluate_arm("free", planner, data)
-    assert ours["map_accuracy"] >= 0.94 and ours["map_accuracy"] > free["map_accuracy"] + 0.15
+
+@pytest.fixture(scope="module")
+def arm_scores(fresh_arm_maps):
+    """(mapper, all-free baseline, recorded validation) scores of each shipped arm mapper."""
+    from e2e.arm import evaluate_arm
+    from e2e.model import load_e2e, load_planner
+
+    scores = {}
+    for name in ARM_MAPPERS:
+        path = CHECKPOINTS / f"e2e_{name}_manip18"
+        if not path.with_suffix(".json").exists():
+            continue
+        mapper, planner, info = load_e2e(path, kind="e2e_manip")
+        shipped, pinfo = load_planner(name, None, torus=True)
+        assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+        for k, v in shipped.state_dict().items():
+            assert torch.equal(planner.state_dict()[k], v), k
+        scores[name] = (evaluate_arm(mapper, planner, fresh_arm_maps),
+                        evaluate_arm("free", planner, fresh_arm_maps), info["validation"])
+    return scores
+
+
+@pytest.mark.parametrize("name", ARM_MAPPERS)
+def test_shipped_arm_mapper_on_fresh_maps(arm_scores, name):
+    """A shipped manipulation mapper (0.8 epoch, below the issue's targets; README) on fresh
+    maps: its map above the all-free map's, its plan accuracy not below the all-free map's
+    and within 2 points of its validation record, the shipped planner unchanged inside."""
+    if name not in arm_scores:
+        pytest.skip(f"checkpoints/e2e_{name}_manip18 is not shipped yet")
+    ours, free, val = arm_scores[name]
+    assert ours["map_accuracy"] > free["map_accuracy"] + 0.03
     assert ours["plan_accuracy"] >= free["plan_accuracy"] - 0.005
+    assert abs(ours["plan_accuracy"] - val["plan_accuracy"]) <= 0.02
+    if name == "spt":
+        assert ours["map_accuracy"] >= 0.94 and ours["map_accuracy"] > free["map_accuracy"] + 0.15
+
+
+def test_shipped_arm_mappers_keep_the_papers_order(arm_scores):
+    """SPT > GPPN > VIN in plan accuracy through their frozen planners (paper Table 3)."""
+    if len(arm_scores) < len(ARM_MAPPERS):
+        pytest.skip("not every arm mapper is shipped yet")
+    plan = {k: v[0]["plan_accuracy"] for k, v in arm_scores.items()}
+    assert plan["spt"] > plan["gppn"] > plan["vin"], plan
 
 
 @pytest.mark.skipif(not (REPO.parent / "shared" / "data" / "meshes" / "rmf_clinic").is_dir(),
