@@ -16,7 +16,7 @@ mk manip18_more --domain manip --size 18 --count 5000 --seed 203 --obstacles 15 
 for split in test more; do
     for ck in checkpoints/e2e_*_manip18*.safetensors; do
         out=$R/$(basename "$ck" .safetensors)_$split.json
-        [ -f "$out" ] && [ "$out" -nt "$ck" ] && continue
+        [ -f "$out" ] && [ "$out" -nt "$ck" ] && [ "$out" -nt "${ck%.safetensors}.json" ] && continue
         $PY -m e2e.evaluate --checkpoint "${ck%.safetensors}" --data "data/manip18_$split.npz" \
             --json "$out" "${T[@]}"
     done

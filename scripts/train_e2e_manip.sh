@@ -25,7 +25,17 @@ name=${1:?name}
 # <planner>_manip18, frozen; the same mapper for all three), supervision dense (no suffix) |
 # noisy | sparse | noisy_sparse. Every run: 0.8 epoch of the 100k training maps (2,500 steps of
 # 32), the same seed, so all planners see exactly the same batches and supervision.
-# Measured here, two runs at once, one thread each: VIN 1.1 s / step, GPPN 2.1 s, SPT 2.2 s.
+# Measured here, two runs at once, one thread each: VIN 1.1-1.4 s / step (0.8 epoch in 56 min),
+# GPPN 2.1-2.6 s (107 min), SPT 2.2 s (about 95 min); alone at 2 threads SPT 1.3 s (62 min).
+if [[ $name == e2e_spt_manip18_stage2 ]]; then
+    # a second dense stage from the shipped 0.8-epoch mapper: 2 epochs (6,250 steps), lr 3e-4,
+    # the bound's margin 4 -> 6, another seed (another order of the maps; the later flags win);
+    # 1.3 s / step at 2 threads, so about 2.5 h: it runs over sessions (rerun to resume)
+    $PY -m e2e.train --planner spt --freeze "${common[@]}" --seed 1 --lr 3e-4 \
+        --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 --epochs 2 --init checkpoints/e2e_spt_manip18 \
+        --out "runs/cand/$name" --run-dir "runs/$name"
+    exit
+fi
 if [[ $name =~ ^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?$ ]]; then
     planner=${BASH_REMATCH[1]}
     sup=${BASH_REMATCH[3]:-dense}
