@@ -4,9 +4,10 @@ without a logit bound: the planner's response to a soft configuration space.
     .venv/bin/python scripts/arm_planner_response.py --data data/manip18_val.npz
 
 Validation maps only. Prints (1) for uniform maps of value p, how well the gradient of the
-training loss (for each ``--supervision``; the mapper's runs use seed 0) with respect to each cell
-ranks the true obstacles (AUC of -d loss / d cell: 0.5 = no information), and (2) the planner's output at one true obstacle cell, in the otherwise
-all-free map, as that cell's value goes from 0 to 1.
+training loss (for each ``--supervision``; the mapper's runs use seed 0) with respect to each
+cell ranks the true obstacles (AUC of -d loss / d cell: 0.5 = no information), and (2) the
+planner's output at one true obstacle cell, in the otherwise all-free map, as that cell's
+value goes from 0 to 1.
 """
 
 from __future__ import annotations
