@@ -134,8 +134,7 @@ def choose_binary(args: argparse.Namespace) -> int:
     path = stem(args.checkpoint).with_suffix(".json")
     info = json.loads(path.read_text())
     val = info["training"]["val"]
-    if [str(Path(d)) for d in args.data] != [str(Path(v)) for v in (
-            val if isinstance(val, list) else [val])]:
+    if [str(Path(d)) for d in args.data] != [str(Path(val))]:
         raise ValueError(f"--choose-binary decides on the run's validation set ({val}), not "
                          f"{' '.join(args.data)}")
     scores = {}

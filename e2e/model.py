@@ -58,8 +58,13 @@ def load_e2e_tensors(mapper: Mapper, planner: GridPlanner, tensors: dict) -> Non
     planner.load_state_dict({k[8:]: v for k, v in tensors.items() if k.startswith("planner.")})
 
 
+def kind_of(mapper: Mapper) -> str:
+    """The checkpoint kind (``KINDS``) that holds this mapper."""
+    return next(k for k, v in KINDS.items() if type(mapper) is v)
+
+
 def save_e2e(path: str | Path, mapper: Mapper, planner: GridPlanner, info: dict) -> None:
-    kind = next(k for k, v in KINDS.items() if type(mapper) is v)
+    kind = kind_of(mapper)
     write_pair(path, e2e_tensors(mapper, planner),
                {"kind": kind, "mapper": mapper.config, **info})
 

@@ -56,10 +56,10 @@ from e2e.arm import (
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
 from e2e.mapper import NavMapper, crop_maps, planner_input, unseen_value
 from e2e.model import (
-    KINDS,
     Mapper,
     e2e_tensors,
     evaluate_scenes,
+    kind_of,
     load_e2e,
     load_e2e_tensors,
     load_planner,
@@ -329,12 +329,17 @@ class ArmTask:
         cfg = self.cfg
         if not cfg.logit_margin_final:
             return cfg.logit_margin
-        total = max(1, round(cfg.epochs * self.steps_per_epoch(world)))
+        total = total_steps(cfg, self.steps_per_epoch(world))
         return cfg.logit_margin + (cfg.logit_margin_final - cfg.logit_margin) * min(
             step / total, 1.0)
 
     def validate(self, mapper: ArmMapper, planner: nn.Module) -> dict:
         return evaluate_arm(mapper, planner, self.val, bf16=self.cfg.bf16)
+
+
+def total_steps(cfg: E2EConfig, steps_per_epoch: int) -> int:
+    """The run's length in steps: ``--epochs`` of ``steps_per_epoch`` (at least one)."""
+    return max(1, round(cfg.epochs * steps_per_epoch))
 
 
 def build(cfg: E2EConfig, device: torch.device):
@@ -375,8 +380,7 @@ def init_trunk(mapper: NavMapper, path: str) -> dict:
 def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     """Copy an e2e checkpoint's mapper into ``mapper`` (same kind and settings, trained through
     the same planner checkpoint); what the new checkpoint records of it."""
-    kind = next(k for k, v in KINDS.items() if type(mapper) is v)
-    start, _, info = load_e2e(path, kind=kind)
+    start, _, info = load_e2e(path, kind=kind_of(mapper))
     weights = stem(path).with_suffix(".safetensors")
     if start.config != mapper.config:
         raise CheckpointError(f"{weights}: mapper settings {start.config} differ from this "
@@ -455,7 +459,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     resume = run_dir / "resume"
     state = load_resume(resume, cfg, mapper, planner, opt)
     steps_per_epoch = task.steps_per_epoch(world)
-    total = max(1, round(cfg.epochs * steps_per_epoch))
+    total = total_steps(cfg, steps_per_epoch)
     val_every = cfg.val_every or steps_per_epoch
     logs = None
     if rank == 0:

@@ -32,8 +32,8 @@ if [[ $name == e2e_spt_manip18_stage2 ]]; then
     # the bound's margin 4 -> 6, another seed (another order of the maps; the later flags win);
     # 1.3 s / step at 2 threads, so about 2.5 h: it runs over sessions (rerun to resume)
     $PY -m e2e.train --planner spt --freeze "${common[@]}" --seed 1 --lr 3e-4 \
-        --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 --epochs 2 --init checkpoints/e2e_spt_manip18 \
-        --out "runs/cand/$name" --run-dir "runs/$name"
+        --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 \
+        --epochs 2 --init checkpoints/e2e_spt_manip18 --out "runs/cand/$name" --run-dir "runs/$name"
     exit
 fi
 if [[ $name =~ ^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?$ ]]; then
