@@ -359,8 +359,8 @@ def build(cfg: E2EConfig, device: torch.device):
         groups.append({"params": list(planner.parameters()), "scale": 1.0})
     trainable = [p for g in groups for p in g["params"]]
     opt = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
-    return (task, mapper, planner, {**planner_info, "frozen": cfg.freeze, **mapper_info},
-            trainable, opt)
+    info = {"planner": {**planner_info, "frozen": cfg.freeze}, **mapper_info}
+    return task, mapper, planner, info, trainable, opt
 
 
 def init_trunk(mapper: NavMapper, path: str) -> dict:
@@ -453,7 +453,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
 
     world, rank, cfg.device = init_distributed(cfg.device, cfg.threads)
     device = torch.device(cfg.device)
-    task, mapper, planner, planner_info, trainable, opt = build(cfg, device)
+    task, mapper, planner, info, trainable, opt = build(cfg, device)
     out = Path(cfg.out)
     run_dir = Path(cfg.run_dir or Path("runs") / out.name)
     resume = run_dir / "resume"
@@ -466,7 +466,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
         logs = Logs(run_dir, LOG_FIELDS, resumed_at=state["step"])
-    common = {"planner": planner_info, **task.summary(), "training": asdict(cfg), "seed": cfg.seed,
+    common = {**info, **task.summary(), "training": asdict(cfg), "seed": cfg.seed,
               "world_size": world, "git_commit": git_commit(), "torch": torch.__version__,
               "machine": machine_info(device)}
 

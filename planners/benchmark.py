@@ -84,22 +84,107 @@ def peak_memory_mb(m: int, bf16: bool = False) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def choose_k(name: str, m: int, budget_ms: float, repeats: int, k_max: int = 400,
-             torus: bool = False, **config: int) -> tuple[int | None, dict[int, float]]:
-    """The paper's rule: the largest K, a multiple of 10, whose inference time is at most
-    ``budget_ms`` per map (1.1 x SPT's). ``config`` holds other model settings (GPPN's
-    ``hidden``). Returns (K or None, {K: ms per map} measured)."""
-    from planners.models import MODELS
+def round_robin_ms(models: dict[str, object], m: int, batch: int, repeats: int,
+                   seed: int = 0) -> dict[str, list[float]]:
+    """ms per map of each learned planner on the same batch of random nav maps of size m,
+    timed in turn: every one of ``repeats`` rounds times each model once, so a slow drift of
+    the machine (clock, another job) touches all of them alike. One list per model."""
+    import torch
 
-    times: dict[int, float] = {}
-    best = None
-    for k in range(10, k_max + 1, 10):
-        times[k] = learned_ms(MODELS[name](k=k, torus=torus, **config), m,
-                              LEARNED_BATCH.get(m, 16), repeats)
-        if times[k] > budget_ms:
+    data = generate(DatasetSpec("nav", m, batch, seed=seed), progress=False)
+    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"])
+    times: dict[str, list[float]] = {name: [] for name in models}
+    with torch.no_grad():
+        for model in models.values():
+            model.eval()(maps, goals)  # warm-up
+        for _ in range(repeats):
+            for name, model in models.items():
+                t0 = time.perf_counter()
+                model(maps, goals)
+                times[name].append(1e3 * (time.perf_counter() - t0) / batch)
+    return times
+
+
+#: The paper's rule: a baseline may cost at most this many times SPT's inference time.
+K_RULE_RATIO = 1.1
+
+
+def choose_k(name: str, m: int, repeats: int, k_max: int = 400, torus: bool = False,
+             batch: int | None = None, **config: int) -> tuple[int | None, dict[int, dict]]:
+    """The paper's rule: the largest K, a multiple of 10, whose inference time is at most
+    1.1 x SPT's (up to ``k_max``), on batches of ``batch`` maps (default ``LEARNED_BATCH``).
+    Each K tried is timed round-robin with SPT (``round_robin_ms``) and judged by the median
+    of the per-round ratios; K is found by doubling, then bisection (time grows with K).
+    ``config`` holds other model settings (GPPN's ``hidden``). Returns (K or None,
+    {K tried: ms, SPT's ms, ratio})."""
+    from planners.models import MODELS, SPT
+
+    batch = batch or LEARNED_BATCH.get(m, 16)
+    spt = SPT()
+    times: dict[int, dict] = {}
+
+    def fits(k: int) -> bool:
+        t = round_robin_ms({"spt": spt, "model": MODELS[name](k=k, torus=torus, **config)},
+                           m, batch, repeats)
+        ratio = statistics.median(a / b for a, b in zip(t["model"], t["spt"]))
+        times[k] = {"ms": statistics.median(t["model"]), "spt_ms": statistics.median(t["spt"]),
+                    "ratio": ratio}
+        return ratio <= K_RULE_RATIO
+
+    # time grows with K: double K until it fails the rule, then halve the gap (10-steps)
+    lo, hi, k = 0, None, 10
+    while True:
+        if not fits(k):
+            hi = k
             break
-        best = k
-    return best, times
+        lo = k
+        if k >= k_max:
+            break
+        k = min(2 * k, k_max)
+    while hi is not None and hi - lo > 10:
+        mid = (lo + hi) // 20 * 10
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    return lo or None, dict(sorted(times.items()))
+
+
+def k_rule(m: int, batches: list[int], repeats: int, hidden: list[int], torus: bool = False,
+           k_max: int = 400) -> dict[int, dict]:
+    """The K rule for VIN and GPPN (each width in ``hidden``) at size ``m``, like for like:
+    one process, the caller's threads, each candidate timed in turn with SPT on the same
+    batch, for each batch size in ``batches``."""
+    out: dict[int, dict] = {}
+    for batch in batches:
+        entry: dict = {}
+        k, times = choose_k("vin", m, repeats, k_max, torus, batch)
+        entry["vin"] = {"k": k, "times": times}
+        for h in hidden:
+            k, times = choose_k("gppn", m, repeats, k_max, torus, batch, hidden=h)
+            entry[f"gppn_h{h}"] = {"k": k, "times": times}
+        out[batch] = entry
+    return out
+
+
+def format_k_table(m: int, rule: dict[int, dict]) -> str:
+    """A Markdown table of the K rule at size m: one row per batch size; SPT's ms per map
+    (range over the search); per model the K chosen with its ratio to SPT and ms per map,
+    and the ratio of the next K (the first over the rule)."""
+    models = list(next(iter(rule.values())))
+    cols = ["M", "batch", "SPT ms/map"] + [
+        f"{n.replace('_h', ' h')}: K (x SPT, ms; next K x SPT)" for n in models]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for batch, e in rule.items():
+        spt = [t["spt_ms"] for n in models for t in e[n]["times"].values()]
+        row = [str(m), str(batch), f"{min(spt):.2f}-{max(spt):.2f}"]
+        for n in models:
+            k, times = e[n]["k"], e[n]["times"]
+            if k is None:
+                row.append(f"none ({times[10]['ratio']:.2f}x at K=10)")
+                continue
+            cell = f"{k} ({times[k]['ratio']:.2f}x, {times[k]['ms']:.2f}"
+            nxt = [t for kk, t in times.items() if kk > k]
+            row.append(cell + (f"; {nxt[0]['ratio']:.2f}x)" if nxt else ")"))
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:
@@ -191,6 +276,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="GPPN hidden channels to apply the K rule to (paper: 150)")
     ap.add_argument("--torus", action="store_true",
                     help="K rule with circular padding (manipulation maps)")
+    ap.add_argument("--k-batch", type=int, nargs="+", default=None, metavar="B",
+                    help="batch sizes to time the K rule at (default: 64 at M<=18; "
+                         "planners.evaluate's default batch is 256)")
     args = ap.parse_args(argv)
     results = {}
     for m in args.sizes:
@@ -212,16 +300,9 @@ def main(argv: list[str] | None = None) -> int:
         extra["spt_peak_memory_mib"] = {
             m: {"fp32": peak_memory_mb(m), "bf16": peak_memory_mb(m, bf16=True)}
             for m in args.memory_sizes}
-        extra["choose_k"] = {}
-        for m in args.choose_k:
-            budget = 1.1 * learned_ms(spt, m, LEARNED_BATCH.get(m, 16), args.repeats)
-            extra["choose_k"][m] = {"budget_ms": budget}
-            k, times = choose_k("vin", m, budget, args.repeats, torus=args.torus)
-            extra["choose_k"][m]["vin"] = {"k": k, "ms_per_map": times}
-            for hidden in args.gppn_hidden:
-                k, times = choose_k("gppn", m, budget, args.repeats, torus=args.torus,
-                                    hidden=hidden)
-                extra["choose_k"][m][f"gppn_h{hidden}"] = {"k": k, "ms_per_map": times}
+        extra["choose_k"] = {
+            m: k_rule(m, args.k_batch or [LEARNED_BATCH.get(m, 16)], args.repeats,
+                      args.gppn_hidden, args.torus) for m in args.choose_k}
     print(f"ms per map, median of {args.repeats}; {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores; scipy graph built beforehand "
           + ", ".join(f"(M={m}: {r['scipy_graph_build']:.3f} ms)" for m, r in results.items()))
@@ -231,11 +312,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"SPT peak memory of one M={m} map: {mem['fp32']:.0f} MiB fp32, "
               f"{mem['bf16']:.0f} MiB bf16 (a hand-built attention matrix alone would be "
               f"{dense:.0f} MiB)")
-    for m, c in extra.get("choose_k", {}).items():
-        for name in (n for n in c if n != "budget_ms"):
-            times = ", ".join(f"K={k}: {t:.2f}" for k, t in c[name]["ms_per_map"].items())
-            print(f"M={m} {name}: K = {c[name]['k']} (budget {c['budget_ms']:.2f} ms/map; "
-                  f"{times})")
+    for m, rule in extra.get("choose_k", {}).items():
+        print(f"\nK rule at M={m} ({'circular' if args.torus else 'zero'} padding; the largest "
+              f"K, a multiple of 10, within {K_RULE_RATIO}x SPT's ms per map, timed in turn):")
+        print(format_k_table(m, rule))
     if args.json:
         Path(args.json).write_text(json.dumps({"ms_per_map": results, "paper": PAPER_TABLE5,
                                                **extra, "args": vars(args)}, indent=2) + "\n")

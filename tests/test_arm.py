@@ -158,8 +158,8 @@ def test_init_starts_from_a_checkpoints_mapper_and_refuses_another_planner(arm_s
     for k, v in first.state_dict().items():  # lr 0: the second stage keeps the start's weights
         if not k.endswith("num_batches_tracked"):
             assert torch.equal(second.state_dict()[k], v), k
-    assert info["planner"]["init"]["path"] == str(start)
-    assert info["planner"]["init"]["validation"]["step"] > 0
+    assert info["init"]["path"] == str(start) and "init" not in info["planner"]
+    assert info["init"]["validation"]["step"] > 0
     with pytest.raises(CheckpointError, match="not this run's"):
         train(config(arm_sets, tmp_path / "c", init=str(start), planner="vin"), progress=False)
     with pytest.raises(CheckpointError, match="mapper settings"):

@@ -82,3 +82,49 @@ def test_module_entry_point_runs():
     proc = subprocess.run([sys.executable, "-m", "planners.make_dataset", "--help"],
                           cwd=REPO, capture_output=True, text=True, check=True)
     assert "--obstacles" in proc.stdout
+
+
+def test_k_rule_takes_largest_k_within_budget_and_tables_it(monkeypatch):
+    # a stand-in clock: SPT 2 ms per map, drifting up 1% a round (the ratios of a round cancel
+    # it), a model's ms growing with K (GPPN at five times VIN's rate): worked out by hand,
+    # 1.1 x SPT allows VIN K=230 (2.185 ms / 2 = 1.0925x) and GPPN K=40 (1.0x)
+    def fake(models, m, batch, repeats, seed=0):
+        def ms(model):
+            name = type(model).__name__
+            return 2.0 if name == "SPT" else model.config["k"] * (0.0095 if name == "VIN"
+                                                                   else 0.05)
+        return {name: [ms(model) * 1.01 ** r for r in range(repeats)]
+                for name, model in models.items()}
+
+    monkeypatch.setattr(benchmark, "round_robin_ms", fake)
+    rule = benchmark.k_rule(15, [8, 32], repeats=3, hidden=[32], k_max=400)
+    for batch in (8, 32):
+        vin, gppn = rule[batch]["vin"], rule[batch]["gppn_h32"]
+        assert vin["k"] == 230 and min(k for k in vin["times"] if k > 230) == 240
+        assert vin["times"][230]["ratio"] == pytest.approx(1.0925)
+        assert gppn["k"] == 40 and min(k for k in gppn["times"] if k > 40) == 50
+        # found by doubling then bisection, not by trying every multiple of 10
+        assert list(gppn["times"]) == [10, 20, 40, 50, 60, 80] and len(vin["times"]) < 12
+    table = benchmark.format_k_table(15, rule).splitlines()
+    assert table[2].split(" | ")[1:] == ["8", "2.02-2.02", "230 (1.09x, 2.21; 1.14x)",
+                                         "40 (1.00x, 2.02; 1.25x) |"]
+    # no K fits: said so, with K=10's ratio
+    monkeypatch.setattr(benchmark, "round_robin_ms", lambda models, *a, **k: {
+        n: [0.1 if n == "spt" else 1.0] for n in models})
+    rule = benchmark.k_rule(15, [8], repeats=1, hidden=[32])
+    assert rule[8]["gppn_h32"]["k"] is None
+    assert "none (10.00x at K=10)" in benchmark.format_k_table(15, rule)
+    # every K fits: k_max, reached by doubling
+    assert rule[8]["vin"]["k"] is None  # VIN at 1.0 ms against SPT's 0.1 too
+    monkeypatch.setattr(benchmark, "round_robin_ms", lambda models, *a, **k: {
+        n: [1.0 if n == "spt" else 0.1] for n in models})
+    k, times = benchmark.choose_k("vin", 15, 1, k_max=400)
+    assert k == 400 and list(times) == [10, 20, 40, 80, 160, 320, 400]
+
+
+def test_round_robin_times_every_model_each_round():
+    from planners.models import SPT, VIN
+
+    times = benchmark.round_robin_ms({"spt": SPT(), "vin": VIN(k=10)}, 8, 4, repeats=2)
+    assert set(times) == {"spt", "vin"} and all(len(t) == 2 and min(t) > 0
+                                                 for t in times.values())

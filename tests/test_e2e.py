@@ -163,6 +163,7 @@ def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_p
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
     assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    assert info["init_trunk"] is None and "init_trunk" not in info["planner"]
     assert info["view_settings"]["image_size"] == 16 and info["seed"] == 5
     assert info["data"]["maps"] == 12 and is_commit(info["git_commit"])
     torch.manual_seed(5)  # the run's seed: the same initial weights

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Issue 13: the planner race at equal budgets. Every model gets the shipped spt_nav15's recipe:
+# stage 1 = 4 epochs of the 100k training maps (batch 32, AdamW, cosine, 500 warm-up steps,
+# clipping 1.0), stage 2 = 4 more epochs from stage 1 with the domain's augmentation
+# (dihedral for navigation, arm for manipulation) and a second cosine from 4/7 of stage 1's
+# rate (SPT: 7e-4 then 4e-4); each model keeps its own stage-1 learning rate (GPPN 1e-3,
+# VIN 3e-3, SPT 7e-4, as shipped). GPPN's K comes from the like-for-like K rule
+# (scripts/k_rule.sh, README "Choosing K"): 32 hidden channels K = 20, or 64 channels K = 10;
+# the two are compared on validation after stage 1 and the better one goes on to stage 2.
+# Usage: bash scripts/race.sh NAME [THREADS], NAME = <model>_<nav15|manip18>_<variant>_s<1|2>,
+# e.g. gppn_nav15_k20h32_s1. Rerun the same line to resume. Candidates in runs/race/cand/.
+# Measured here, two runs at once on one thread each: GPPN nav K=20 h32 ... s / step (filled
+# in from the logs when the runs end).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
+mk nav15_train --domain nav --size 15 --count 100000 --seed 100
+mk nav15_val   --domain nav --size 15 --count 5000 --seed 101
+mk manip18_train --domain manip --size 18 --count 100000 --seed 200 --workers 2
+mk manip18_val   --domain manip --size 18 --count 5000 --seed 201
+name=${1:?name}
+threads=${2:-1}
+if [[ ! $name =~ ^(spt|gppn|vin)_(nav15|manip18)_([a-z0-9]+)_s([12])$ ]]; then
+    echo "unknown run $name (<spt|gppn|vin>_<nav15|manip18>_<variant>_s<1|2>)" >&2
+    exit 2
+fi
+model=${BASH_REMATCH[1]} domain=${BASH_REMATCH[2]} variant=${BASH_REMATCH[3]}
+stage=${BASH_REMATCH[4]}
+case $variant in  # the model's settings
+    k20h32) args=(--model-arg k=20 --model-arg hidden=32) ;;
+    k10h64) args=(--model-arg k=10 --model-arg hidden=64) ;;
+    k30) args=(--model-arg k=30) ;;
+    base) args=() ;;
+    *) echo "unknown variant $variant" >&2; exit 2 ;;
+esac
+case $model in spt) lr1=7e-4 lr2=4e-4 ;; gppn) lr1=1e-3 lr2=5.7e-4 ;; vin) lr1=3e-3 lr2=1.7e-3 ;; esac
+aug=dihedral
+[[ $domain == manip18 ]] && aug=arm
+common=(--model "$model" "${args[@]}" --data "data/${domain}_train.npz"
+        --val "data/${domain}_val.npz" --epochs 4 --batch-size 32 --optimizer adamw
+        --schedule cosine --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250
+        --log-every 100 --threads "$threads")
+if [[ $stage == 1 ]]; then
+    $PY -m planners.train "${common[@]}" --lr $lr1 --warmup-steps 500 --seed 0 \
+        --out "runs/race/cand/$name" --run-dir "runs/race/$name"
+else
+    $PY -m planners.train "${common[@]}" --lr $lr2 --warmup-steps 200 --seed 1 \
+        --augment $aug --init "runs/race/cand/${name%_s2}_s1" \
+        --out "runs/race/cand/$name" --run-dir "runs/race/$name"
+fi
