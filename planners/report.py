@@ -72,6 +72,46 @@ def results_table(found: dict[tuple[str, str], dict]) -> str:
     return "\n".join(lines)
 
 
+def k_rule_table(folder: Path) -> str:
+    """Markdown: the K rule's timings (``scripts/k_rule.sh``, ``rule_m<M>_t<threads>.json``)
+    as one row per (threads, batch); per size and GPPN width the K chosen and every K tried
+    with its time as a multiple of SPT's, and SPT's own ms per map (range over the search)."""
+    runs: dict[tuple[int, int], dict[int, dict]] = {}
+    for f in sorted(folder.glob("rule_m*_t*.json")):
+        threads = int(f.stem.rsplit("_t", 1)[1])
+        for m, by_batch in json.loads(f.read_text())["choose_k"].items():
+            for batch, entry in by_batch.items():
+                runs.setdefault((threads, int(batch)), {})[int(m)] = entry
+    if not runs:
+        raise FileNotFoundError(f"{folder}: no rule_m<M>_t<threads>.json files")
+    sizes = sorted({m for r in runs.values() for m in r})
+    widths = sorted({n for r in runs.values() for e in r.values() for n in e if n != "vin"},
+                    key=lambda n: int(n.rsplit("h", 1)[1]))
+    cols = ["threads, batch", "SPT ms/map"] + [
+        f"M={m}, GPPN {n.rsplit('h', 1)[1]} ch" for m in sizes for n in widths] + ["VIN"]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for (threads, batch), by_m in sorted(runs.items()):
+        spt = []
+        for m in sizes:
+            t = [x["spt_ms"] for e in by_m.get(m, {}).values() for x in e["times"].values()]
+            spt.append(f"M={m} {min(t):.1f}-{max(t):.1f}" if t else f"M={m} -")
+        row = [f"{threads}, {batch}", "; ".join(spt)]
+        for m in sizes:
+            for n in widths:
+                e = by_m.get(m, {}).get(n)
+                if e is None:
+                    row.append("-")
+                    continue
+                tried = ", ".join(f"{k} {x['ratio']:.2f}x" for k, x in
+                                  sorted(e["times"].items(), key=lambda kv: int(kv[0])))
+                row.append(f"**K={e['k']}** ({tried})")
+        vin = [f"M={m} K={v['k']} ({v['times'][str(v['k'])]['ratio']:.2f}x)" if v["k"] else
+               f"M={m} none" for m in sizes if m in by_m for v in [by_m[m]["vin"]]]
+        row.append(", ".join(vin))
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def rewrite_readme(readme: Path, table: str, marker: str = "results") -> bool:
     """Replace what stands between ``<!-- MARKER:start -->`` and ``<!-- MARKER:end -->``."""
     text = readme.read_text()
@@ -160,7 +200,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoints", default="checkpoints",
                     help="folder with <model>_nav15 / <model>_manip18 checkpoints (figure 5)")
     ap.add_argument("--data", default="data", help="folder with the test sets (figure 5)")
+    ap.add_argument("--k-rule", metavar="DIR",
+                    help="only rewrite the README's K-rule table from DIR (scripts/k_rule.sh)")
     args = ap.parse_args(argv)
+    if args.k_rule:
+        try:
+            table = k_rule_table(Path(args.k_rule))
+        except (FileNotFoundError, KeyError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(table)
+        if not rewrite_readme(Path(args.readme), table, "k_rule"):
+            print(f"note: {args.readme} has no k_rule markers; table not written",
+                  file=sys.stderr)
+        return 0
     found = load_results(Path(args.results))
     if not found:
         print(f"error: no <model>_<set>.json files in {args.results}", file=sys.stderr)

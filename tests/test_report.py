@@ -49,3 +49,33 @@ def test_evaluate_checkpoints_then_report(tmp_path, capsys):
     assert f"**{100 * r['accuracy']:.2f}** (99.07)" in spt_row and "- (93.34)" in spt_row
     assert (tmp_path / "docs" / "fig6_mse_by_distance.png").stat().st_size > 1000
     assert (tmp_path / "docs" / "fig5_examples.png").stat().st_size > 1000
+
+
+def test_k_rule_table_from_benchmark_jsons(tmp_path, monkeypatch, capsys):
+    from planners import benchmark
+
+    # benchmark JSONs as scripts/k_rule.sh writes them, from a stand-in clock (SPT 1 ms,
+    # VIN 0.001 ms per iteration, GPPN 0.03 x K ms at 32 channels, 0.1 x K at 64)
+    def fake(models, m, batch, repeats, seed=0):
+        def ms(model):
+            c = getattr(model, "config", {})
+            rate = {"VIN": 0.001, "GPPN": 0.03 if c.get("hidden") == 32 else 0.1}
+            return 1.0 if type(model).__name__ == "SPT" else c["k"] * rate[type(model).__name__]
+        return {n: [ms(model)] * repeats for n, model in models.items()}
+
+    monkeypatch.setattr(benchmark, "round_robin_ms", fake)
+    for m in (15, 18):
+        rule = benchmark.k_rule(m, [256], repeats=1, hidden=[64, 32])
+        (tmp_path / f"rule_m{m}_t2.json").write_text(json.dumps({"choose_k": {m: rule}}))
+    readme = tmp_path / "README.md"
+    readme.write_text("a\n<!-- k_rule:start -->\nold\n<!-- k_rule:end -->\nb\n")
+    assert report.main(["--k-rule", str(tmp_path), "--readme", str(readme)]) == 0
+    row = readme.read_text().splitlines()[4].split(" | ")
+    assert row[0] == "| 2, 256" and row[1] == "M=15 1.0-1.0; M=18 1.0-1.0"
+    # 32 channels: K=30 is 0.90x, K=40 1.20x; 64 channels: K=10 is 1.00x, K=20 2.00x
+    assert row[2] == "**K=30** (10 0.30x, 20 0.60x, 30 0.90x, 40 1.20x)"
+    assert row[3] == "**K=10** (10 1.00x, 20 2.00x)"
+    assert row[6] == "M=15 K=400 (0.40x), M=18 K=400 (0.40x) |"
+    assert readme.read_text().startswith("a\n") and readme.read_text().endswith("b\n")
+    assert report.main(["--k-rule", str(tmp_path / "none"), "--readme", str(readme)]) == 2
+    assert "no rule_m<M>_t<threads>.json" in capsys.readouterr().err
