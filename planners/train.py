@@ -340,6 +340,10 @@ def setup_run(cfg: TrainConfig) -> Run:
     if steps_per_epoch == 0:
         raise DatasetError(f"{cfg.data}: {len(train_set[0])} maps are fewer than one batch")
     val_limit = cfg.val_maps or len(val_data["maps"])
+    info["selected_on"] = {"data": cfg.val, "seed": val_data["meta"].get("seed"),
+                           "maps": min(val_limit, len(val_data["maps"])),
+                           "metric": "val_accuracy", "rule": "highest",
+                           "every_steps": cfg.val_every or steps_per_epoch}
     val_set = (*_as_tensors(val_data, device, val_limit), val_data["maps"][:val_limit])
     run_dir = Path(cfg.run_dir or Path("runs") / Path(cfg.out).name)
     return Run(cfg, world, rank, device, model, train_set, val_set, torus, info, run_dir,

@@ -46,6 +46,9 @@ def test_train_writes_checkpoint_and_logs(tiny_sets, tmp_path):
     assert info["model"] == "spt" and info["config"]["d"] == 16
     assert info["training"]["optimizer"] == "adamw" and info["seed"] == 3
     assert info["train_meta"]["domain"] == "nav" and info["validation"] == best
+    assert info["selected_on"] == {"data": str(tiny_sets / "val.npz"), "seed": 2, "maps": 20,
+                                   "metric": "val_accuracy", "rule": "highest",
+                                   "every_steps": 6}
     assert is_commit(info["git_commit"])
     rows = list(csv.DictReader((tmp_path / "run" / "log.csv").open()))
     assert [r["step"] for r in rows if r["val_accuracy"]] == ["6", "12", "18"]
