@@ -245,7 +245,28 @@ def episodes_hash(episodes: list[dict]) -> str:
     return hashlib.sha256(json.dumps(episodes, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def main(argv: list[str] | None = None) -> int:
+def planner_run(name: str, args: argparse.Namespace, scenes: dict, episodes: list[dict],
+                key: str, out_dir: Path) -> dict:
+    """One planner's result on the episodes: read back from OUT_DIR/results/NAME.json when
+    that was written for the same episodes, budget, checkpoints and observation, else run."""
+    cache = out_dir / "results" / f"{name}.json"
+    if cache.exists():
+        saved = json.loads(cache.read_text())
+        if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
+                saved.get("checkpoint_pattern") == args.checkpoint_pattern and \
+                saved.get("observe", "oracle") == args.observe:
+            return saved["result"]
+    res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget,
+                         args.observe)
+    atomic_write(cache, lambda t: Path(t).write_text(json.dumps(
+        {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
+         "checkpoint_pattern": args.checkpoint_pattern, "result": res})))
+    print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
+          f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
+    return res
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="python -m e2e.anytime_eval", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenes", nargs="+", default=list(DEFAULT_SCENES),
@@ -267,7 +288,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
                     help="an animated GIF (oracle observation) of the first learned planner's "
                     "longest success among the first 20 episodes")
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
     out_dir = Path(args.out_dir)
     if args.threads:
         import torch
@@ -289,24 +314,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     key = episodes_hash(episodes)
-    runs = {}
-    for name in args.planner:
-        cache = out_dir / "results" / f"{name}.json"
-        if cache.exists():
-            saved = json.loads(cache.read_text())
-            if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
-                    saved.get("checkpoint_pattern") == args.checkpoint_pattern and \
-                    saved.get("observe", "oracle") == args.observe:
-                runs[name] = saved["result"]
-                continue
-        res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget,
-                             args.observe)
-        runs[name] = res
-        atomic_write(cache, lambda t, res=res: Path(t).write_text(json.dumps(
-            {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
-             "checkpoint_pattern": args.checkpoint_pattern, "result": res})))
-        print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
-              f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
+    runs = {name: planner_run(name, args, scenes, episodes, key, out_dir)
+            for name in args.planner}
     plot_trajectories(scenes, episodes, runs, out_dir / "trajectories.png")
     gif = next((n for n in args.planner if n in LEARNED), None)
     if args.gif and gif:  # the planner's longest success among the first 20 episodes

@@ -156,6 +156,23 @@ def test_same_seed_same_episodes_and_results(tmp_path, monkeypatch):
                             "--seed", "3", "--out-dir", str(tmp_path / "run2"), "--no-gif"])
     c = json.loads((tmp_path / "run2" / "anytime.json").read_text())
     assert rc == 0 and c["episodes"] != a["episodes"]
+    # a rerun into the same folder reads each planner's result back instead of running it,
+    # unless a setting of the result changed (here the budget)
+    ran = []
+
+    def refuse(name, *rest):
+        ran.append(name)
+        raise RuntimeError("ran again")
+
+    monkeypatch.setattr(anytime_eval, "run_planner", refuse)
+    args = ["--scenes", str(mesh), "--episodes", "4", "--planner", "fmm", "fmm-true",
+            "--seed", "2", "--out-dir", str(tmp_path / "run0"), "--no-gif"]
+    assert anytime_eval.main(args) == 0 and ran == []
+    again = json.loads((tmp_path / "run0" / "anytime.json").read_text())
+    assert again["planners"]["fmm"] == a["planners"]["fmm"]
+    with pytest.raises(RuntimeError, match="ran again"):
+        anytime_eval.main(args + ["--budget", "7"])
+    assert ran == ["fmm"]
 
 
 def test_a_missing_checkpoint_is_refused_before_any_work(tmp_path, capsys):
