@@ -54,7 +54,8 @@ from e2e.arm import (
     supervision,
 )
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
-from e2e.mapper import NavMapper, crop_maps, planner_input, unseen_value
+from e2e.flips import flip_surrogate
+from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
 from e2e.model import (
     Mapper,
     e2e_tensors,
@@ -106,6 +107,10 @@ class E2EConfig:
     norm: str = "batch"  # batch | group (exact encode-once gradient, slower on CPU)
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
+    # soft: back-propagate the loss through the soft map; flip: plan the thresholded map with
+    # single cells flipped and follow the loss changes (e2e.flips; needs --freeze)
+    estimator: str = "soft"
+    flips: int = 16  # cells flipped per map (crop) and step with --estimator flip
     eval_binary: bool = False  # train on soft maps; validate (select) and ship thresholded
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
     init_trunk: str = ""  # start the trunk from a depth network's (e2e.depth train)
@@ -184,11 +189,21 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     probs = torch.sigmoid(logits).view(-1, 4).requires_grad_(True)
     with torch.autocast(**amp):
         zero = torch.sigmoid(mapper.zero_logit())
-    maps = crop_maps(probs, zero.float(), batch["local"].to(device),
-                     batch["rotation"].to(device), unseen_value(mapper.cfg.unseen))
-    pred = planner(planner_input(maps, cfg.binary), batch["goals"].to(device))
-    loss = ((pred.float() - batch["dist"].to(device)) ** 2).mean()
-    loss.backward()  # into probs, the zero image's path and a trainable planner
+    local, goals = batch["local"].to(device), batch["goals"].to(device)
+    maps = crop_maps(probs, zero.float(), local, batch["rotation"].to(device),
+                     unseen_value(mapper.cfg.unseen))
+    dist_t = batch["dist"].to(device)
+    if cfg.estimator == "flip":  # candidates: the faced cells, goal excepted
+        candidates = faced_cells(local)
+        candidates[torch.arange(len(goals)), goals[:, 0], goals[:, 1]] = False
+        weight = torch.full_like(dist_t, 1.0 / dist_t.numel())
+        loss, surrogate = flip_surrogate(maps, planner, goals, dist_t, weight, candidates,
+                                         cfg.flips, batch["flip_gen"])
+        surrogate.backward()
+    else:
+        pred = planner(planner_input(maps, cfg.binary), goals)
+        loss = ((pred.float() - dist_t) ** 2).mean()
+        loss.backward()  # into probs, the zero image's path and a trainable planner
     # d(loss)/d(logit): through the sigmoid, plus the logit bound (a label-free penalty on
     # logits beyond +-margin, which would otherwise saturate and stop learning)
     p1 = probs.detach().reshape(-1)
@@ -251,6 +266,7 @@ class NavTask:
         rng = np.random.default_rng([cfg.seed, step, rank])
         s, pick = sample_group(self.data, rng, cfg.crops_per_step, cfg.slack)
         batch = group_batch(self.data, s, pick, cfg, rng)
+        batch["flip_gen"] = torch.Generator().manual_seed(int(rng.integers(2 ** 62)))
         loss, images = step_gradients(mapper, planner, batch, cfg, device)
         return loss, len(pick), images
 
@@ -312,15 +328,26 @@ class ArmTask:
         """Accumulate one step's gradients; the loss, maps and workspace images encoded."""
         cfg = self.cfg
         idx, target, mask = self.batch(step, rank, world)
+        goals, target, mask = (t.to(device) for t in (self.data.goals[idx], target, mask))
         with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
             logits = mapper.logits(self.data.workspace[idx].to(device))
-            maps = planner_input(torch.sigmoid(logits), mapper.cfg.binary)
-            pred = planner(maps, self.data.goals[idx].to(device))
-        loss = masked_mse(pred, target.to(device), mask.to(device))
+        if cfg.estimator == "flip":  # every cell but the goal is a candidate
+            candidates = torch.ones_like(mask, dtype=torch.bool)
+            candidates[torch.arange(len(goals)), goals[:, 0], goals[:, 1]] = False
+            gen = torch.Generator().manual_seed(cfg.seed * 1_000_003 + step * world + rank)
+            loss, objective = flip_surrogate(torch.sigmoid(logits.float()), planner, goals,
+                                             target, mask / mask.sum().clamp(min=1.0),
+                                             candidates, cfg.flips, gen)
+        else:
+            with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
+                maps = planner_input(torch.sigmoid(logits), mapper.cfg.binary)
+                pred = planner(maps, goals)
+            loss = objective = masked_mse(pred, target, mask)
         if cfg.logit_penalty:  # label-free: keeps the map out of the planner's flat region
             margin = self.margin(step, world)
-            loss = loss + cfg.logit_penalty * ((logits.abs() - margin).clamp(min=0) ** 2).mean()
-        loss.backward()
+            bound = cfg.logit_penalty * ((logits.abs() - margin).clamp(min=0) ** 2).mean()
+            loss, objective = loss + bound.detach(), objective + bound
+        objective.backward()
         return float(loss.detach()), len(idx), len(idx)
 
     def margin(self, step: int, world: int) -> float:
@@ -344,6 +371,10 @@ def total_steps(cfg: E2EConfig, steps_per_epoch: int) -> int:
 
 def build(cfg: E2EConfig, device: torch.device):
     """The task (data), mapper, planner and optimiser of a run."""
+    if cfg.estimator not in ("soft", "flip"):
+        raise ValueError(f"unknown --estimator '{cfg.estimator}' (soft or flip)")
+    if cfg.estimator == "flip" and not cfg.freeze:
+        raise ValueError("--estimator flip plans without gradient: it needs --freeze")
     task = ArmTask(cfg) if is_arm_data(cfg.data) else NavTask(cfg)
     planner, planner_info = task.planner()
     planner = planner.to(device)

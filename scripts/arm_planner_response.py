@@ -7,7 +7,8 @@ Validation maps only. Prints (1) for uniform maps of value p, how well the gradi
 training loss (for each ``--supervision``; the mapper's runs use seed 0) with respect to each
 cell ranks the true obstacles (AUC of -d loss / d cell: 0.5 = no information), and (2) the
 planner's output at one true obstacle cell, in the otherwise all-free map, as that cell's
-value goes from 0 to 1.
+value goes from 0 to 1; with ``--flip-maps N``, (3) the AUC of minus the loss change when one
+cell of the all-free *binary* map is set to obstacle, on its own, for every cell of N maps.
 """
 
 from __future__ import annotations
@@ -23,6 +24,31 @@ from e2e.model import load_planner
 from e2e.probe import auc
 
 
+@torch.no_grad()
+def flip_aucs(planner, data: ArmData, kinds: list[str], n: int) -> dict[str, float]:
+    """Per supervision: the AUC, for the true obstacles, of minus the loss change when one
+    cell of the all-free binary map becomes an obstacle (all cells of the first n maps)."""
+    m = data.maps.shape[-1]
+    eye = torch.eye(m * m).view(m * m, m, m)
+    changes: dict[str, list[np.ndarray]] = {k: [] for k in kinds}
+    for b in range(min(n, len(data))):
+        goal = data.goals[b: b + 1]
+        pred = torch.cat([planner(eye[i: i + 108], goal.expand(len(eye[i: i + 108]), 2))
+                          for i in range(0, m * m, 108)]).float()
+        base = planner(torch.zeros(1, m, m), goal).float()
+        for kind in kinds:
+            target, mask = supervision(kind, data.dist[b: b + 1], goal, torch.tensor([b]), 0)
+            loss = lambda p: (((p - target) ** 2) * mask).sum((-2, -1)) / mask.sum()
+            changes[kind].append((loss(pred) - loss(base)).numpy())
+    obstacle = data.maps[:min(n, len(data))].reshape(-1) == 1
+    out = {}
+    for kind in kinds:
+        out[kind] = auc(-np.concatenate(changes[kind]), obstacle)
+        print(f"{kind}: AUC of the loss change of single obstacle flips in the all-free map, "
+              f"for the true obstacles {out[kind]:.3f}")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -30,6 +56,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--maps", type=int, default=256)
     ap.add_argument("--planner", default="spt")
     ap.add_argument("--supervision", nargs="+", default=["dense"], choices=SUPERVISION)
+    ap.add_argument("--flip-maps", type=int, default=0,
+                    help="also (3): on this many maps, every cell set to obstacle on its own in "
+                    "the all-free binary map, and the AUC of the loss change for the true "
+                    "obstacles (a binary, sampled-map signal, against the soft gradient of (1))")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
@@ -49,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
             out[key][v] = auc(-x.grad.flatten().numpy(), data.maps.reshape(-1) == 1)
             print(f"{kind}, uniform map p = {v:.2f}: AUC of the gradient for the true "
                   f"obstacles {out[key][v]:.3f}")
+    if args.flip_maps:
+        out["flip_auc"] = flip_aucs(planner, data, args.supervision, args.flip_maps)
     rng = np.random.default_rng(0)
     cells = [(b, *rng.permutation(np.argwhere(data.maps[b] == 1))[0])
              for b in range(len(data)) if data.maps[b].any()]

@@ -186,7 +186,8 @@ def test_fine_tuning_changes_the_planner(rendered, tmp_path):
                for k, v in shipped.state_dict().items())
 
 
-def test_true_maps_never_reach_the_loss(rendered, tmp_path):
+@pytest.mark.parametrize("estimator", ["soft", "flip"])
+def test_true_maps_never_reach_the_loss(rendered, tmp_path, estimator):
     noisy = tmp_path / "noisy"
     shutil.copytree(rendered / "r16", noisy)
     rng = np.random.default_rng(0)
@@ -195,10 +196,17 @@ def test_true_maps_never_reach_the_loss(rendered, tmp_path):
             entries = {k: z[k] for k in z.files}
         entries["maps"] = rng.integers(0, 2, entries["maps"].shape).astype(np.uint8)
         np.savez(crops, **entries)
-    train(config(rendered, tmp_path / "a", epochs=1, val_every=100), progress=False)
-    train(config(rendered, tmp_path / "b", epochs=1, val_every=100, data=[str(noisy)]),
-          progress=False)
+    kw = dict(epochs=1, val_every=100, estimator=estimator, flips=6, weight_decay=0.0)
+    train(config(rendered, tmp_path / "a", **kw), progress=False)
+    train(config(rendered, tmp_path / "b", data=[str(noisy)], **kw), progress=False)
     assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
+    if estimator == "flip":  # and it trains: the mapper's weights (not only BN) moved
+        from safetensors.torch import load_file
+
+        torch.manual_seed(5)
+        start = dict(NavMapper(16).named_parameters())
+        end = load_file(tmp_path / "a" / "run" / "resume.safetensors")
+        assert any(not torch.equal(end[f"mapper.{k}"], v.detach()) for k, v in start.items())
 
 
 def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path):
