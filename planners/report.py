@@ -112,6 +112,42 @@ def k_rule_table(folder: Path) -> str:
     return "\n".join(lines)
 
 
+def race_table(folder: Path) -> str:
+    """Markdown: the equal-budget runs (``scripts/race.sh``) from their logs and checkpoint
+    records, ``NAME_log.csv`` + ``NAME.json`` in ``folder``: per run its settings, how far it
+    got (epochs, wall minutes and threads), the validation accuracy at 1, 2 and 4 epochs of
+    its stage (the last validation at or before) and its best."""
+    lines = ["| run | settings | epochs run | wall min (threads) | validation % at 1 / 2 / 4 "
+             "epochs | best validation % (epoch) |", "|---|---|---|---|---|---|"]
+    logs = sorted(folder.glob("*_log.csv"))
+    if not logs:
+        raise FileNotFoundError(f"{folder}: no NAME_log.csv files")
+    for log in logs:
+        name = log.name[: -len("_log.csv")]
+        info = json.loads((folder / f"{name}.json").read_text())
+        rows = [r for r in csv_rows(log) if r["val_accuracy"]]
+        last = csv_rows(log)[-1]
+        at = []
+        for e in (1, 2, 4):
+            before = [r for r in rows if float(r["epoch"]) <= e + 1e-9]
+            at.append(f"{100 * float(before[-1]['val_accuracy']):.2f}" if before
+                      and float(last["epoch"]) >= e - 1e-9 else "-")
+        best = info["validation"]
+        settings = ", ".join(f"{k}={v}" for k, v in info["config"].items() if k != "torus")
+        lines.append(f"| `{name}` | {info['model']} {settings} | {float(last['epoch']):.2f} | "
+                     f"{float(last['seconds']) / 60:.0f} ({info['training']['threads']}) | "
+                     f"{' / '.join(at)} | {100 * best['val_accuracy']:.2f} "
+                     f"({best['epoch']:.2f}) |")
+    return "\n".join(lines)
+
+
+def csv_rows(path: Path) -> list[dict]:
+    import csv
+
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
 def rewrite_readme(readme: Path, table: str, marker: str = "results") -> bool:
     """Replace what stands between ``<!-- MARKER:start -->`` and ``<!-- MARKER:end -->``."""
     text = readme.read_text()
@@ -202,7 +238,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data", default="data", help="folder with the test sets (figure 5)")
     ap.add_argument("--k-rule", metavar="DIR",
                     help="only rewrite the README's K-rule table from DIR (scripts/k_rule.sh)")
+    ap.add_argument("--race", metavar="DIR",
+                    help="only rewrite the README's equal-budget table from DIR (NAME_log.csv "
+                    "+ NAME.json of each scripts/race.sh run)")
     args = ap.parse_args(argv)
+    if args.race:
+        try:
+            table = race_table(Path(args.race))
+        except (FileNotFoundError, KeyError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(table)
+        if not rewrite_readme(Path(args.readme), table, "race"):
+            print(f"note: {args.readme} has no race markers; table not written", file=sys.stderr)
+        return 0
     if args.k_rule:
         try:
             table = k_rule_table(Path(args.k_rule))

@@ -79,3 +79,22 @@ def test_k_rule_table_from_benchmark_jsons(tmp_path, monkeypatch, capsys):
     assert readme.read_text().startswith("a\n") and readme.read_text().endswith("b\n")
     assert report.main(["--k-rule", str(tmp_path / "none"), "--readme", str(readme)]) == 2
     assert "no rule_m<M>_t<threads>.json" in capsys.readouterr().err
+
+
+def test_race_table_from_logs_and_checkpoint_records(tmp_path, capsys):
+    log = ["step,epoch,lr,train_loss,val_loss,val_accuracy,seconds"]
+    for step, acc in ((100, 0.5), (200, 0.8), (300, 0.9), (400, 0.85), (500, "")):
+        log.append(f"{step},{step / 100},0.001,1.0,0.1,{acc},{step * 6}")
+    (tmp_path / "gppn_nav15_k20h32_s1_log.csv").write_text("\n".join(log) + "\n")
+    (tmp_path / "gppn_nav15_k20h32_s1.json").write_text(json.dumps({
+        "model": "gppn", "config": {"k": 20, "hidden": 32, "torus": False},
+        "training": {"threads": 1}, "validation": {"val_accuracy": 0.9, "epoch": 3.0}}))
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- race:start -->\n<!-- race:end -->\n")
+    assert report.main(["--race", str(tmp_path), "--readme", str(readme)]) == 0
+    row = readme.read_text().splitlines()[3]
+    # 5 epochs run in 50 min; at 1 / 2 / 4 epochs the last validation at or before each
+    assert row == ("| `gppn_nav15_k20h32_s1` | gppn k=20, hidden=32 | 5.00 | 50 (1) | "
+                   "50.00 / 80.00 / 85.00 | 90.00 (3.00) |")
+    assert report.main(["--race", str(tmp_path / "none")]) == 2
+    assert "no NAME_log.csv" in capsys.readouterr().err
