@@ -126,7 +126,7 @@ def choose_k(name: str, m: int, repeats: int, k_max: int = 400, torus: bool = Fa
     def fits(k: int) -> bool:
         t = round_robin_ms({"spt": spt, "model": MODELS[name](k=k, torus=torus, **config)},
                            m, batch, repeats)
-        ratio = statistics.median(a / b for a, b in zip(t["model"], t["spt"]))
+        ratio = statistics.median(a / b for a, b in zip(t["model"], t["spt"], strict=True))
         times[k] = {"ms": statistics.median(t["model"]), "spt_ms": statistics.median(t["spt"]),
                     "ratio": ratio}
         return ratio <= K_RULE_RATIO

@@ -38,8 +38,8 @@ def flip_aucs(planner, data: ArmData, kinds: list[str], n: int) -> dict[str, flo
         base = planner(torch.zeros(1, m, m), goal).float()
         for kind in kinds:
             target, mask = supervision(kind, data.dist[b: b + 1], goal, torch.tensor([b]), 0)
-            loss = lambda p: (((p - target) ** 2) * mask).sum((-2, -1)) / mask.sum()
-            changes[kind].append((loss(pred) - loss(base)).numpy())
+            loss = [(((p - target) ** 2) * mask).sum((-2, -1)) / mask.sum() for p in (pred, base)]
+            changes[kind].append((loss[0] - loss[1]).numpy())
     obstacle = data.maps[:min(n, len(data))].reshape(-1) == 1
     out = {}
     for kind in kinds:

@@ -138,8 +138,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{s['crops_true_below_trivial']}/{len(rows)} crops); flips from the true map "
               f"lowering it {s['true_flips_lowering']:.3f}; from the trivial map: obstacles "
               f"{s['trivial_obstacle_flips_lowering']:.3f}, free "
-              f"{s['trivial_free_flips_lowering']:.3f}, AUC {s['trivial_flip_auc']:.3f} (soft gradient "
-              f"{s['trivial_gradient_auc']:.3f})")
+              f"{s['trivial_free_flips_lowering']:.3f}, AUC {s['trivial_flip_auc']:.3f} "
+              f"(soft gradient {s['trivial_gradient_auc']:.3f})")
     if args.json:
         Path(args.json).write_text(json.dumps({"meshes": args.meshes, "crops": args.crops,
                                                "seed": args.seed, "summary": summary}, indent=1))
