@@ -117,7 +117,8 @@ def race_table(folder: Path) -> str:
     records, ``NAME_log.csv`` + ``NAME.json`` in ``folder``: per run its settings, how far it
     got (epochs, wall minutes and threads), the validation accuracy at 1, 2 and 4 epochs of
     its stage (the last validation at or before) and its best."""
-    lines = ["| run | settings | epochs run | wall min (threads) | validation % at 1 / 2 / 4 "
+    lines = ["| run (_s1, _s2: stage) | settings | epochs run (this stage) | wall min (threads) | "
+             "validation % at 1 / 2 / 4 "
              "epochs | best validation % (epoch) |", "|---|---|---|---|---|---|"]
     logs = sorted(folder.glob("*_log.csv"))
     if not logs:
