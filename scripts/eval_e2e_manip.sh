@@ -10,9 +10,8 @@ PY=${PY:-.venv/bin/python}
 T=(--threads "${THREADS:-0}")  # THREADS=1 beside a training run
 R=results/e2e_manip
 mkdir -p "$R"
-mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
-mk manip18_test --domain manip --size 18 --count 5000 --seed 202
-mk manip18_more --domain manip --size 18 --count 5000 --seed 203 --obstacles 15 20
+source scripts/datasets.sh
+need manip18_test manip18_more
 for split in test more; do
     for ck in checkpoints/e2e_*_manip18*.safetensors; do
         out=$R/$(basename "$ck" .safetensors)_$split.json

@@ -4,13 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
-SHARED_MAPS=${SHARED_MAPS:-../shared/data/maps}
-mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
-mk nav15_test    --domain nav   --size 15 --count 5000 --seed 102
-mk nav15_more    --domain nav   --size 15 --count 5000 --seed 103 --obstacles 15 20
-mk nav15_real    --domain real  --size 15 --count 5000 --seed 104 --source "$SHARED_MAPS"
-mk manip18_test  --domain manip --size 18 --count 5000 --seed 202
-mk manip18_more  --domain manip --size 18 --count 5000 --seed 203 --obstacles 15 20
+source scripts/datasets.sh
+need nav15_test nav15_more nav15_real manip18_test manip18_more
 mkdir -p results
 for ck in checkpoints/*.json; do
     name=$(basename "$ck" .json)            # e.g. spt_nav15

@@ -10,9 +10,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
-mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
-mk nav15_val   --domain nav --size 15 --count 5000 --seed 101
-mk manip18_val --domain manip --size 18 --count 5000 --seed 201
+source scripts/datasets.sh
+need nav15_val manip18_val
 out=results/k_rule
 mkdir -p $out
 # 1 thread at both batches, 2 threads at evaluate's batch only (CPU time)

@@ -14,11 +14,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
-mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
-mk nav15_train --domain nav --size 15 --count 100000 --seed 100
-mk nav15_val   --domain nav --size 15 --count 5000 --seed 101
-mk manip18_train --domain manip --size 18 --count 100000 --seed 200 --workers 2
-mk manip18_val   --domain manip --size 18 --count 5000 --seed 201
+source scripts/datasets.sh
+need nav15_train nav15_val manip18_train manip18_val
 name=${1:?name}
 threads=${2:-1}
 if [[ ! $name =~ ^(spt|gppn|vin)_(nav15|manip18)_([a-z0-9]+)_s([12])$ ]]; then

@@ -4,11 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
-mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
-mk nav15_train --domain nav --size 15 --count 100000 --seed 100
-mk nav15_val   --domain nav --size 15 --count 5000 --seed 101
-mk manip18_train --domain manip --size 18 --count 100000 --seed 200
-mk manip18_val   --domain manip --size 18 --count 5000 --seed 201
+source scripts/datasets.sh
+need nav15_train nav15_val manip18_train manip18_val
 
 case "${1:-all}" in
 spt_nav15|all)
@@ -22,7 +19,7 @@ spt_nav15|all)
     # Stage 2: 4 more epochs from stage 1, a second cosine from 4e-4, with and without
     # dihedral augmentation (two 1-thread jobs at once); the one with the better accuracy on a
     # separate More Obstacles *selection* set (seed 105, never a test set) is shipped.
-    mk nav15_more_val --domain nav --size 15 --count 2000 --seed 105 --obstacles 15 20
+    need nav15_more_val
     for run in long:none aug:dihedral; do
         $PY -m planners.train --model spt --data data/nav15_train.npz --val data/nav15_val.npz \
             --out "runs/cand/spt_nav15_${run%%:*}" --run-dir "runs/spt_nav15_${run%%:*}" \

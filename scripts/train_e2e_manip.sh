@@ -8,9 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
-mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
-mk manip18_train --domain manip --size 18 --count 100000 --seed 200 --workers 2
-mk manip18_val   --domain manip --size 18 --count 5000 --seed 201
+source scripts/datasets.sh
+need manip18_train manip18_val
 common=(--data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32 --lr 5e-4
         --warmup-steps 200 --val-every 250 --val-maps 1000 --save-every 50 --no-bf16 --seed 0
         --threads ${THREADS:-2})

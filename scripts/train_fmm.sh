@@ -8,9 +8,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 T=${THREADS:-1}
-mk() { [ -f "data/$1.npz" ] || $PY -m planners.make_dataset --quiet --out "data/$1.npz" "${@:2}"; }
-mk nav15_fmm_train --domain nav --size 15 --count 100000 --seed 110 --target fmm
-mk nav15_fmm_val   --domain nav --size 15 --count 5000 --seed 111 --target fmm
+source scripts/datasets.sh
+need nav15_fmm_train nav15_fmm_val
 common=(--data data/nav15_fmm_train.npz --val data/nav15_fmm_val.npz --batch-size 32
         --optimizer adamw --schedule cosine --warmup-steps 200 --grad-clip 1.0
         --val-every 500 --val-maps 2000 --save-every 250 --log-every 100 --threads $T --seed 0)
@@ -28,7 +27,7 @@ gppn|all)
         --init checkpoints/gppn_nav15 --augment dihedral --epochs 1 --lr 5e-4 "${common[@]}" \
         --out checkpoints/gppn_nav15_fmm --run-dir runs/gppn_nav15_fmm ;;&
 eval)
-    mk nav15_fmm_test --domain nav --size 15 --count 5000 --seed 112 --target fmm
+    need nav15_fmm_test
     mkdir -p results/fmm
     for m in spt gppn vin; do
         for ck in ${m}_nav15_fmm ${m}_nav15; do
