@@ -9,8 +9,8 @@
 # the two are compared on validation after stage 1 and the better one goes on to stage 2.
 # Usage: bash scripts/race.sh NAME [THREADS], NAME = <model>_<nav15|manip18>_<variant>_s<1|2>,
 # e.g. gppn_nav15_k20h32_s1. Rerun the same line to resume. Candidates in runs/race/cand/.
-# Measured here, two runs at once on one thread each: GPPN nav K=20 h32 ... s / step (filled
-# in from the logs when the runs end).
+# Measured here, two runs at once on one thread each (validation included): GPPN nav K=20 /
+# 32 channels 0.42 s / step (4 epochs in 87 min), VIN nav K=30 0.04 s (4 epochs in 8-9 min).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
