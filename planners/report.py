@@ -229,6 +229,20 @@ def plot_examples(checkpoints: dict[str, Path], datasets: list[Path], out: Path,
     plt.close(fig)
 
 
+def write_table(build, folder: Path, readme: Path, marker: str) -> int:
+    """Print ``build(folder)`` and put it between the README's ``marker`` markers; 2 (with
+    the reason) when the folder holds no usable files."""
+    try:
+        table = build(folder)
+    except (FileNotFoundError, KeyError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(table)
+    if not rewrite_readme(readme, table, marker):
+        print(f"note: {readme} has no {marker} markers; table not written", file=sys.stderr)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m planners.report", description=__doc__)
     ap.add_argument("--results", default="results", help="folder of evaluation JSONs")
@@ -243,27 +257,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="only rewrite the README's equal-budget table from DIR (NAME_log.csv "
                     "+ NAME.json of each scripts/race.sh run)")
     args = ap.parse_args(argv)
-    if args.race:
-        try:
-            table = race_table(Path(args.race))
-        except (FileNotFoundError, KeyError, ValueError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-        print(table)
-        if not rewrite_readme(Path(args.readme), table, "race"):
-            print(f"note: {args.readme} has no race markers; table not written", file=sys.stderr)
-        return 0
-    if args.k_rule:
-        try:
-            table = k_rule_table(Path(args.k_rule))
-        except (FileNotFoundError, KeyError, ValueError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-        print(table)
-        if not rewrite_readme(Path(args.readme), table, "k_rule"):
-            print(f"note: {args.readme} has no k_rule markers; table not written",
-                  file=sys.stderr)
-        return 0
+    for folder, build, marker in ((args.race, race_table, "race"),
+                                  (args.k_rule, k_rule_table, "k_rule")):
+        if folder:
+            return write_table(build, Path(folder), Path(args.readme), marker)
     found = load_results(Path(args.results))
     if not found:
         print(f"error: no <model>_<set>.json files in {args.results}", file=sys.stderr)
