@@ -35,19 +35,10 @@ LEARNED_BATCH = {15: 64, 18: 64, 30: 16, 36: 16, 50: 4}
 
 def learned_ms(model, m: int, batch: int, repeats: int, bf16: bool = False,
                seed: int = 0) -> float:
-    """ms per map of batched inference of a learned planner on random nav maps of size m."""
-    import torch
-
-    data = generate(DatasetSpec("nav", m, batch, seed=seed), progress=False)
-    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"])
-    model.eval()
-
-    def run() -> None:
-        with torch.no_grad(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
-            model(maps, goals)
-
-    run()  # warm-up
-    return 1e3 * median_seconds(run, repeats) / batch
+    """ms per map of batched inference of a learned planner on random nav maps of size m
+    (median of ``repeats`` timed passes after a warm-up)."""
+    return statistics.median(round_robin_ms({"model": model}, m, batch, repeats, seed,
+                                            bf16)["model"])
 
 
 def peak_memory_mb(m: int, bf16: bool = False) -> float:
@@ -85,7 +76,7 @@ def peak_memory_mb(m: int, bf16: bool = False) -> float:
 
 
 def round_robin_ms(models: dict[str, object], m: int, batch: int, repeats: int,
-                   seed: int = 0) -> dict[str, list[float]]:
+                   seed: int = 0, bf16: bool = False) -> dict[str, list[float]]:
     """ms per map of each learned planner on the same batch of random nav maps of size m,
     timed in turn: every one of ``repeats`` rounds times each model once, so a slow drift of
     the machine (clock, another job) touches all of them alike. One list per model."""
@@ -94,7 +85,7 @@ def round_robin_ms(models: dict[str, object], m: int, batch: int, repeats: int,
     data = generate(DatasetSpec("nav", m, batch, seed=seed), progress=False)
     maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"])
     times: dict[str, list[float]] = {name: [] for name in models}
-    with torch.no_grad():
+    with torch.no_grad(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
         for model in models.values():
             model.eval()(maps, goals)  # warm-up
         for _ in range(repeats):
