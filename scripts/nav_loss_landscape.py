@@ -52,10 +52,10 @@ def crop_landscape(planner, true: np.ndarray, goal: np.ndarray, dist: np.ndarray
     trivial = (~faced).astype(np.float32)
     cells = [tuple(c) for c in np.argwhere(faced) if tuple(c) != tuple(goal)]
     maps = [true.astype(np.float32), trivial]
-    for base in (true.astype(np.float32), trivial):
+    for base in maps[:2]:  # faced cells are free in the trivial map: a flip sets obstacle
         for r, c in cells:
             flipped = base.copy()
-            flipped[r, c] = 1.0 - flipped[r, c] if base is not trivial else 1.0
+            flipped[r, c] = 1.0 - flipped[r, c]
             maps.append(flipped)
     maps_t = torch.from_numpy(np.stack(maps))
     goals = torch.from_numpy(np.repeat(goal[None], len(maps), 0)).long()
