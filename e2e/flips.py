@@ -13,6 +13,14 @@ expected loss per unit of p_i when the map's cells are independent Bernoulli var
 the others held at the base (a one-sample local-expectation gradient). The surrogate
 ``sum(p_i * delta_i)`` carries it to the mapper: d surrogate / d p_i = delta_i. The loss
 itself is still the planner-training loss on action distances; no map label is read.
+
+That surrogate follows the deltas' sizes, and most flips of a wrong map make it much worse
+(a false obstacle cuts paths) while the helpful ones gain little, so on the arm it pushed
+every p down to the all-free map (README). ``rule="label"`` keeps only the deltas' signs: a
+picked cell is labelled obstacle when setting it so lowers the loss (``delta < 0``), and the
+objective is the binary cross-entropy of p_i against that label, the two classes weighted to
+equal totals in each batch (``balance``), so the few helpful flips are not outvoted. It is
+a ranking objective: its fixed point has p_i >= 0.5 where the planner prefers an obstacle.
 """
 
 from __future__ import annotations
@@ -62,19 +70,41 @@ def flip_deltas(base: torch.Tensor, planner: nn.Module, goals: torch.Tensor,
     return base_loss, (flipped - base_loss[:, None]) * sign
 
 
+RULES = ("surrogate", "label")
+
+
+def label_objective(picked: torch.Tensor, delta: torch.Tensor, real: torch.Tensor,
+                    balance: bool = True) -> torch.Tensor:
+    """Binary cross-entropy of the picked cells' p (B, k) against ``delta < 0`` (obstacle
+    helps), over the real draws; with ``balance`` each class weighs half of the batch."""
+    label = (delta < 0).float()
+    if balance:
+        pos, neg = (label * real).sum(), ((1 - label) * real).sum()
+        w = real * torch.where(label > 0, 0.5 / pos.clamp(min=1), 0.5 / neg.clamp(min=1))
+    else:
+        w = real / real.sum().clamp(min=1)
+    p = picked.clamp(1e-6, 1 - 1e-6)
+    return -(w * (label * p.log() + (1 - label) * (1 - p).log())).sum()
+
+
 def flip_surrogate(maps: torch.Tensor, planner: nn.Module, goals: torch.Tensor,
                    target: torch.Tensor, weight: torch.Tensor, candidates: torch.Tensor,
-                   k: int, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
-    """(the base maps' loss, the surrogate to back-propagate): ``maps`` (B, M, M) soft, in
-    [0, 1], with its graph; the base is ``maps >= 0.5``. The surrogate's gradient with
-    respect to a picked cell is its ``delta`` times (the map's candidates / cells picked):
-    an unbiased estimate of the full sum over candidates, whatever ``k``; other cells get
-    none."""
+                   k: int, gen: torch.Generator, rule: str = "surrogate",
+                   balance: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
+    """(the base maps' loss, the objective to back-propagate): ``maps`` (B, M, M) soft, in
+    [0, 1], with its graph; the base is ``maps >= 0.5``. With ``rule="surrogate"`` the
+    objective's gradient with respect to a picked cell is its ``delta`` times (the map's
+    candidates / cells picked): an unbiased estimate of the full sum over candidates,
+    whatever ``k``; other cells get none. With ``rule="label"``, ``label_objective``."""
+    if rule not in RULES:
+        raise ValueError(f"unknown flip rule '{rule}' ({' or '.join(RULES)})")
     base = (maps.detach() >= 0.5).float()
     idx, real = sample_cells(candidates, k, gen)
     base_loss, delta = flip_deltas(base, planner, goals, target, weight, idx)
     real = real.float()
     scale = candidates.flatten(1).sum(1) / real.sum(1).clamp(min=1)
     picked = maps.reshape(maps.shape[0], -1).gather(1, idx)
+    if rule == "label":
+        return base_loss.sum(), label_objective(picked, delta, real, balance)
     surrogate = (picked * (delta * real * scale[:, None])).sum()
     return base_loss.sum(), surrogate

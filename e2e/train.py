@@ -54,7 +54,7 @@ from e2e.arm import (
     supervision,
 )
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
-from e2e.flips import flip_surrogate
+from e2e.flips import RULES, flip_surrogate
 from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
 from e2e.model import (
     Mapper,
@@ -111,6 +111,10 @@ class E2EConfig:
     # single cells flipped and follow the loss changes (e2e.flips; needs --freeze)
     estimator: str = "soft"
     flips: int = 16  # cells flipped per map (crop) and step with --estimator flip
+    # what the flips' loss changes train: surrogate (their sizes) or label (their signs, as
+    # class-balanced labels "obstacle helps"; e2e.flips)
+    flip_rule: str = "surrogate"
+    flip_balance: bool = True  # with --flip-rule label: both classes weigh half a batch
     eval_binary: bool = False  # train on soft maps; validate (select) and ship thresholded
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
     init_trunk: str = ""  # start the trunk from a depth network's (e2e.depth train)
@@ -198,7 +202,8 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
         candidates[torch.arange(len(goals)), goals[:, 0], goals[:, 1]] = False
         weight = torch.full_like(dist_t, 1.0 / dist_t.numel())
         loss, surrogate = flip_surrogate(maps, planner, goals, dist_t, weight, candidates,
-                                         cfg.flips, batch["flip_gen"])
+                                         cfg.flips, batch["flip_gen"], cfg.flip_rule,
+                                         cfg.flip_balance)
         surrogate.backward()
     else:
         pred = planner(planner_input(maps, cfg.binary), goals)
@@ -337,7 +342,8 @@ class ArmTask:
             gen = torch.Generator().manual_seed(cfg.seed * 1_000_003 + step * world + rank)
             loss, objective = flip_surrogate(torch.sigmoid(logits.float()), planner, goals,
                                              target, mask / mask.sum().clamp(min=1.0),
-                                             candidates, cfg.flips, gen)
+                                             candidates, cfg.flips, gen, cfg.flip_rule,
+                                             cfg.flip_balance)
         else:
             with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
                 maps = planner_input(torch.sigmoid(logits), mapper.cfg.binary)
@@ -373,6 +379,8 @@ def build(cfg: E2EConfig, device: torch.device):
     """The task (data), mapper, planner and optimiser of a run."""
     if cfg.estimator not in ("soft", "flip"):
         raise ValueError(f"unknown --estimator '{cfg.estimator}' (soft or flip)")
+    if cfg.flip_rule not in RULES:
+        raise ValueError(f"unknown --flip-rule '{cfg.flip_rule}' ({' or '.join(RULES)})")
     if cfg.estimator == "flip" and not cfg.freeze:
         raise ValueError("--estimator flip plans without gradient: it needs --freeze")
     task = ArmTask(cfg) if is_arm_data(cfg.data) else NavTask(cfg)

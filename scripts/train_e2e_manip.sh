@@ -38,13 +38,17 @@ fi
 # A _flip suffix trains with the flip estimator (e2e.flips: thresholded maps, 8 single-cell
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27
 # (logit -1: the all-free base map, where the flips rank the true obstacles best).
-if [[ $name =~ ^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?(_flip)?$ ]]; then
+# _fliplabel: the same flips, trained on their signs (--flip-rule label, class-balanced).
+if [[ $name =~ ^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?(_flip|_fliplabel)?$ ]]
+then
     planner=${BASH_REMATCH[1]}
     sup=${BASH_REMATCH[3]:-dense}
     flip=()
     [[ -n ${BASH_REMATCH[4]} ]] && flip=(--estimator flip --flips 8 --init-logit -1)
+    [[ ${BASH_REMATCH[4]} == _fliplabel ]] && flip+=(--flip-rule label)
 else
-    echo "unknown run $name (e2e_<spt|gppn|vin>_manip18[_noisy|_sparse|_noisy_sparse][_flip])" >&2
+    echo "unknown run $name" \
+        "(e2e_<spt|gppn|vin>_manip18[_noisy|_sparse|_noisy_sparse][_flip|_fliplabel])" >&2
     exit 2
 fi
 $PY -m e2e.train --planner "$planner" --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \

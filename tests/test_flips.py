@@ -10,7 +10,7 @@ import torch
 from conftest import assert_same_resume
 from torch import nn
 
-from e2e.flips import flip_deltas, flip_surrogate, sample_cells
+from e2e.flips import flip_deltas, flip_surrogate, label_objective, sample_cells
 from e2e.train import train
 
 torch.set_num_threads(1)
@@ -110,6 +110,40 @@ def test_descent_on_flip_deltas_finds_the_true_map():
     assert torch.equal((torch.sigmoid(logits) >= 0.5).float(), true)
 
 
+def test_label_rule_is_balanced_cross_entropy_on_the_deltas_signs():
+    picked = torch.tensor([[0.2, 0.7, 0.4], [0.9, 0.5, 0.3]], requires_grad=True)
+    delta = torch.tensor([[-1.0, 2.0, 0.5], [-0.1, 3.0, 7.0]])  # 2 "obstacle helps", 4 not
+    real = torch.tensor([[1.0, 1.0, 1.0], [1.0, 1.0, 0.0]])  # the last draw is not real
+    label_objective(picked, delta, real).backward()
+    p, y = picked.detach(), (delta < 0).float()
+    w = torch.tensor([[1 / 4, 1 / 6, 1 / 6], [1 / 4, 1 / 6, 0.0]])  # 2 x 1/4 = 3 x 1/6 = 1/2
+    expect = w * (p - y) / (p * (1 - p))  # d BCE / d p
+    assert torch.allclose(picked.grad, expect)
+    picked.grad = None
+    label_objective(picked, delta, real, balance=False).backward()
+    assert torch.allclose(picked.grad, real / 5 * (p - y) / (p * (1 - p)))
+
+
+def test_descent_on_flip_labels_finds_the_true_map():
+    # the same as above with the signs only: from an all-free start, one obstacle in ten
+    gen = torch.Generator().manual_seed(5)
+    true = (torch.rand(8, 6, 6, generator=gen) > 0.9).float()
+    logits = torch.full((8, 6, 6), -1.0, requires_grad=True)
+    opt = torch.optim.SGD([logits], lr=200.0)
+    cand = torch.ones(8, 6, 6, dtype=torch.bool)
+    weight = torch.full((8, 6, 6), 1 / true.numel())
+    for _ in range(60):
+        opt.zero_grad()
+        _, s = flip_surrogate(torch.sigmoid(logits), IdentityPlanner(), torch.zeros(8, 2),
+                              true, weight, cand, 12, gen, rule="label")
+        s.backward()
+        opt.step()
+    assert torch.equal((torch.sigmoid(logits) >= 0.5).float(), true)
+    with pytest.raises(ValueError, match="unknown flip rule"):
+        flip_surrogate(torch.sigmoid(logits), IdentityPlanner(), torch.zeros(8, 2), true,
+                       weight, cand, 12, gen, rule="size")
+
+
 def test_flip_needs_a_frozen_planner_and_a_known_estimator(tmp_path):
     from test_arm import config as arm_config
 
@@ -118,6 +152,8 @@ def test_flip_needs_a_frozen_planner_and_a_known_estimator(tmp_path):
         train(arm_config(root, tmp_path, estimator="flip", freeze=False), progress=False)
     with pytest.raises(ValueError, match="unknown --estimator"):
         train(arm_config(root, tmp_path, estimator="sample"), progress=False)
+    with pytest.raises(ValueError, match="unknown --flip-rule"):
+        train(arm_config(root, tmp_path, estimator="flip", flip_rule="size"), progress=False)
 
 
 def test_arm_flip_training_never_reads_the_true_configuration_space_and_resumes(tmp_path):
@@ -134,7 +170,7 @@ def test_arm_flip_training_never_reads_the_true_configuration_space_and_resumes(
     blank = {k: data[k] for k in data}
     blank["maps"] = np.zeros_like(data["maps"])
     save_dataset(tmp_path / "blank.npz", blank)
-    kw = dict(estimator="flip", flips=4, val_every=100, supervision="sparse")
+    kw = dict(estimator="flip", flips=4, val_every=100, supervision="sparse", flip_rule="label")
     train(arm_config(tmp_path, tmp_path / "a", **kw), progress=False)
     train(arm_config(tmp_path, tmp_path / "b", data=[str(tmp_path / "blank.npz")], **kw),
           progress=False)
