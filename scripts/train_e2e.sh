@@ -89,5 +89,17 @@ case ${1:?name} in
             --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
             --val-every 10 --val-maps 30 --init-trunk checkpoints/depth_nav64 --trunk-lr 0 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64h --run-dir runs/e2e_spt_nav15_64h ;;
+    e2e_spt_nav15_64i)  # the flip estimator's label rule (e2e.flips): the planner, fed the
+        # thresholded map (from the trivial one: --init-logit -3), says for 16 faced cells per
+        # crop whether an obstacle there lowers the loss, and the mapper learns those signs by
+        # cross-entropy; unbalanced (--no-flip-balance), since at the trivial map 83% of the
+        # true obstacles' flips lower the loss and 15% of the free cells' do
+        # (scripts/nav_loss_landscape.py): calibrated, they already split at 0.5. Depth trunk
+        # as _64d-_64h, kept on the thresholded map's validation loss
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.3 \
+            --estimator flip --flips 16 --flip-rule label --no-flip-balance \
+            --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64i --run-dir runs/e2e_spt_nav15_64i ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac
