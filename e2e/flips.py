@@ -73,6 +73,14 @@ def flip_deltas(base: torch.Tensor, planner: nn.Module, goals: torch.Tensor,
 RULES = ("surrogate", "label")
 
 
+def without_goals(candidates: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:
+    """``candidates`` (B, M, M) bool with each map's goal cell (B, 2) taken out: the goal is
+    free by definition, so flipping it says nothing."""
+    out = candidates.clone()
+    out[torch.arange(len(goals)), goals[:, 0], goals[:, 1]] = False
+    return out
+
+
 def label_objective(picked: torch.Tensor, delta: torch.Tensor, real: torch.Tensor,
                     balance: bool = True) -> torch.Tensor:
     """Binary cross-entropy of the picked cells' p (B, k) against ``delta < 0`` (obstacle

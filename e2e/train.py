@@ -54,7 +54,7 @@ from e2e.arm import (
     supervision,
 )
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
-from e2e.flips import RULES, flip_surrogate
+from e2e.flips import RULES, flip_surrogate, without_goals
 from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
 from e2e.model import (
     Mapper,
@@ -198,8 +198,7 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
                      unseen_value(mapper.cfg.unseen))
     dist_t = batch["dist"].to(device)
     if cfg.estimator == "flip":  # candidates: the faced cells, goal excepted
-        candidates = faced_cells(local)
-        candidates[torch.arange(len(goals)), goals[:, 0], goals[:, 1]] = False
+        candidates = without_goals(faced_cells(local), goals)
         weight = torch.full_like(dist_t, 1.0 / dist_t.numel())
         loss, surrogate = flip_surrogate(maps, planner, goals, dist_t, weight, candidates,
                                          cfg.flips, batch["flip_gen"], cfg.flip_rule,
@@ -337,8 +336,7 @@ class ArmTask:
         with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
             logits = mapper.logits(self.data.workspace[idx].to(device))
         if cfg.estimator == "flip":  # every cell but the goal is a candidate
-            candidates = torch.ones_like(mask, dtype=torch.bool)
-            candidates[torch.arange(len(goals)), goals[:, 0], goals[:, 1]] = False
+            candidates = without_goals(torch.ones_like(mask, dtype=torch.bool), goals)
             gen = torch.Generator().manual_seed(cfg.seed * 1_000_003 + step * world + rank)
             loss, objective = flip_surrogate(torch.sigmoid(logits.float()), planner, goals,
                                              target, mask / mask.sum().clamp(min=1.0),

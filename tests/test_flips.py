@@ -10,7 +10,7 @@ import torch
 from conftest import assert_same_resume
 from torch import nn
 
-from e2e.flips import flip_deltas, flip_surrogate, label_objective, sample_cells
+from e2e.flips import flip_deltas, flip_surrogate, label_objective, sample_cells, without_goals
 from e2e.train import train
 
 torch.set_num_threads(1)
@@ -108,6 +108,12 @@ def test_descent_on_flip_deltas_finds_the_true_map():
         s.backward()
         opt.step()
     assert torch.equal((torch.sigmoid(logits) >= 0.5).float(), true)
+
+
+def test_without_goals_takes_out_each_maps_goal_only():
+    cand = torch.ones(2, 4, 4, dtype=torch.bool)
+    out = without_goals(cand, torch.tensor([[1, 2], [3, 0]]))
+    assert cand.all() and out.sum() == 30 and not out[0, 1, 2] and not out[1, 3, 0]
 
 
 def test_label_rule_is_balanced_cross_entropy_on_the_deltas_signs():
