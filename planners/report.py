@@ -142,6 +142,45 @@ def race_table(folder: Path) -> str:
     return "\n".join(lines)
 
 
+def chain_epochs(info: dict) -> list[float]:
+    """The epochs of each training stage of a checkpoint record, first stage first (a
+    stage started with ``--init`` keeps its parent's record under ``init``)."""
+    stages = []
+    while info:
+        stages.append(float(info["training"]["epochs"]))
+        info = info.get("init")
+    return stages[::-1]
+
+
+def race_final_table(folder: Path) -> str:
+    """Markdown: the race's final rows (``scripts/race_eval.sh``), one per ``folder/ROW/``
+    holding the checkpoint's record (``checkpoint.json``) and a ``planners.evaluate`` JSON
+    per test set (``<set stem>.json``): settings, epochs per stage, validation and test
+    accuracy, ms per map on the first test set."""
+    rows = sorted(d for d in folder.iterdir() if (d / "checkpoint.json").exists()) \
+        if folder.is_dir() else []
+    if not rows:
+        raise FileNotFoundError(f"{folder}: no ROW/checkpoint.json folders")
+    sets = [s for s in SETS if any((d / f"{s[0]}.json").exists() for d in rows)]
+    lines = ["| model | checkpoint | epochs (stages) | validation % | "
+             + " | ".join(f"{title} %" for _, title, _ in sets) + " | ms / map |",
+             "|---" * (5 + len(sets)) + "|"]
+    for d in rows:
+        info = json.loads((d / "checkpoint.json").read_text())
+        found = {s: json.loads((d / f"{s}.json").read_text()) for s, _, _ in sets
+                 if (d / f"{s}.json").exists()}
+        settings = ", ".join(f"{k}={v}" for k, v in info["config"].items() if k != "torus")
+        epochs = chain_epochs(info)
+        accs = [f"{100 * found[s]['accuracy']:.2f}" if s in found else "-" for s, _, _ in sets]
+        first = next(iter(found.values()), {})
+        ms = f"{first['ms_per_map']:.2f}" if first else "-"
+        lines.append(f"| {info['model']} {settings} | `{d.name}` | {sum(epochs):g} "
+                     f"({' + '.join(f'{e:g}' for e in epochs)}) | "
+                     f"{100 * info['validation']['val_accuracy']:.2f} | "
+                     + " | ".join(accs) + f" | {ms} |")
+    return "\n".join(lines)
+
+
 def csv_rows(path: Path) -> list[dict]:
     import csv
 
@@ -256,8 +295,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--race", metavar="DIR",
                     help="only rewrite the README's equal-budget table from DIR (NAME_log.csv "
                     "+ NAME.json of each scripts/race.sh run)")
+    ap.add_argument("--race-final", metavar="DIR",
+                    help="only rewrite the README's final race table from DIR (a ROW/ folder "
+                    "per checkpoint: checkpoint.json + planners.evaluate JSONs, "
+                    "scripts/race_eval.sh)")
     args = ap.parse_args(argv)
     for folder, build, marker in ((args.race, race_table, "race"),
+                                  (args.race_final, race_final_table, "race_final"),
                                   (args.k_rule, k_rule_table, "k_rule")):
         if folder:
             return write_table(build, Path(folder), Path(args.readme), marker)

@@ -98,3 +98,27 @@ def test_race_table_from_logs_and_checkpoint_records(tmp_path, capsys):
                    "50.00 / 80.00 / 85.00 | 90.00 (3.00) |")
     assert report.main(["--race", str(tmp_path / "none")]) == 2
     assert "no NAME_log.csv" in capsys.readouterr().err
+
+
+def test_race_final_table_from_evaluations_and_checkpoint_chains(tmp_path, capsys):
+    stage1 = {"training": {"epochs": 4}, "init": None}
+    for row, model, acc in (("gppn_nav15_k10h64_s2", "gppn", 0.99), ("spt_nav15", "spt", 0.98)):
+        d = tmp_path / row
+        d.mkdir()
+        (d / "checkpoint.json").write_text(json.dumps({
+            "model": model, "config": {"k": 10, "torus": False},
+            "training": {"epochs": 4}, "init": stage1, "validation": {"val_accuracy": acc}}))
+        (d / "nav15_test.json").write_text(json.dumps({"accuracy": acc - 0.01,
+                                                       "ms_per_map": 2.5}))
+    (tmp_path / "spt_nav15" / "nav15_real.json").write_text(json.dumps({"accuracy": 0.5,
+                                                                        "ms_per_map": 1}))
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- race_final:start -->\n<!-- race_final:end -->\n")
+    assert report.main(["--race-final", str(tmp_path), "--readme", str(readme)]) == 0
+    lines = readme.read_text().splitlines()
+    assert lines[1].startswith("| model | checkpoint | epochs (stages) | validation % | Nav M=15 %")
+    assert lines[3] == ("| gppn k=10 | `gppn_nav15_k10h64_s2` | 8 (4 + 4) | 99.00 | 98.00 | - "
+                        "| 2.50 |")
+    assert lines[4] == "| spt k=10 | `spt_nav15` | 8 (4 + 4) | 98.00 | 97.00 | 50.00 | 2.50 |"
+    assert report.main(["--race-final", str(tmp_path / "none")]) == 2
+    assert "no ROW/checkpoint.json" in capsys.readouterr().err

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Issue 13, the race's final table: each model's last stage (scripts/race.sh; SPT's is the
+# shipped two-stage checkpoint, trained with the same recipe) scored on the domain's test
+# sets, which nothing in the race chose on. Writes results/race/final/ROW/{checkpoint.json,
+# <set>.json} and the README's final table (python -m planners.report --race-final).
+# Usage: bash scripts/race_eval.sh nav15 (THREADS=2 default: run it on an idle machine, the
+# ms / map column is wall time). Rerun-safe: finished rows are kept.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+source scripts/datasets.sh
+domain=${1:?domain (nav15)}
+case $domain in
+    # GPPN: 64 channels K=10 won stage 1 on validation (99.40 against 99.35% for 32 / K=20)
+    nav15) sets=(nav15_test nav15_more nav15_real)
+           rows=(spt_nav15=checkpoints/spt_nav15
+                 gppn_nav15_k10h64_s2=runs/race/cand/gppn_nav15_k10h64_s2
+                 vin_nav15_k30_s2=runs/race/cand/vin_nav15_k30_s2) ;;
+    *) echo "unknown domain $domain (nav15; manip18 once its race is run)" >&2; exit 2 ;;
+esac
+need "${sets[@]}"
+for pair in "${rows[@]}"; do
+    row=${pair%%=*} ck=${pair#*=}
+    out=results/race/final/$row
+    mkdir -p "$out"
+    cp "$ck.json" "$out/checkpoint.json"
+    for s in "${sets[@]}"; do
+        [[ -f $out/$s.json ]] && continue
+        $PY -m planners.evaluate --checkpoint "$ck" --data "data/$s.npz" \
+            --threads "${THREADS:-2}" --json "$out/$s.json"
+    done
+done
+$PY -m planners.report --race-final results/race/final
