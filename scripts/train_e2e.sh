@@ -101,5 +101,12 @@ case ${1:?name} in
             --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
             --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64i --run-dir runs/e2e_spt_nav15_64i ;;
+    e2e_spt_nav15_64j)  # as _64i at half the learning rate, 0.15 epoch: _64i's map rose to
+        # 89.4% at step 50, then swung (73.5 at 75, 83.2 at 100) as the soft runs' did
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.15 \
+            --estimator flip --flips 16 --flip-rule label --no-flip-balance \
+            --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64j --run-dir runs/e2e_spt_nav15_64j ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac
