@@ -92,22 +92,30 @@ def test_surrogate_gradient_is_the_scaled_delta_on_picked_cells_only():
         assert (grad[b, rest] == 0).all()
 
 
-def test_descent_on_flip_deltas_finds_the_true_map():
-    # with the identity 'planner', each cell's delta says exactly whether it is an obstacle:
-    # logits followed downhill turn into the true map from an all-free start
-    gen = torch.Generator().manual_seed(4)
-    true = (torch.rand(8, 6, 6, generator=gen) > 0.7).float()
-    logits = torch.full((8, 6, 6), -0.5, requires_grad=True)
-    opt = torch.optim.SGD([logits], lr=50.0)
+def descend(seed: int, density: float, start: float, lr: float, rule: str) -> tuple[
+        torch.Tensor, torch.Tensor]:
+    """(true map, the thresholded map after 60 SGD steps on the flip objective with the
+    identity 'planner'), 8 maps of 6x6 with obstacles at ``density``, from p = sigmoid(start)."""
+    gen = torch.Generator().manual_seed(seed)
+    true = (torch.rand(8, 6, 6, generator=gen) > 1 - density).float()
+    logits = torch.full((8, 6, 6), start, requires_grad=True)
+    opt = torch.optim.SGD([logits], lr=lr)
     cand = torch.ones(8, 6, 6, dtype=torch.bool)
     weight = torch.full((8, 6, 6), 1 / true.numel())
     for _ in range(60):
         opt.zero_grad()
         _, s = flip_surrogate(torch.sigmoid(logits), IdentityPlanner(), torch.zeros(8, 2),
-                              true, weight, cand, 12, gen)
+                              true, weight, cand, 12, gen, rule=rule)
         s.backward()
         opt.step()
-    assert torch.equal((torch.sigmoid(logits) >= 0.5).float(), true)
+    return true, (torch.sigmoid(logits) >= 0.5).float()
+
+
+def test_descent_on_flip_deltas_finds_the_true_map():
+    # with the identity 'planner', each cell's delta says exactly whether it is an obstacle:
+    # logits followed downhill turn into the true map from an all-free start
+    true, found = descend(4, 0.3, -0.5, 50.0, "surrogate")
+    assert torch.equal(found, true)
 
 
 def test_without_goals_takes_out_each_maps_goal_only():
@@ -132,22 +140,12 @@ def test_label_rule_is_balanced_cross_entropy_on_the_deltas_signs():
 
 def test_descent_on_flip_labels_finds_the_true_map():
     # the same as above with the signs only: from an all-free start, one obstacle in ten
-    gen = torch.Generator().manual_seed(5)
-    true = (torch.rand(8, 6, 6, generator=gen) > 0.9).float()
-    logits = torch.full((8, 6, 6), -1.0, requires_grad=True)
-    opt = torch.optim.SGD([logits], lr=200.0)
-    cand = torch.ones(8, 6, 6, dtype=torch.bool)
-    weight = torch.full((8, 6, 6), 1 / true.numel())
-    for _ in range(60):
-        opt.zero_grad()
-        _, s = flip_surrogate(torch.sigmoid(logits), IdentityPlanner(), torch.zeros(8, 2),
-                              true, weight, cand, 12, gen, rule="label")
-        s.backward()
-        opt.step()
-    assert torch.equal((torch.sigmoid(logits) >= 0.5).float(), true)
+    true, found = descend(5, 0.1, -1.0, 200.0, "label")
+    assert torch.equal(found, true)
     with pytest.raises(ValueError, match="unknown flip rule"):
-        flip_surrogate(torch.sigmoid(logits), IdentityPlanner(), torch.zeros(8, 2), true,
-                       weight, cand, 12, gen, rule="size")
+        flip_surrogate(torch.rand(1, 6, 6), IdentityPlanner(), torch.zeros(1, 2),
+                       torch.zeros(1, 6, 6), torch.ones(1, 6, 6),
+                       torch.ones(1, 6, 6, dtype=torch.bool), 2, torch.Generator(), rule="size")
 
 
 def test_flip_needs_a_frozen_planner_and_a_known_estimator(tmp_path):
