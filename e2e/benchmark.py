@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from e2e.dataset import RenderedDataset, RenderedScenes
-from e2e.mapper import NavMapper
+from e2e.mapper import NORMS, NavMapper
 from e2e.model import load_planner
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients
 from fileio import atomic_write
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", required=True, nargs="+", help="rendered folder(s)")
     ap.add_argument("--image-size", type=int, default=128)
-    ap.add_argument("--norm", choices=("batch", "group"), default="batch")
+    ap.add_argument("--norm", choices=NORMS, default="batch")
     ap.add_argument("--steps", type=int, default=4, help="encode-once steps timed")
     ap.add_argument("--plain-crops", type=int, default=8, help="crops timed the plain way")
     ap.add_argument("--plain-batch", type=int, default=2)

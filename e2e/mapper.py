@@ -11,6 +11,10 @@ torchvision's BatchNorm) a view's training-mode prediction depends a little on t
 of its batch; ``norm="group"`` (GroupNorm, 32 groups) makes it depend on the view alone, so
 ``e2e.train``'s encode-once gradient is then exact, at about 1.5x the CPU time per view
 (measured: 107 vs 77 training, 511 vs 295 inference images/s at 64 px, bf16, one thread).
+``norm="frozen"`` is BatchNorm held on its running statistics in training too (its scale and
+shift still learn): exact like GroupNorm at BatchNorm's speed, and training sees the same
+function validation does; meant for a trunk started from a trained network (``e2e.depth``),
+whose statistics it keeps.
 The all-zero image's prediction always goes through BatchNorm's running statistics (as in
 evaluation): alone in a batch, its batch statistics would be degenerate.
 """
@@ -44,7 +48,9 @@ MEAN, STD = (0.485, 0.456, 0.406), (0.229, 0.224, 0.225)
 @dataclass
 class MapperConfig:
     image_size: int = 128  # views are resized to this side before the trunk
-    norm: str = "batch"  # batch (torchvision's BatchNorm) | group (GroupNorm, 32 groups)
+    # batch (torchvision's BatchNorm) | frozen (BatchNorm on its running statistics, also in
+    # training) | group (GroupNorm, 32 groups)
+    norm: str = "batch"
     hidden: tuple[int, ...] = (256, 128)  # fully connected layers after the 512-d trunk
     # cells that no navigable in-crop neighbour faces: "zero_view" (the all-zero image's
     # prediction takes part in the max, as in the paper) or "obstacle" (zero images are left
@@ -65,12 +71,21 @@ def planner_input(maps: torch.Tensor, binary: bool) -> torch.Tensor:
     return maps + ((maps >= 0.5).to(maps.dtype) - maps).detach()
 
 
+NORMS = ("batch", "frozen", "group")
+
+
+def norm_layers(kind: str) -> str:
+    """The layers a norm setting builds: "batch" for batch and frozen (the same weights and
+    buffers, so a trunk can move between them), "group" for group."""
+    if kind not in NORMS:
+        raise ValueError(f"unknown mapper norm '{kind}' (expected one of {NORMS})")
+    return "group" if kind == "group" else "batch"
+
+
 def _norm_layer(kind: str):
-    if kind == "group":
+    if norm_layers(kind) == "group":
         return lambda channels: nn.GroupNorm(32, channels)
-    if kind == "batch":
-        return nn.BatchNorm2d
-    raise ValueError(f"unknown mapper norm '{kind}' (group or batch)")
+    return nn.BatchNorm2d
 
 
 def make_trunk(norm: str = "batch") -> nn.Module:
@@ -80,7 +95,7 @@ def make_trunk(norm: str = "batch") -> nn.Module:
 
     trunk = resnet18(weights=None, norm_layer=_norm_layer(norm))
     trunk.fc = nn.Identity()
-    return trunk.to(memory_format=torch.channels_last) if norm == "batch" else trunk
+    return trunk.to(memory_format=torch.channels_last) if norm_layers(norm) == "batch" else trunk
 
 
 def normalise(images: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, norm: str
@@ -89,7 +104,7 @@ def normalise(images: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, norm:
     x = images.permute(0, 3, 1, 2).float().div_(255.0)
     x = (x - mean) / std
     # channels_last speeds BatchNorm nets up on CPU; GroupNorm runs faster without it
-    return x.contiguous(memory_format=torch.channels_last if norm == "batch"
+    return x.contiguous(memory_format=torch.channels_last if norm_layers(norm) == "batch"
                         else torch.contiguous_format)
 
 
@@ -115,6 +130,16 @@ class NavMapper(nn.Module):
         self.head = nn.Sequential(*layers, nn.Linear(width, 1))
         self.register_buffer("mean", torch.tensor(MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(STD).view(1, 3, 1, 1), persistent=False)
+
+    def train(self, mode: bool = True) -> NavMapper:
+        """As ``nn.Module.train``; with ``norm="frozen"`` the BatchNorm layers stay in eval
+        mode (their running statistics neither used from the batch nor updated)."""
+        super().train(mode)
+        if self.cfg.norm == "frozen":
+            for m in self.trunk.modules():
+                if isinstance(m, nn.BatchNorm2d):
+                    m.eval()
+        return self
 
     def view_logits(self, images: torch.Tensor) -> torch.Tensor:
         """(N,) logits for uint8 images (N, S, S, 3), S = ``image_size``."""

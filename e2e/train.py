@@ -55,7 +55,7 @@ from e2e.arm import (
 )
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
 from e2e.flips import RULES, flip_surrogate, without_goals
-from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
+from e2e.mapper import NavMapper, crop_maps, faced_cells, norm_layers, planner_input, unseen_value
 from e2e.model import (
     Mapper,
     e2e_tensors,
@@ -104,7 +104,9 @@ class E2EConfig:
     freeze: bool = False
     run_dir: str | None = None
     image_size: int = 128  # views are resized to this (rendered size if equal)
-    norm: str = "batch"  # batch | group (exact encode-once gradient, slower on CPU)
+    # batch | frozen (BatchNorm on the --init-trunk's running statistics: exact encode-once
+    # gradient, training = validation) | group (exact too, slower on CPU)
+    norm: str = "batch"
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
     # soft: back-propagate the loss through the soft map; flip: plan the thresholded map with
@@ -381,6 +383,9 @@ def build(cfg: E2EConfig, device: torch.device):
         raise ValueError(f"unknown --flip-rule '{cfg.flip_rule}' ({' or '.join(RULES)})")
     if cfg.estimator == "flip" and not cfg.freeze:
         raise ValueError("--estimator flip plans without gradient: it needs --freeze")
+    if cfg.norm == "frozen" and not (cfg.init_trunk or cfg.init):
+        raise ValueError("--norm frozen keeps BatchNorm on its running statistics: start the "
+                         "trunk from a trained one (--init-trunk or --init)")
     task = ArmTask(cfg) if is_arm_data(cfg.data) else NavTask(cfg)
     planner, planner_info = task.planner()
     planner = planner.to(device)
@@ -405,10 +410,13 @@ def init_trunk(mapper: NavMapper, path: str) -> dict:
     from e2e.depth import load_depthnet
 
     net, info = load_depthnet(path)
-    for k in ("image_size", "norm"):
-        if net.config[k] != mapper.config[k]:
-            raise CheckpointError(f"{path}: the depth network's {k} is {net.config[k]}, the "
-                                  f"mapper's {mapper.config[k]}")
+    if net.config["image_size"] != mapper.config["image_size"]:
+        raise CheckpointError(f"{path}: the depth network's image_size is "
+                              f"{net.config['image_size']}, the mapper's "
+                              f"{mapper.config['image_size']}")
+    if norm_layers(net.config["norm"]) != norm_layers(mapper.config["norm"]):
+        raise CheckpointError(f"{path}: the depth network's norm is {net.config['norm']}, the "
+                              f"mapper's {mapper.config['norm']}")
     mapper.trunk.load_state_dict(net.trunk.state_dict())
     return {"path": str(path), "sha256": sha256(stem(path).with_suffix(".safetensors")),
             "validation": info.get("validation"), "scenes": info.get("data", {}).get("scenes")}

@@ -108,5 +108,16 @@ case ${1:?name} in
             --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
             --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64j --run-dir runs/e2e_spt_nav15_64j ;;
+    e2e_spt_nav15_64k)  # as _64j with BatchNorm held on the depth trunk's statistics (--norm
+        # frozen), 0.3 epoch: in training each BatchNorm layer normalised by the statistics of
+        # one scene window's views and the running statistics validation uses followed the last
+        # few scenes, so the validated function was not the trained one (a likely cause of the
+        # swings between validations); frozen, the two are the same and the encode-once
+        # gradient is exact
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
+            --estimator flip --flips 16 --flip-rule label --no-flip-balance \
+            --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64k --run-dir runs/e2e_spt_nav15_64k ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

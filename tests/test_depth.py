@@ -137,6 +137,13 @@ def test_depth_training_lowers_the_error_and_resumes_bit_identically(room, tmp_p
     assert len(record["sha256"]) == 64
     with pytest.raises(CheckpointError, match="image_size is 32, the mapper's 64"):
         init_trunk(NavMapper(64), str(tmp_path / "a" / "ck" / "depth"))
+    # a frozen-BatchNorm mapper takes the same trunk, statistics included; GroupNorm cannot
+    frozen = NavMapper(32, "frozen")
+    init_trunk(frozen, str(tmp_path / "a" / "ck" / "depth"))
+    for k, v in net.trunk.state_dict().items():
+        assert torch.equal(frozen.trunk.state_dict()[k], v), k
+    with pytest.raises(CheckpointError, match="norm is batch, the mapper's group"):
+        init_trunk(NavMapper(32, "group"), str(tmp_path / "a" / "ck" / "depth"))
     with pytest.raises(CheckpointError, match="not a DepthNet"):
         load_depthnet(REPO / "checkpoints" / "spt_nav15")
 

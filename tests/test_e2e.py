@@ -119,17 +119,17 @@ def test_binary_planner_input_is_a_threshold_with_a_straight_through_gradient():
     np.testing.assert_array_equal(maps.grad.numpy(), [[1, 2], [3, 4]])
 
 
-@pytest.mark.parametrize("binary", [False, True])
-def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered, binary):
-    """With GroupNorm in fp32 the two-pass step computes exactly the per-crop gradient (with
-    the binary planner input too)."""
-    cfg = config(rendered, rendered, norm="group", augment=[], logit_penalty=0.0,
+@pytest.mark.parametrize("norm,binary", [("group", False), ("group", True), ("frozen", False)])
+def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered, norm, binary):
+    """With GroupNorm or frozen BatchNorm, in fp32, the two-pass step computes exactly the
+    per-crop gradient (with the binary planner input too)."""
+    cfg = config(rendered, rendered, norm=norm, augment=[], logit_penalty=0.0,
                  binary=binary)
     data = RenderedScenes(rendered / "r16")
     planner, _ = load_planner("spt", None)
     planner.eval().requires_grad_(False)
     torch.manual_seed(1)
-    mapper = NavMapper(16, "group", binary=binary)
+    mapper = NavMapper(16, norm, binary=binary).train()
     s, pick = sample_group(data, np.random.default_rng(3), 4, 3)
     batch = group_batch(data, s, pick, cfg, np.random.default_rng(3))
     loss, images = step_gradients(mapper, planner, batch, cfg, torch.device("cpu"))
@@ -148,6 +148,34 @@ def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered, binary):
     assert loss == pytest.approx(plain.item(), rel=1e-5)
     for k, p in mapper.named_parameters():  # fp32 sums in another order: 1e-5 apart
         assert (ours[k] - p.grad).abs().max() <= 1e-4 * p.grad.abs().max(), k
+
+
+def test_frozen_norm_trains_on_the_running_statistics(rendered):
+    """norm="frozen": training mode computes what evaluation does, the BatchNorm buffers never
+    move, the scale and shift still get gradients; a run needs a trained trunk to start from."""
+    torch.manual_seed(2)
+    mapper = NavMapper(16, "frozen")
+    for m in mapper.trunk.modules():  # statistics unlike a fresh layer's
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.uniform_(-0.1, 0.1)
+            m.running_var.uniform_(0.5, 2.0)
+    buffers = {k: v.clone() for k, v in mapper.trunk.named_buffers()}
+    images = torch.randint(0, 256, (6, 16, 16, 3), dtype=torch.uint8)
+    train_out = mapper.train().view_logits(images)
+    assert mapper.training and not mapper.trunk.bn1.training
+    train_out.sum().backward()
+    eval_out = mapper.eval().view_logits(images)
+    torch.testing.assert_close(train_out, eval_out)
+    for k, v in mapper.trunk.named_buffers():
+        assert torch.equal(v, buffers[k]), k
+    assert mapper.trunk.bn1.weight.grad.abs().sum() > 0
+    batch = NavMapper(16, "batch")
+    batch.load_state_dict(mapper.state_dict())  # the same tensors as plain BatchNorm
+    assert not torch.allclose(batch.train().view_logits(images), eval_out)
+    with pytest.raises(ValueError, match=r"--norm frozen .*\(--init-trunk or --init\)"):
+        train(config(rendered, rendered, norm="frozen"), progress=False)
+    with pytest.raises(ValueError, match="unknown mapper norm 'layer'"):
+        NavMapper(16, "layer")
 
 
 def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_path):
