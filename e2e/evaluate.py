@@ -19,9 +19,10 @@ action metric of the planner's distances from the predicted map against the true
 counted as ``planners.evaluate`` counts them, over all cells of all crops), ``mse``, ``maps``,
 ``cells``, ``ms_per_map`` (wall time per crop, decoding and encoding views included),
 ``map_accuracy_faced`` (over the cells some navigable cell of the crop faces: the ones a
-mapper can see) and ``by_scene``. Baselines: ``oracle``, the planner given the true map;
-``trivial``, a cell is free when a navigable cell of the crop faces it, else an obstacle
-(no learning). A rendered folder whose view settings (image size, cell, field of view,
+mapper can see), on those cells ``obstacle_recall_faced`` and ``false_obstacle_rate_faced``
+(free cells called obstacles, the errors that close paths), and ``by_scene``. Baselines:
+``oracle``, the planner given the true map; ``trivial``, a cell is free when a navigable
+cell of the crop faces it, else an obstacle (no learning). A rendered folder whose view settings (image size, cell, field of view,
 camera height, crop size) differ from the checkpoint's training data is refused.
 """
 
@@ -208,7 +209,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(f"map accuracy {res['map_accuracy']:.4f} (faced cells "
               f"{res['map_accuracy_faced']:.4f}), plan accuracy {res['plan_accuracy']:.4f}, "
-              f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop)")
+              f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop); "
+              f"faced cells: obstacle recall {res['obstacle_recall_faced']:.4f}, free cells "
+              f"called obstacles {res['false_obstacle_rate_faced']:.4f}")
     for name, r in res.get("by_scene", {}).items():
         print(f"  {name}: map {r['map_accuracy']:.4f}, plan {r['plan_accuracy']:.4f} "
               f"({r['maps']} crops)")

@@ -112,8 +112,9 @@ class Scorer:
     def add(self, scene: str, pred_map, true_map, pred, dist, faced) -> None:
         """``faced``: the cells some navigable cell of the crop faces (all a mapper sees)."""
         correct, counted = action_correct(pred, dist, true_map)
-        right = (pred_map >= 0.5) == (true_map == 1)
-        r = self.rows.setdefault(scene, [0.0, 0, 0, 0.0, 0, 0, 0])
+        said, wall = pred_map >= 0.5, true_map == 1
+        right = said == wall
+        r = self.rows.setdefault(scene, [0.0, 0, 0, 0.0, 0, 0, 0, 0, 0, 0, 0])
         r[0] += float(right.mean((1, 2)).sum())
         r[1] += int(correct.sum())
         r[2] += int(counted.sum())
@@ -121,15 +122,24 @@ class Scorer:
         r[4] += len(pred)
         r[5] += int((right & faced).sum())
         r[6] += int(faced.sum())
+        r[7] += int((wall & faced).sum())
+        r[8] += int((said & wall & faced).sum())
+        r[9] += int((~wall & faced).sum())
+        r[10] += int((said & ~wall & faced).sum())
 
     @staticmethod
     def _metrics(r: list, cells_per_map: int) -> dict:
-        return {"map_accuracy": r[0] / r[4], "plan_accuracy": r[1] / r[2] if r[2] else
-                float("nan"), "mse": r[3] / (r[4] * cells_per_map), "maps": r[4],
-                "cells": r[2], "map_accuracy_faced": r[5] / r[6] if r[6] else float("nan")}
+        def ratio(a: float, b: float) -> float:
+            return a / b if b else float("nan")
+
+        return {"map_accuracy": r[0] / r[4], "plan_accuracy": ratio(r[1], r[2]),
+                "mse": r[3] / (r[4] * cells_per_map), "maps": r[4], "cells": r[2],
+                "map_accuracy_faced": ratio(r[5], r[6]),
+                "obstacle_recall_faced": ratio(r[8], r[7]),
+                "false_obstacle_rate_faced": ratio(r[10], r[9])}
 
     def result(self, m: int) -> dict:
-        total = [sum(r[i] for r in self.rows.values()) for i in range(7)]
+        total = [sum(r[i] for r in self.rows.values()) for i in range(11)]
         return {**self._metrics(total, m * m),
                 "by_scene": {s: self._metrics(r, m * m) for s, r in self.rows.items()}}
 
@@ -146,7 +156,9 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
     ms_per_map (all time, views decoded and encoded included, over all maps), by_scene, and
     map_accuracy_faced: over the cells that some navigable cell of the crop faces only (all
-    others are settled by the unseen rule), pooled over crops.
+    others are settled by the unseen rule), pooled over crops; on those cells too,
+    obstacle_recall_faced (true obstacles predicted obstacle) and false_obstacle_rate_faced
+    (free cells predicted obstacle: the errors that close paths).
     """
     from tqdm import tqdm
 

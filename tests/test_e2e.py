@@ -306,7 +306,7 @@ def test_evaluate_json_and_baselines(rendered, tmp_path):
     trivial = evaluate_scenes("trivial", planner, data)
     assert 0.5 < trivial["map_accuracy"] < 1.0  # walls in front of free cells are missed
     # on faced cells the trivial map says "free": right exactly where the true map is free
-    faced_free = faced_total = 0
+    faced_free = faced_total = faced_wall = 0
     for c in data.crops:
         seen = np.pad(c["maps"] == 0, ((0, 0), (1, 1), (1, 1)))
         m = c["maps"].shape[-1]
@@ -315,8 +315,18 @@ def test_evaluate_json_and_baselines(rendered, tmp_path):
             faced |= seen[:, 1 - dr: 1 - dr + m, 1 - dc: 1 - dc + m]
         faced_free += int((faced & (c["maps"] == 0)).sum())
         faced_total += int(faced.sum())
+        faced_wall += int((faced & (c["maps"] == 1)).sum())
     assert trivial["map_accuracy_faced"] == pytest.approx(faced_free / faced_total)
-    assert res["map_accuracy_faced"] == 1.0
+    assert faced_wall > 0 and trivial["obstacle_recall_faced"] == 0.0
+    assert trivial["false_obstacle_rate_faced"] == 0.0
+    assert res["map_accuracy_faced"] == res["obstacle_recall_faced"] == 1.0
+    assert res["false_obstacle_rate_faced"] == 0.0
+    walls = NavMapper(16, unseen="obstacle")  # every view says "obstacle in front"
+    with torch.no_grad():
+        walls.head[-1].weight.zero_()
+        walls.head[-1].bias.fill_(20.0)
+    walls = evaluate_scenes(walls, planner, data)
+    assert walls["obstacle_recall_faced"] == walls["false_obstacle_rate_faced"] == 1.0
 
 
 @pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
