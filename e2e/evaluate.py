@@ -23,7 +23,8 @@ mapper can see), on those cells ``obstacle_recall_faced`` and ``false_obstacle_r
 (free cells called obstacles, the errors that close paths), and ``by_scene``. Baselines:
 ``oracle``, the planner given the true map; ``trivial``, a cell is free when a navigable
 cell of the crop faces it, else an obstacle (no learning). A rendered folder whose view
-settings (image size, cell, field of view, camera height, crop size) differ from the checkpoint's training data is refused.
+settings (image size, cell, field of view, camera height, crop size) differ from the
+checkpoint's training data is refused.
 """
 
 from __future__ import annotations
