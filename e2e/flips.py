@@ -82,15 +82,21 @@ def without_goals(candidates: torch.Tensor, goals: torch.Tensor) -> torch.Tensor
 
 
 def label_objective(picked: torch.Tensor, delta: torch.Tensor, real: torch.Tensor,
-                    balance: bool = True) -> torch.Tensor:
+                    balance: bool = True, pos_weight: float = 1.0) -> torch.Tensor:
     """Binary cross-entropy of the picked cells' p (B, k) against ``delta < 0`` (obstacle
-    helps), over the real draws; with ``balance`` each class weighs half of the batch."""
+    helps), over the real draws; with ``balance`` each class weighs half of the batch. The
+    "obstacle helps" terms are then multiplied by ``pos_weight``: below 1 a calibrated p
+    crosses 0.5 only where the odds of an obstacle label exceed 1 / pos_weight (fewer free
+    cells called obstacles, the errors that close paths, at the cost of missed ones)."""
+    if pos_weight <= 0:
+        raise ValueError(f"pos_weight must be positive, not {pos_weight}")
     label = (delta < 0).float()
     if balance:
         pos, neg = (label * real).sum(), ((1 - label) * real).sum()
         w = real * torch.where(label > 0, 0.5 / pos.clamp(min=1), 0.5 / neg.clamp(min=1))
     else:
         w = real / real.sum().clamp(min=1)
+    w = w * torch.where(label > 0, pos_weight, 1.0)
     p = picked.clamp(1e-6, 1 - 1e-6)
     return -(w * (label * p.log() + (1 - label) * (1 - p).log())).sum()
 
@@ -98,12 +104,14 @@ def label_objective(picked: torch.Tensor, delta: torch.Tensor, real: torch.Tenso
 def flip_surrogate(maps: torch.Tensor, planner: nn.Module, goals: torch.Tensor,
                    target: torch.Tensor, weight: torch.Tensor, candidates: torch.Tensor,
                    k: int, gen: torch.Generator, rule: str = "surrogate",
-                   balance: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
+                   balance: bool = True, pos_weight: float = 1.0
+                   ) -> tuple[torch.Tensor, torch.Tensor]:
     """(the base maps' loss, the objective to back-propagate): ``maps`` (B, M, M) soft, in
     [0, 1], with its graph; the base is ``maps >= 0.5``. With ``rule="surrogate"`` the
     objective's gradient with respect to a picked cell is its ``delta`` times (the map's
     candidates / cells picked): an unbiased estimate of the full sum over candidates,
-    whatever ``k``; other cells get none. With ``rule="label"``, ``label_objective``."""
+    whatever ``k``; other cells get none. With ``rule="label"``, ``label_objective``
+    (``balance``, ``pos_weight``)."""
     if rule not in RULES:
         raise ValueError(f"unknown flip rule '{rule}' ({' or '.join(RULES)})")
     base = (maps.detach() >= 0.5).float()
@@ -113,6 +121,6 @@ def flip_surrogate(maps: torch.Tensor, planner: nn.Module, goals: torch.Tensor,
     scale = candidates.flatten(1).sum(1) / real.sum(1).clamp(min=1)
     picked = maps.reshape(maps.shape[0], -1).gather(1, idx)
     if rule == "label":
-        return base_loss.sum(), label_objective(picked, delta, real, balance)
+        return base_loss.sum(), label_objective(picked, delta, real, balance, pos_weight)
     surrogate = (picked * (delta * real * scale[:, None])).sum()
     return base_loss.sum(), surrogate

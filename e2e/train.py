@@ -117,6 +117,9 @@ class E2EConfig:
     # class-balanced labels "obstacle helps"; e2e.flips)
     flip_rule: str = "surrogate"
     flip_balance: bool = True  # with --flip-rule label: both classes weigh half a batch
+    # with --flip-rule label: the weight of the "obstacle helps" labels (< 1: an obstacle is
+    # called only on odds above 1 / weight; fewer false obstacles, which close paths)
+    flip_pos_weight: float = 1.0
     eval_binary: bool = False  # train on soft maps; validate (select) and ship thresholded
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
     init_trunk: str = ""  # start the trunk from a depth network's (e2e.depth train)
@@ -204,7 +207,7 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
         weight = torch.full_like(dist_t, 1.0 / dist_t.numel())
         loss, surrogate = flip_surrogate(maps, planner, goals, dist_t, weight, candidates,
                                          cfg.flips, batch["flip_gen"], cfg.flip_rule,
-                                         cfg.flip_balance)
+                                         cfg.flip_balance, cfg.flip_pos_weight)
         surrogate.backward()
     else:
         pred = planner(planner_input(maps, cfg.binary), goals)
@@ -343,7 +346,7 @@ class ArmTask:
             loss, objective = flip_surrogate(torch.sigmoid(logits.float()), planner, goals,
                                              target, mask / mask.sum().clamp(min=1.0),
                                              candidates, cfg.flips, gen, cfg.flip_rule,
-                                             cfg.flip_balance)
+                                             cfg.flip_balance, cfg.flip_pos_weight)
         else:
             with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
                 maps = planner_input(torch.sigmoid(logits), mapper.cfg.binary)
@@ -383,6 +386,8 @@ def build(cfg: E2EConfig, device: torch.device):
         raise ValueError(f"unknown --flip-rule '{cfg.flip_rule}' ({' or '.join(RULES)})")
     if cfg.estimator == "flip" and not cfg.freeze:
         raise ValueError("--estimator flip plans without gradient: it needs --freeze")
+    if cfg.flip_pos_weight <= 0:
+        raise ValueError(f"--flip-pos-weight must be positive, not {cfg.flip_pos_weight}")
     if cfg.norm == "frozen" and not (cfg.init_trunk or cfg.init):
         raise ValueError("--norm frozen keeps BatchNorm on its running statistics: start the "
                          "trunk from a trained one (--init-trunk or --init)")

@@ -136,6 +136,18 @@ def test_label_rule_is_balanced_cross_entropy_on_the_deltas_signs():
     picked.grad = None
     label_objective(picked, delta, real, balance=False).backward()
     assert torch.allclose(picked.grad, real / 5 * (p - y) / (p * (1 - p)))
+    # pos_weight scales the "obstacle helps" terms only: the weighted optimum of one cell
+    # with obstacle-label frequency f is p = w f / (w f + 1 - f), at 0.5 only when f = 1 / (1 + w)
+    picked.grad = None
+    label_objective(picked, delta, real, balance=False, pos_weight=0.25).backward()
+    scale = torch.where(y > 0, 0.25, 1.0)
+    assert torch.allclose(picked.grad, scale * real / 5 * (p - y) / (p * (1 - p)))
+    one = torch.full((1, 5), 0.5, requires_grad=True)
+    label_objective(one, torch.tensor([[-1.0, -1.0, -1.0, -1.0, 1.0]]), torch.ones(1, 5),
+                    balance=False, pos_weight=0.25).backward()
+    assert one.grad.sum().abs() < 1e-6  # f = 4/5 = 1 / (1 + 0.25): 0.5 is the optimum
+    with pytest.raises(ValueError, match="pos_weight must be positive"):
+        label_objective(picked, delta, real, pos_weight=0.0)
 
 
 def test_descent_on_flip_labels_finds_the_true_map():
