@@ -119,5 +119,22 @@ case ${1:?name} in
             --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
             --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64k --run-dir runs/e2e_spt_nav15_64k ;;
+    e2e_spt_nav15_64l)  # as _64k with the "obstacle helps" labels at half weight
+        # (--flip-pos-weight 0.5: an obstacle is called on odds above 2), kept on validation
+        # plan accuracy: _64k's maps held at 93-94% from step 125 on (no swing once BatchNorm
+        # was frozen) while its plan accuracy fell from 97.37 (step 125) to 94.8-95.4 as the
+        # loss kept falling, i.e. false obstacles that close paths
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
+            --estimator flip --flips 16 --flip-rule label --no-flip-balance --flip-pos-weight 0.5 \
+            --select plan_accuracy --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64l --run-dir runs/e2e_spt_nav15_64l ;;
+    e2e_spt_nav15_64m)  # _64k again (the same seed, steps and weights), kept on validation
+        # plan accuracy rather than loss: _64k's step 125 (93.56 / 97.37) was not kept
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
+            --estimator flip --flips 16 --flip-rule label --no-flip-balance \
+            --select plan_accuracy --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64m --run-dir runs/e2e_spt_nav15_64m ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac
