@@ -136,5 +136,13 @@ case ${1:?name} in
             --select plan_accuracy --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
             --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64m --run-dir runs/e2e_spt_nav15_64m ;;
+    e2e_vin_nav15_64l|e2e_gppn_nav15_64l)  # the shipped recipe (_64l) through the frozen
+        # shipped VIN / GPPN instead of SPT: the paper's e2e baselines
+        p=${1#e2e_}; p=${p%%_*}
+        $PY -m e2e.train --planner $p --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
+            --estimator flip --flips 16 --flip-rule label --no-flip-balance --flip-pos-weight 0.5 \
+            --select plan_accuracy --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
+            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
+            --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac
