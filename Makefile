@@ -48,10 +48,14 @@ demo: setup
 		--data $(DEMO)/rendered --json $(DEMO)/e2e_classical_rendered.json
 	$(PY) -m e2e.evaluate --baseline classical --depth-checkpoint checkpoints/depth_nav64 \
 		--data $(DEMO)/rendered --json $(DEMO)/e2e_classical.json
-	# the shipped navigation mapper (views -> map, through the frozen SPT; the small house is
-	# one of its training scenes: the held-out scores are in the README)
-	$(PY) -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --data $(DEMO)/rendered \
-		--bf16 --json $(DEMO)/e2e_spt_nav15.json
+	# the shipped navigation mapper (views -> map, through the frozen SPT) on the held-out
+	# cafe (never trained or selected on), beside the trivial map on the same crops
+	$(PY) -m e2e.render_dataset scenes/cafe --out $(DEMO)/rendered_cafe --maps-per-scene 100 \
+		--seed 7
+	$(PY) -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --data $(DEMO)/rendered_cafe \
+		--bf16 --json $(DEMO)/e2e_spt_nav15_cafe.json
+	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/rendered_cafe \
+		--json $(DEMO)/e2e_trivial_cafe.json
 	mkdir -p $(DEMO)/e2e_split/train $(DEMO)/e2e_split/val
 	ln -sfn ../../rendered_generated/generated_0000__scene $(DEMO)/e2e_split/train/generated_0000
 	ln -sfn ../../rendered_generated/generated_0001__scene $(DEMO)/e2e_split/train/generated_0001
