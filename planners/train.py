@@ -487,7 +487,8 @@ def close_run(bar, logs: Logs | None, world: int) -> None:
     bar.close()
     if logs is not None:
         logs.close()
-    if world > 1:
+    if world > 1:  # together: a rank that tears down while another still writes its
+        dist.barrier()  # checkpoint can abort in gloo ("terminate called without ...")
         dist.destroy_process_group()
 
 
