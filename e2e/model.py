@@ -11,6 +11,7 @@ rendered data's view settings, training settings, seed, metrics and git commit.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -107,39 +108,37 @@ class Scorer:
     """Running totals of the e2e metrics over crops, per scene and in all."""
 
     def __init__(self) -> None:
-        self.rows: dict[str, list] = {}
+        self.rows: dict[str, Counter] = {}
 
     def add(self, scene: str, pred_map, true_map, pred, dist, faced) -> None:
         """``faced``: the cells some navigable cell of the crop faces (all a mapper sees)."""
         correct, counted = action_correct(pred, dist, true_map)
         said, wall = pred_map >= 0.5, true_map == 1
         right = said == wall
-        r = self.rows.setdefault(scene, [0.0, 0, 0, 0.0, 0, 0, 0, 0, 0, 0, 0])
-        r[0] += float(right.mean((1, 2)).sum())
-        r[1] += int(correct.sum())
-        r[2] += int(counted.sum())
-        r[3] += float(((pred.astype(np.float64) - dist) ** 2).sum())
-        r[4] += len(pred)
-        r[5] += int((right & faced).sum())
-        r[6] += int(faced.sum())
-        r[7] += int((wall & faced).sum())
-        r[8] += int((said & wall & faced).sum())
-        r[9] += int((~wall & faced).sum())
-        r[10] += int((said & ~wall & faced).sum())
+        self.rows.setdefault(scene, Counter()).update({
+            "map_right": float(right.mean((1, 2)).sum()), "correct": int(correct.sum()),
+            "counted": int(counted.sum()),
+            "squared": float(((pred.astype(np.float64) - dist) ** 2).sum()), "maps": len(pred),
+            "faced_right": int((right & faced).sum()), "faced": int(faced.sum()),
+            "faced_wall": int((wall & faced).sum()),
+            "faced_wall_said": int((said & wall & faced).sum()),
+            "faced_free": int((~wall & faced).sum()),
+            "faced_free_said": int((said & ~wall & faced).sum())})
 
     @staticmethod
-    def _metrics(r: list, cells_per_map: int) -> dict:
+    def _metrics(r: Counter, cells_per_map: int) -> dict:
         def ratio(a: float, b: float) -> float:
             return a / b if b else float("nan")
 
-        return {"map_accuracy": r[0] / r[4], "plan_accuracy": ratio(r[1], r[2]),
-                "mse": r[3] / (r[4] * cells_per_map), "maps": r[4], "cells": r[2],
-                "map_accuracy_faced": ratio(r[5], r[6]),
-                "obstacle_recall_faced": ratio(r[8], r[7]),
-                "false_obstacle_rate_faced": ratio(r[10], r[9])}
+        return {"map_accuracy": r["map_right"] / r["maps"],
+                "plan_accuracy": ratio(r["correct"], r["counted"]),
+                "mse": r["squared"] / (r["maps"] * cells_per_map), "maps": r["maps"],
+                "cells": r["counted"], "map_accuracy_faced": ratio(r["faced_right"], r["faced"]),
+                "obstacle_recall_faced": ratio(r["faced_wall_said"], r["faced_wall"]),
+                "false_obstacle_rate_faced": ratio(r["faced_free_said"], r["faced_free"])}
 
     def result(self, m: int) -> dict:
-        total = [sum(r[i] for r in self.rows.values()) for i in range(11)]
+        total = sum(self.rows.values(), Counter())
         return {**self._metrics(total, m * m),
                 "by_scene": {s: self._metrics(r, m * m) for s, r in self.rows.items()}}
 

@@ -35,16 +35,16 @@ def main() -> int:
     ap.add_argument("--out", default="checkpoints/e2e_spt_nav15")
     ap.add_argument("--json", default="results/e2e/selection_val.json")
     args = ap.parse_args()
-    first, planner, info = load_e2e(args.candidates[0])
+    loaded = {c: load_e2e(c) for c in args.candidates}  # (mapper, planner, record)
+    first, planner, info = loaded[args.candidates[0]]
+    for name, (_, _, other) in loaded.items():
+        if other["planner"]["sha256"] != info["planner"]["sha256"]:
+            raise SystemExit(f"{name}: trained through another planner than "
+                             f"{args.candidates[0]}")
     data = RenderedScenes(args.val, image_size=first.cfg.image_size, cache_gb=2.0)
     rows = {}
     for name in ["trivial", *args.candidates]:
-        mapper = "trivial"
-        if name != "trivial":
-            mapper, _, other = load_e2e(name)
-            if other["planner"]["sha256"] != info["planner"]["sha256"]:
-                raise SystemExit(f"{name}: trained through another planner than "
-                                 f"{args.candidates[0]}")
+        mapper = "trivial" if name == "trivial" else loaded[name][0]
         res = evaluate_scenes(mapper, planner, data, bf16=True, progress=True)
         rows[name] = {k: res[k] for k in KEYS}
         print(name, json.dumps(rows[name]), flush=True)

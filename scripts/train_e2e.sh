@@ -8,6 +8,10 @@ PY=${PY:-.venv/bin/python}
 D=data/e2e
 common=(--data $D/train --val $D/val --image-size 64 --crops-per-step 32 --slack 3
         --lr 5e-4 --val-every 100 --val-maps 40 --seed 0)
+# the frozen-BatchNorm runs (_64k on): flip labels, thresholded maps, depth trunk, 0.3 epoch
+frozen=(--lr 1e-4 --epochs 0.3 --norm frozen --estimator flip --flips 16 --flip-rule label
+        --no-flip-balance --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4
+        --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64)
 case ${1:?name} in
     e2e_spt_nav15_64)  # SPT frozen, 64 px views, 1 epoch (704 steps)
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --epochs 1 --threads ${THREADS:-2} \
@@ -114,35 +118,22 @@ case ${1:?name} in
         # few scenes, so the validated function was not the trained one (a likely cause of the
         # swings between validations); frozen, the two are the same and the encode-once
         # gradient is exact
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
-            --estimator flip --flips 16 --flip-rule label --no-flip-balance \
-            --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
-            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
-            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64k --run-dir runs/e2e_spt_nav15_64k ;;
-    e2e_spt_nav15_64l)  # as _64k with the "obstacle helps" labels at half weight
-        # (--flip-pos-weight 0.5: an obstacle is called on odds above 2), kept on validation
-        # plan accuracy: _64k's maps held at 93-94% from step 125 on (no swing once BatchNorm
-        # was frozen) while its plan accuracy fell from 97.37 (step 125) to 94.8-95.4 as the
-        # loss kept falling, i.e. false obstacles that close paths
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
-            --estimator flip --flips 16 --flip-rule label --no-flip-balance --flip-pos-weight 0.5 \
-            --select plan_accuracy --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
-            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
-            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64l --run-dir runs/e2e_spt_nav15_64l ;;
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${frozen[@]}" --select mse \
+            --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
+    e2e_spt_nav15_64l|e2e_vin_nav15_64l|e2e_gppn_nav15_64l)  # as _64k with the "obstacle
+        # helps" labels at half weight (--flip-pos-weight 0.5: an obstacle is called on odds
+        # above 2), kept on validation plan accuracy: _64k's maps held at 93-94% from step 125
+        # on (no swing once BatchNorm was frozen) while its plan accuracy fell from 97.37 (step
+        # 125) to 94.8-95.4 as the loss kept falling, i.e. false obstacles that close paths.
+        # The shipped recipe; _vin / _gppn: the same through the frozen shipped VIN / GPPN
+        # (the paper's e2e baselines)
+        p=${1#e2e_}; p=${p%%_*}
+        $PY -m e2e.train --planner $p --freeze "${common[@]}" "${frozen[@]}" \
+            --flip-pos-weight 0.5 --select plan_accuracy \
+            --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
     e2e_spt_nav15_64m)  # _64k again (the same seed, steps and weights), kept on validation
         # plan accuracy rather than loss: _64k's step 125 (93.56 / 97.37) was not kept
-        $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
-            --estimator flip --flips 16 --flip-rule label --no-flip-balance \
-            --select plan_accuracy --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
-            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
-            --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64m --run-dir runs/e2e_spt_nav15_64m ;;
-    e2e_vin_nav15_64l|e2e_gppn_nav15_64l)  # the shipped recipe (_64l) through the frozen
-        # shipped VIN / GPPN instead of SPT: the paper's e2e baselines
-        p=${1#e2e_}; p=${p%%_*}
-        $PY -m e2e.train --planner $p --freeze "${common[@]}" --lr 1e-4 --epochs 0.3 --norm frozen \
-            --estimator flip --flips 16 --flip-rule label --no-flip-balance --flip-pos-weight 0.5 \
-            --select plan_accuracy --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
-            --val-every 25 --val-maps 30 --init-trunk checkpoints/depth_nav64 \
-            --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${frozen[@]}" \
+            --select plan_accuracy --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac
