@@ -40,7 +40,7 @@ from e2e.dataset import RenderedDataError, RenderedScenes, augment_views, scene_
 from e2e.mapper import MEAN, STD, make_trunk, normalise
 from e2e.render_dataset import map_jobs
 from e2e.views import VIEW_DIRECTIONS
-from fileio import atomic_write, save_npz
+from fileio import atomic_write, save_npz, sha256
 from planners.checkpoints import CheckpointError, read_pair, stem, write_pair
 from planners.train import (
     Logs,
@@ -252,6 +252,7 @@ class DepthTrainConfig:
     max_minutes: float = 0.0
     seed: int = 0
     threads: int = 0
+    init: str = ""  # start from this depth checkpoint's weights (any image size)
 
 
 def depth_metrics(net: DepthNet, data: DepthViews, chunk: int = 256, bf16: bool = True
@@ -280,6 +281,20 @@ def depth_batch(data: DepthViews, step: int, cfg: DepthTrainConfig
     images = torch.where(flip[:, None, None, None], images.flip(2), images)
     depth = torch.where(flip[:, None, None], depth.flip(2), depth)
     return augment_views(images, ["jitter"], rng), depth
+
+
+def init_weights(net: DepthNet, path: str) -> dict:
+    """Copy a depth checkpoint's weights into ``net``: the network does not depend on the
+    image size, so a 64 px network can start a 128 px one. Refused, naming the file, if its
+    depth size, norm or head width differ. Returns its path and SHA-256 for the record."""
+    other, _ = load_depthnet(path)
+    for k in ("size", "norm", "hidden"):
+        if other.config[k] != net.config[k]:
+            raise CheckpointError(f"{stem(path)}.json: {k} {other.config[k]!r}, this run's "
+                                  f"{net.config[k]!r}")
+    net.load_state_dict(other.state_dict())
+    return {"path": str(path), "sha256": sha256(stem(path).with_suffix(".safetensors")),
+            "image_size": other.config["image_size"]}
 
 
 def load_resume(resume: Path, cfg: DepthTrainConfig, net: DepthNet,
@@ -314,6 +329,7 @@ def train_depth(cfg: DepthTrainConfig, progress: bool = True) -> dict:
     torch.manual_seed(cfg.seed)
     size = int(data.depth.shape[-1])
     net = DepthNet(cfg.image_size, size)
+    start = init_weights(net, cfg.init) if cfg.init else None
     opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     run_dir = Path(cfg.run_dir or Path("runs") / Path(cfg.out).name)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -323,7 +339,8 @@ def train_depth(cfg: DepthTrainConfig, progress: bool = True) -> dict:
     info = {"training": asdict(cfg), "seed": cfg.seed, "git_commit": git_commit(),
             "data": {"depth": data.summary | {"per_scene": None}, "scenes": data.names,
                      "views": len(data)},
-            "val_data": {"scenes": val.names, "views": len(val)}, "torch": torch.__version__,
+            "val_data": {"scenes": val.names, "views": len(val)}, "init": start,
+            "torch": torch.__version__,
             "machine": machine_info("cpu")}
     logs = Logs(run_dir, ("step", "epoch", "lr", "train_loss", "val_l1_log", "val_abs_rel",
                           "val_delta_1.25", "seconds"), resumed_at=state["step"])

@@ -25,7 +25,9 @@ Manipulation: one step is ``--batch-size`` maps of an epoch's permutation of the
 ``--max-train-maps`` maps (all if 0).
 
 Logs (CSV, TensorBoard) and the resume state go to ``--run-dir`` (default ``runs/NAME``);
-rerun the same command after a kill to resume. ``torchrun --nproc_per_node N -m e2e.train``
+rerun the same command after a kill to resume. ``--out`` gets the checkpoint best on
+``--select`` at validation; a finished run also writes its final weights as ``NAME_last``
+(a second candidate for selection). ``torchrun --nproc_per_node N -m e2e.train``
 trains data-parallel: each process takes its own group, gradients are averaged.
 """
 
@@ -446,7 +448,7 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
 def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Module,
                 opt: torch.optim.Optimizer) -> dict:
     """Restore weights and optimiser from a run's resume state; its step, best, seconds."""
-    state = {"step": 0, "best": {}, "seconds": 0.0}
+    state = {"step": 0, "best": {}, "last": {}, "seconds": 0.0}
     if not resume.with_suffix(".json").exists():
         return state
     tensors, info = read_pair(resume)
@@ -455,7 +457,7 @@ def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Mod
                          f"on {info['config']['data']}); use another --run-dir")
     load_e2e_tensors(mapper, planner, tensors)
     restore_optimizer(opt, tensors, info["optimizer"])
-    return {k: info[k] for k in state}
+    return {k: info.get(k, v) for k, v in state.items()}  # "last" is newer than some runs
 
 
 def log_validation(metrics: dict, row: dict, logs: Logs, bar) -> None:
@@ -556,6 +558,8 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
                 mapper.train()
                 planner.train(not cfg.freeze)
                 log_validation(metrics, row, logs, bar)
+                state["last"] = dict(metrics) | {"step": step, "epoch": row["epoch"],
+                                                 "seconds": row["seconds"]}
                 if keep_best(metrics, row, state, cfg.select):
                     save_e2e(out, mapper, planner, {**common, "validation": state["best"]})
             if world > 1:
@@ -567,6 +571,11 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
             bar.write(f"stopping after {state['seconds'] / 60:.1f} min at step {step}; rerun "
                       "the same command to resume")
             break
+    if rank == 0 and state["step"] >= total:  # the final weights too: a second candidate
+        last = stem(out).with_name(stem(out).name + "_last")
+        if not last.with_suffix(".json").exists():
+            save_e2e(last, mapper, planner, {**common, "validation": state["last"],
+                                             "kept": "the final weights"})
     close_run(bar, logs, world)
     return state["best"]
 

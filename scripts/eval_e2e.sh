@@ -16,4 +16,10 @@ $PY -m e2e.evaluate --baseline classical --depth-checkpoint ${DEPTH:-checkpoints
 $PY -m e2e.evaluate --baseline classical-rendered --depth-data data/e2e/depth_test \
     --min-points ${MIN_POINTS:-1024} --max-range ${MAX_RANGE:-1} --data $T --json $R/classical_rendered_test.json
 $PY -m e2e.evaluate --checkpoint "$CK" --data $T --bf16 --json $R/spt_test.json
+for p in vin gppn; do  # the e2e baselines, each beside its planner on the trivial and true maps
+    [[ -f checkpoints/e2e_${p}_nav15.json ]] || continue
+    $PY -m e2e.evaluate --checkpoint checkpoints/e2e_${p}_nav15 --data $T --bf16 --json $R/${p}_test.json
+    $PY -m e2e.evaluate --baseline trivial --planner $p --data $T --json $R/trivial_${p}_test.json
+    $PY -m e2e.evaluate --baseline oracle --planner $p --data $T --json $R/oracle_${p}_test.json
+done
 $PY -m e2e.report --results $R --split test --figure "$CK" $T

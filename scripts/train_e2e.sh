@@ -135,5 +135,19 @@ case ${1:?name} in
         # plan accuracy rather than loss: _64k's step 125 (93.56 / 97.37) was not kept
         $PY -m e2e.train --planner spt --freeze "${common[@]}" "${frozen[@]}" \
             --select plan_accuracy --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
+    e2e_spt_nav15_128l)  # the shipped recipe (_64l) at the paper's 128 px, the trunk from the
+        # 128 px depth network (bash scripts/train_depth.sh train128): is 64 px as good?
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${frozen[@]}" \
+            --flip-pos-weight 0.5 --select plan_accuracy \
+            --image-size 128 --init-trunk checkpoints/depth_nav128 \
+            --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
+    e2e_spt_nav15_64soft|e2e_spt_nav15_64soft_ft)  # the fine-tuning ablation: the flip
+        # estimator plans without gradient, so both use the loss's gradient through the soft
+        # map (--estimator soft), with the frozen planner (_64soft) or the planner trained
+        # jointly at the same learning rate (_ft); frozen BatchNorm, depth trunk, 0.15 epoch
+        freeze=--freeze; [[ $1 == *_ft ]] && freeze=
+        $PY -m e2e.train --planner spt $freeze "${common[@]}" "${frozen[@]}" --estimator soft \
+            --epochs 0.15 --select plan_accuracy \
+            --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
     *) echo "unknown run $1" >&2; exit 2 ;;
 esac

@@ -16,7 +16,7 @@ from e2e import depth as depthmod
 from e2e import evaluate, render_dataset
 from e2e.classical import ExactPlanner
 from e2e.dataset import RenderedDataError, RenderedScenes
-from e2e.depth import DepthTrainConfig, load_depthnet, train_depth
+from e2e.depth import DepthNet, DepthTrainConfig, init_weights, load_depthnet, train_depth
 from e2e.mapper import NavMapper
 from e2e.model import evaluate_scenes, load_planner
 from e2e.train import init_trunk
@@ -146,6 +146,18 @@ def test_depth_training_lowers_the_error_and_resumes_bit_identically(room, tmp_p
         init_trunk(NavMapper(32, "group"), str(tmp_path / "a" / "ck" / "depth"))
     with pytest.raises(CheckpointError, match="not a DepthNet"):
         load_depthnet(REPO / "checkpoints" / "spt_nav15")
+    # a run at another image size starts from these weights (--init); another depth size is
+    # refused naming the file
+    bigger = DepthNet(48, 16)
+    assert init_weights(bigger, str(tmp_path / "a" / "ck" / "depth"))["image_size"] == 32
+    for k, v in net.state_dict().items():
+        assert torch.equal(bigger.state_dict()[k], v), k
+    with pytest.raises(CheckpointError, match="depth.json: size 16, this run's 8"):
+        init_weights(DepthNet(32, 8), str(tmp_path / "a" / "ck" / "depth"))
+    train_depth(depth_config(room, tmp_path / "c", image_size=48,
+                             init=str(tmp_path / "a" / "ck" / "depth")), progress=False)
+    _, info = load_depthnet(tmp_path / "c" / "ck" / "depth")
+    assert info["init"]["sha256"] == record["sha256"] and info["config"]["image_size"] == 48
 
 
 def test_probe_labels_and_auc(room):

@@ -201,6 +201,16 @@ def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_p
                                                       strict=True))
     rows = (tmp_path / "run" / "log.csv").read_text().splitlines()
     assert rows[0].startswith("step,epoch,lr,train_loss") and len(rows) > 3
+    # the final weights are a second candidate: those of the resume state, their own scores
+    from safetensors.torch import load_file
+
+    last, _, linfo = load_e2e(tmp_path / "ck" / "e2e_last")
+    end = load_file(tmp_path / "run" / "resume.safetensors")
+    for k, v in last.state_dict().items():
+        assert torch.equal(end[f"mapper.{k}"], v), k
+    assert linfo["validation"]["step"] == json.loads(
+        (tmp_path / "run" / "resume.json").read_text())["step"]
+    assert linfo["kept"] == "the final weights"
 
 
 def test_fine_tuning_changes_the_planner(rendered, tmp_path):
