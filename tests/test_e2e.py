@@ -377,11 +377,13 @@ def test_select_keeps_the_checkpoint_best_on_the_chosen_metric(rendered, tmp_pat
     assert info["validation"]["step"] == best["step"] and info["training"]["select"] == "mse"
 
 
-def test_shipped_navigation_mapper_was_chosen_on_validation_through_the_shipped_spt():
-    """checkpoints/e2e_spt_nav15: trained through the frozen shipped SPT (its weights inside,
-    bit-identical), on no held-out scene, chosen on validation above the trivial map."""
-    mapper, planner, info = load_e2e(REPO / "checkpoints" / "e2e_spt_nav15")
-    shipped, pinfo = load_planner("spt", None)
+@pytest.mark.parametrize("name", ["spt", "vin", "gppn"])
+def test_shipped_navigation_mappers_were_chosen_on_validation_through_the_shipped_planner(name):
+    """checkpoints/e2e_<planner>_nav15: trained through the frozen shipped planner (its weights
+    inside, bit-identical), on no held-out scene, by the same recipe, chosen on validation
+    above the trivial map by the same rule."""
+    mapper, planner, info = load_e2e(REPO / "checkpoints" / f"e2e_{name}_nav15")
+    shipped, pinfo = load_planner(name, None)
     assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
@@ -393,7 +395,8 @@ def test_shipped_navigation_mapper_was_chosen_on_validation_through_the_shipped_
     ours, trivial = sel["validation_all_crops"], sel["trivial"]
     assert ours["maps"] == trivial["maps"] == info["val_data"]["maps"]
     assert ours["map_accuracy"] > trivial["map_accuracy"]
-    assert all(ours["plan_accuracy"] >= o["plan_accuracy"] for o in sel["others"].values())
+    assert all(ours["plan_accuracy"] >= o["plan_accuracy"] for o in sel["others"].values()
+               if o["map_accuracy"] > trivial["map_accuracy"])  # the rule's candidates
     images = torch.zeros(3, 64, 64, 3, dtype=torch.uint8)  # eval: one function, any batch
     torch.testing.assert_close(mapper.view_logits(images),
                                mapper.zero_logit().expand(3), atol=1e-5, rtol=1e-5)
