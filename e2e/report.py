@@ -267,6 +267,38 @@ def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 
                   "blue square: the cell whose views are shown)", out)
 
 
+def curves(logs: list[Path], out: Path) -> None:
+    """Learning curves: validation map and plan accuracy and loss against the step, one line
+    per ``e2e.train`` log (``log.csv``; named by its file, less ``_log`` / ``log``)."""
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    keys = (("val_map_accuracy", "validation map accuracy (%)", 100),
+            ("val_plan_accuracy", "validation plan accuracy (%)", 100),
+            ("val_loss", "validation MSE", 1))
+    for log in logs:
+        with log.open() as f:
+            rows = [r for r in csv.DictReader(f) if r.get("val_map_accuracy")]
+        if not rows:
+            raise ValueError(f"{log}: no validation rows (an e2e.train log.csv?)")
+        name = log.stem.removesuffix("_log") if log.stem != "log" else log.parent.name
+        steps = [int(r["step"]) for r in rows]
+        for ax, (key, label, scale) in zip(axes, keys, strict=True):
+            ax.plot(steps, [scale * float(r[key]) for r in rows], marker=".", label=name)
+            ax.set_xlabel("step")
+            ax.set_ylabel(label)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m e2e.report", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -286,7 +318,13 @@ def main(argv: list[str] | None = None) -> int:
                     help="write the manipulation table (between e2e_manip markers) from DIR")
     ap.add_argument("--arm-figure", nargs=3, metavar=("CHECKPOINT", "DATA", "PNG"),
                     action="append", default=[], help="draw manipulation examples")
+    ap.add_argument("--curves", nargs="+", metavar="LOG", default=None,
+                    help="draw learning curves of e2e.train logs (to --figure-out)")
     args = ap.parse_args(argv)
+    if args.curves:
+        curves([Path(p) for p in args.curves], Path(args.figure_out))
+        print(f"wrote {args.figure_out}")
+        return 0
     if args.arm or args.arm_figure:
         if args.arm:
             text = arm_table(Path(args.arm))

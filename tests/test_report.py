@@ -122,3 +122,19 @@ def test_race_final_table_from_evaluations_and_checkpoint_chains(tmp_path, capsy
     assert lines[4] == "| spt k=10 | `spt_nav15` | 8 (4 + 4) | 98.00 | 97.00 | 50.00 | 2.50 |"
     assert report.main(["--race-final", str(tmp_path / "none")]) == 2
     assert "no ROW/checkpoint.json" in capsys.readouterr().err
+
+
+def test_e2e_learning_curves_from_logs(tmp_path):
+    from e2e import report as e2e_report
+
+    head = ("step,epoch,lr,train_loss,crops,images,val_loss,val_map_accuracy,"
+            "val_plan_accuracy,seconds\n")
+    log = tmp_path / "run_log.csv"
+    log.write_text(head + "10,0.1,1e-4,50,32,900,,,,10\n25,0.2,1e-4,,,,40.5,0.9,0.95,20\n")
+    out = tmp_path / "docs" / "curves.png"
+    assert e2e_report.main(["--curves", str(log), "--figure-out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    empty = tmp_path / "empty_log.csv"
+    empty.write_text(head + "10,0.1,1e-4,50,32,900,,,,10\n")
+    with pytest.raises(ValueError, match="empty_log.csv: no validation rows"):
+        e2e_report.curves([empty], out)
