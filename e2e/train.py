@@ -479,6 +479,14 @@ def keep_best(metrics: dict, row: dict, state: dict, select: str) -> bool:
     return True
 
 
+def save_last(out: Path, mapper: Mapper, planner: nn.Module, info: dict) -> None:
+    """A finished run's final weights as ``NAME_last`` beside ``NAME``: a second candidate
+    for selection (written once)."""
+    last = stem(out).with_name(stem(out).name + "_last")
+    if not last.with_suffix(".json").exists():
+        save_e2e(last, mapper, planner, {**info, "kept": "the final weights"})
+
+
 def optimise(task, mapper: Mapper, planner: nn.Module, opt: torch.optim.Optimizer,
              trainable: list[nn.Parameter], step: int, lr: float, cfg: E2EConfig, rank: int,
              world: int, device: torch.device) -> tuple[float, int, int]:
@@ -571,11 +579,8 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
             bar.write(f"stopping after {state['seconds'] / 60:.1f} min at step {step}; rerun "
                       "the same command to resume")
             break
-    if rank == 0 and state["step"] >= total:  # the final weights too: a second candidate
-        last = stem(out).with_name(stem(out).name + "_last")
-        if not last.with_suffix(".json").exists():
-            save_e2e(last, mapper, planner, {**common, "validation": state["last"],
-                                             "kept": "the final weights"})
+    if rank == 0 and state["step"] >= total:
+        save_last(out, mapper, planner, {**common, "validation": state["last"]})
     close_run(bar, logs, world)
     return state["best"]
 
