@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The end-to-end navigation datasets: generated + real training scenes, real validation
 # scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
-# are skipped. Usage: bash scripts/e2e_data.sh [train|val|test|all] (default all).
+# are skipped. Usage: bash scripts/e2e_data.sh [train|val|test|unseen|all] (default all).
+# unseen (not in all): three buildings no run, choice or test has used, one of them the
+# vertex-coloured copy of another (flat colours, no textures): a second held-out set.
 # Views are rendered at 128x128 (the paper's size) and stored as PNG; training at 64 px
 # resizes them on load.
 set -euo pipefail
@@ -35,4 +37,13 @@ if [[ $what == test || $what == all ]]; then  # held out: touched for the final 
     link scenes/bookstore/scene.glb $D/scenes_test bookstore
     link scenes/cafe/scene.glb $D/scenes_test cafe
     $PY -m e2e.render_dataset $D/scenes_test --out $D/test --maps-per-scene 500 --seed 12 --workers $WORKERS
+fi
+if [[ $what == unseen ]]; then  # held out too: scored for the final table only
+    link $SHARED/clearpath_office/scene.glb $D/scenes_unseen clearpath_office
+    ln -sfn "$(realpath $SHARED/clearpath_office/scene.ply)" $D/scenes_unseen/clearpath_office_flat.ply
+    $PY -m e2e.render_dataset $D/scenes_unseen --out $D/unseen --maps-per-scene 200 --seed 13 --workers $WORKERS
+    # no floor mesh: the slicer is told where the floor is
+    link $SHARED/turtlebot3_house/scene.glb $D/scenes_unseen_nofloor turtlebot3_house
+    $PY -m e2e.render_dataset $D/scenes_unseen_nofloor --out $D/unseen --maps-per-scene 200 --seed 13 \
+        --assume-floor 0 --workers $WORKERS
 fi

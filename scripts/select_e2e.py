@@ -41,11 +41,13 @@ def main() -> int:
         if other["planner"]["sha256"] != info["planner"]["sha256"]:
             raise SystemExit(f"{name}: trained through another planner than "
                              f"{args.candidates[0]}")
-    data = RenderedScenes(args.val, image_size=first.cfg.image_size, cache_gb=2.0)
+    sizes = {m.cfg.image_size for m, _, _ in loaded.values()}  # candidates may differ
+    data = {s: RenderedScenes(args.val, image_size=s, cache_gb=2.0) for s in sizes}
     rows = {}
     for name in ["trivial", *args.candidates]:
         mapper = "trivial" if name == "trivial" else loaded[name][0]
-        res = evaluate_scenes(mapper, planner, data, bf16=True, progress=True)
+        size = first.cfg.image_size if name == "trivial" else mapper.cfg.image_size
+        res = evaluate_scenes(mapper, planner, data[size], bf16=True, progress=True)
         rows[name] = {k: res[k] for k in KEYS}
         print(name, json.dumps(rows[name]), flush=True)
     floor = rows["trivial"]["map_accuracy"]
