@@ -357,11 +357,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     text = table(Path(args.results), args.split)
     print(text)
+    marker = "e2e" if args.split == "test" else f"e2e_{args.split}"  # a table per split
     if not Path(args.readme).is_file():
         print(f"{args.readme}: not found; table not written", file=sys.stderr)
-    elif not rewrite_readme(Path(args.readme), text, marker="e2e"):
-        print(f"{args.readme}: no <!-- e2e:start --> / <!-- e2e:end --> markers; table not "
-              "written", file=sys.stderr)
+    elif not rewrite_readme(Path(args.readme), text, marker=marker):
+        print(f"{args.readme}: no <!-- {marker}:start --> / <!-- {marker}:end --> markers; "
+              "table not written", file=sys.stderr)
     if args.figure:
         figure(Path(args.figure[0]), Path(args.figure[1]), Path(args.figure_out))
         print(f"wrote {args.figure_out}")

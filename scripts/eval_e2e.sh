@@ -1,25 +1,33 @@
 #!/usr/bin/env bash
 # Score the end-to-end checkpoints and the baselines on the held-out test scenes, then
-# rewrite the README's table. Usage: bash scripts/eval_e2e.sh [CHECKPOINT] (default
-# checkpoints/e2e_spt_nav15). The test set (data/e2e/test) comes from scripts/e2e_data.sh.
+# rewrite the README's table. Usage: [SPLIT=unseen] bash scripts/eval_e2e.sh [CHECKPOINT]
+# (default checkpoints/e2e_spt_nav15). The test set (data/e2e/test) and the unseen buildings
+# (data/e2e/unseen; its table has its own README markers) come from scripts/e2e_data.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 CK=${1:-checkpoints/e2e_spt_nav15}
 R=results/e2e
-T=data/e2e/test
+S=${SPLIT:-test}
+T=data/e2e/$S
 mkdir -p $R
-$PY -m e2e.evaluate --baseline trivial --data $T --json $R/trivial_test.json
-$PY -m e2e.evaluate --baseline oracle --planner spt --data $T --json $R/oracle_spt_test.json
+[[ -f data/e2e/depth_$S/summary.json ]] ||
+    $PY -m e2e.depth render $T --out data/e2e/depth_$S --cells 100000 --workers ${WORKERS:-1}
+$PY -m e2e.evaluate --baseline trivial --data $T --json $R/trivial_$S.json
+$PY -m e2e.evaluate --baseline oracle --planner spt --data $T --json $R/oracle_spt_$S.json
 $PY -m e2e.evaluate --baseline classical --depth-checkpoint ${DEPTH:-checkpoints/depth_nav64} \
-    --min-points ${MIN_POINTS:-1024} --max-range ${MAX_RANGE:-1} --data $T --json $R/classical_test.json
-$PY -m e2e.evaluate --baseline classical-rendered --depth-data data/e2e/depth_test \
-    --min-points ${MIN_POINTS:-1024} --max-range ${MAX_RANGE:-1} --data $T --json $R/classical_rendered_test.json
-$PY -m e2e.evaluate --checkpoint "$CK" --data $T --bf16 --json $R/spt_test.json
+    --min-points ${MIN_POINTS:-1024} --max-range ${MAX_RANGE:-1} --data $T --json $R/classical_$S.json
+$PY -m e2e.evaluate --baseline classical-rendered --depth-data data/e2e/depth_$S \
+    --min-points ${MIN_POINTS:-1024} --max-range ${MAX_RANGE:-1} --data $T --json $R/classical_rendered_$S.json
+$PY -m e2e.evaluate --checkpoint "$CK" --data $T --bf16 --json $R/spt_$S.json
 for p in vin gppn; do  # the e2e baselines, each beside its planner on the trivial and true maps
     [[ -f checkpoints/e2e_${p}_nav15.json ]] || continue
-    $PY -m e2e.evaluate --checkpoint checkpoints/e2e_${p}_nav15 --data $T --bf16 --json $R/${p}_test.json
-    $PY -m e2e.evaluate --baseline trivial --planner $p --data $T --json $R/trivial_${p}_test.json
-    $PY -m e2e.evaluate --baseline oracle --planner $p --data $T --json $R/oracle_${p}_test.json
+    $PY -m e2e.evaluate --checkpoint checkpoints/e2e_${p}_nav15 --data $T --bf16 --json $R/${p}_$S.json
+    $PY -m e2e.evaluate --baseline trivial --planner $p --data $T --json $R/trivial_${p}_$S.json
+    $PY -m e2e.evaluate --baseline oracle --planner $p --data $T --json $R/oracle_${p}_$S.json
 done
-$PY -m e2e.report --results $R --split test --figure "$CK" $T
+if [[ $S == test ]]; then
+    $PY -m e2e.report --results $R --split test --figure "$CK" $T
+else
+    $PY -m e2e.report --results $R --split $S
+fi

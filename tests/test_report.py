@@ -138,3 +138,22 @@ def test_e2e_learning_curves_from_logs(tmp_path):
     empty.write_text(head + "10,0.1,1e-4,50,32,900,,,,10\n")
     with pytest.raises(ValueError, match="empty_log.csv: no validation rows"):
         e2e_report.curves([empty], out)
+
+
+def test_e2e_table_of_each_split_goes_between_its_own_markers(tmp_path):
+    from e2e import report as e2e_report
+
+    for split, acc in (("test", 0.5), ("unseen", 0.25)):
+        row = {"map_accuracy": acc, "plan_accuracy": acc,
+               "by_scene": {"room": {"map_accuracy": acc, "plan_accuracy": acc}}}
+        (tmp_path / f"trivial_{split}.json").write_text(json.dumps(row))
+    readme = tmp_path / "README.md"
+    readme.write_text("a\n<!-- e2e:start -->\n<!-- e2e:end -->\nb\n"
+                      "<!-- e2e_unseen:start -->\n<!-- e2e_unseen:end -->\n")
+    for split in ("test", "unseen"):
+        assert e2e_report.main(["--results", str(tmp_path), "--split", split,
+                                "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    test_part, unseen_part = text.split("b\n")
+    assert "50.00 / 50.00" in test_part and "25.00" not in test_part
+    assert "25.00 / 25.00" in unseen_part and "50.00" not in unseen_part
