@@ -30,12 +30,13 @@ ROWS = (
     ("classical", "Classical (depth network -> map -> BFS)", (64.43, 45.20)),
     ("classical_rendered", "Classical on rendered depth (upper bound of the pipeline)", None),
     ("trivial_vin", "Trivial map + VIN", None),
-    ("vin", "VIN (mapper through frozen VIN)", (60.92, 47.77)),
+    ("vin", "VIN (mapper through frozen VIN; 64 px)", (60.92, 47.77)),
     ("oracle_vin", "Oracle: true map + VIN", None),
     ("trivial_gppn", "Trivial map + GPPN", None),
-    ("gppn", "GPPN (mapper through frozen GPPN)", (69.06, 45.70)),
+    ("gppn", "GPPN (mapper through frozen GPPN; 64 px)", (69.06, 45.70)),
     ("oracle_gppn", "Oracle: true map + GPPN", None),
-    ("spt", "SPT (mapper through frozen SPT)", (82.58, 66.16)),
+    ("spt64", "SPT at 64 px (`_64l`, the VIN and GPPN mappers' size)", None),
+    ("spt", "SPT (mapper through frozen SPT; shipped, 128 px)", (82.58, 66.16)),
     ("oracle_spt", "Oracle: true map + SPT", None),
 )
 

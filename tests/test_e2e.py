@@ -387,7 +387,7 @@ def test_shipped_navigation_mappers_were_chosen_on_validation_through_the_shippe
     assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
-    assert mapper.cfg.norm == "frozen" and mapper.cfg.binary and mapper.cfg.image_size == 64
+    assert mapper.cfg.norm == "frozen" and mapper.cfg.binary and mapper.cfg.image_size in (64, 128)
     held_out = {"bookstore", "cafe"}
     assert not held_out & (set(info["data"]["scenes"]) | set(info["val_data"]["scenes"]))
     assert not held_out & set(info["init_trunk"]["scenes"])
@@ -397,6 +397,7 @@ def test_shipped_navigation_mappers_were_chosen_on_validation_through_the_shippe
     assert ours["map_accuracy"] > trivial["map_accuracy"]
     assert all(ours["plan_accuracy"] >= o["plan_accuracy"] for o in sel["others"].values()
                if o["map_accuracy"] > trivial["map_accuracy"])  # the rule's candidates
-    images = torch.zeros(3, 64, 64, 3, dtype=torch.uint8)  # eval: one function, any batch
+    size = mapper.cfg.image_size
+    images = torch.zeros(3, size, size, 3, dtype=torch.uint8)  # eval: one function, any batch
     torch.testing.assert_close(mapper.view_logits(images),
                                mapper.zero_logit().expand(3), atol=1e-5, rtol=1e-5)
