@@ -52,7 +52,8 @@ def test_shipped_e2e_mapper():
     size = mapper.cfg.image_size
     with torch.no_grad():  # every all-zero view gives the one prediction it has for them
         logits = mapper.eval().view_logits(torch.zeros(3, size, size, 3, dtype=torch.uint8))
-    assert logits.shape == (3,) and torch.all(logits == logits[0])
+    assert logits.shape == (3,)  # equal to float precision (CPU kernels vary by position)
+    torch.testing.assert_close(logits, logits[:1].expand(3), atol=1e-5, rtol=1e-5)
 
 
 #: the shipped dense manipulation mappers, each through its own frozen planner
