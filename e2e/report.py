@@ -307,7 +307,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--split", default="test")
     ap.add_argument("--readme", default="README.md")
     ap.add_argument("--figure", nargs=2, metavar=("CHECKPOINT", "DATA"), default=None)
-    ap.add_argument("--figure-out", default="docs/e2e_examples.png")
+    ap.add_argument("--figure-out", default=None,
+                    help="the PNG of --figure (docs/e2e_examples.png) or --curves "
+                    "(docs/e2e_curves.png)")
     ap.add_argument("--anytime", nargs="*", metavar="WHAT=JSON", default=None,
                     help="write the anytime table instead (between anytime markers), from "
                     "e2e.anytime_eval JSONs, e.g. 'FMM distances=results/anytime/anytime.json'")
@@ -323,8 +325,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="draw learning curves of e2e.train logs (to --figure-out)")
     args = ap.parse_args(argv)
     if args.curves:
-        curves([Path(p) for p in args.curves], Path(args.figure_out))
-        print(f"wrote {args.figure_out}")
+        out = Path(args.figure_out or "docs/e2e_curves.png")  # never the examples' file
+        curves([Path(p) for p in args.curves], out)
+        print(f"wrote {out}")
         return 0
     if args.arm or args.arm_figure:
         if args.arm:
@@ -365,8 +368,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.readme}: no <!-- {marker}:start --> / <!-- {marker}:end --> markers; "
               "table not written", file=sys.stderr)
     if args.figure:
-        figure(Path(args.figure[0]), Path(args.figure[1]), Path(args.figure_out))
-        print(f"wrote {args.figure_out}")
+        out = Path(args.figure_out or "docs/e2e_examples.png")
+        figure(Path(args.figure[0]), Path(args.figure[1]), out)
+        print(f"wrote {out}")
     return 0
 
 
