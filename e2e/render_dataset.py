@@ -17,7 +17,9 @@ order), ``views_NNN.npz`` (``views`` uint8 (n, 4, S, S, 3) for up to ``--chunk``
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
 import os
 import shutil
 import sys
@@ -33,8 +35,8 @@ from scenes.crops import sample_crops
 from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
 from scenes.slice import slice_mesh
 
-FORMAT_VERSION = 3  # 3: camera pitch recorded; 2: views encoded image by image (e2e.views);
-# 1: raw arrays
+FORMAT_VERSION = 4  # 4: light strengths recorded; 3: camera pitch recorded; 2: views
+# encoded image by image (e2e.views); 1: raw arrays
 
 
 def find_meshes(root: str | Path) -> list[Path]:
@@ -52,6 +54,19 @@ def find_meshes(root: str | Path) -> list[Path]:
 def scene_name(path: Path, root: Path) -> str:
     rel = path.relative_to(root) if root.is_dir() else Path(path.name)
     return "__".join(rel.with_suffix("").parts)
+
+
+def scene_light(view: ViewSettings, jitter: float, seed: int) -> ViewSettings:
+    """``view`` with its ambient and headlight strengths each scaled by a factor drawn
+    log-uniformly in [1/jitter, jitter] from the scene's seed (``jitter`` 1: unchanged).
+    The draw has its own stream, so a scene's crops do not depend on it."""
+    if jitter < 1:
+        raise ValueError(f"--light-jitter must be >= 1, got {jitter}")
+    if jitter == 1:
+        return view
+    f = np.exp(np.random.default_rng([seed, 1]).uniform(-math.log(jitter), math.log(jitter), 2))
+    return dataclasses.replace(view, ambient=float(view.ambient * f[0]),
+                               light=float(view.light * f[1]))
 
 
 def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: int,
@@ -73,7 +88,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     save_npz(tmp / "grid.npz", {"navigable": grid.navigable, "obstacle": grid.obstacle,
                                 "origin": np.array(grid.origin), "cell": np.float64(grid.cell),
                                 "floor_z": np.float64(grid.floor_z), "cells": cells})
-    view = ViewSettings.from_args(args)
+    view = scene_light(ViewSettings.from_args(args), args.light_jitter, seed)
     with ViewRenderer(mesh.parts, gl=args.gl, **view.renderer_options()) as renderer:
         bar = tqdm(total=len(cells), unit="cell", disable=not progress,
                    desc=f"{out_dir.name} ({renderer.gl})", leave=False,
@@ -95,7 +110,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
                                  "rotation": crops.rotation})
     info = {"scene": out_dir.name, "mesh": str(mesh_path), "navigable_cells": int(len(cells)),
             "views": int(4 * len(cells)), "maps": int(len(crops.maps)), "size": args.size,
-            **view.record(), "cell": args.cell, "chunk": args.chunk,
+            **view.record(), "light_jitter": args.light_jitter, "cell": args.cell, "chunk": args.chunk,
             "renderer": f"pyrender/{gl}", "seed": seed,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
             "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
@@ -164,7 +179,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="scenes rendered in parallel")
     ap.add_argument("--shard", default="0/1", help="i/n: this machine's share of the scenes")
     ap.add_argument("--chunk", type=int, default=256, help="cells per views file (256)")
-    ViewSettings.add_arguments(ap, ("cluster", "msaa", "shading"))
+    ViewSettings.add_arguments(ap, ("cluster", "msaa", "shading", "ambient", "light"))
+    ap.add_argument("--light-jitter", type=float, default=1.0, metavar="F",
+                    help="vary the light per scene: ambient and headlight strengths each "
+                         "times a factor log-uniform in [1/F, F], drawn from the scene's "
+                         "seed (1 = the same light everywhere)")
     ap.add_argument("--encoding", choices=ENCODINGS, default="png",
                     help="how views are stored: png (lossless, default), jpeg, raw arrays")
     ap.add_argument("--jpeg-quality", type=int, default=90, help="with --encoding jpeg (90)")
@@ -175,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
         assert 0 <= i < n
     except (ValueError, AssertionError):
         ap.error(f"--shard must be i/n with 0 <= i < n, got {args.shard}")
+    if args.light_jitter < 1:
+        ap.error(f"--light-jitter must be >= 1, got {args.light_jitter}")
     root, out = Path(args.scenes), Path(args.out)
     meshes = find_meshes(root)
     if not meshes:

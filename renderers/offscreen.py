@@ -198,8 +198,9 @@ class ViewRenderer:
     """
 
     def __init__(self, parts: list, image_size: int = ViewSettings.image_size,
-                 hfov: float = ViewSettings.hfov, gl: str = "auto", ambient: float = 0.45,
-                 light: float = 1.6, cluster: float = ViewSettings.cluster,
+                 hfov: float = ViewSettings.hfov, gl: str = "auto",
+                 ambient: float = ViewSettings.ambient, light: float = ViewSettings.light,
+                 cluster: float = ViewSettings.cluster,
                  msaa: int = ViewSettings.msaa, shading: str = ViewSettings.shading,
                  prepare: bool = True) -> None:
         if shading not in SHADINGS:

@@ -23,6 +23,8 @@ class ViewSettings:
     cluster: float = 0.02  # merge mesh vertices closer than this (metres; 0 keeps all)
     msaa: int = 0  # multisamples per pixel (0: one sample; pyrender's own is 4)
     shading: str = "diffuse"  # diffuse (fast on software GL) or pbr (pyrender's)
+    ambient: float = 0.45  # ambient light strength (grey)
+    light: float = 1.6  # headlight strength: a directional light along the view
 
     HELP = {
         "image_size": "view side in pixels",
@@ -33,6 +35,8 @@ class ViewSettings:
         "cluster": "merge mesh vertices closer than this many metres (0 = keep all)",
         "msaa": "multisamples per pixel (0 = one sample; pyrender's own is 4)",
         "shading": "diffuse (fast on software GL) or pyrender's pbr",
+        "ambient": "ambient light strength",
+        "light": "headlight strength (a directional light along the view)",
     }
 
     @classmethod
@@ -56,7 +60,8 @@ class ViewSettings:
     def renderer_options(self) -> dict:
         """Keyword arguments of :class:`renderers.offscreen.ViewRenderer`."""
         return {"image_size": self.image_size, "hfov": self.hfov, "cluster": self.cluster,
-                "msaa": self.msaa, "shading": self.shading}
+                "msaa": self.msaa, "shading": self.shading, "ambient": self.ambient,
+                "light": self.light}
 
     def record(self) -> dict:
         return asdict(self)

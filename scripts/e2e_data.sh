@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The end-to-end navigation datasets: generated + real training scenes, real validation
 # scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
-# are skipped. Usage: bash scripts/e2e_data.sh [train|val|test|unseen|all] (default all).
+# are skipped. Usage: bash scripts/e2e_data.sh [train|train_light|val|test|unseen|all]
+# (default all). train_light (not in all): the training scenes and crops again, each scene's
+# light strengths drawn at random (render_dataset --light-jitter 1.7).
 # unseen (not in all): three buildings no run, choice or test has used, one of them the
 # vertex-coloured copy of another (flat colours, no textures): a second held-out set.
 # Views are rendered at 128x128 (the paper's size) and stored as PNG; training at 64 px
@@ -26,6 +28,11 @@ if [[ $what == train || $what == all ]]; then
         link $SHARED/$s/scene.glb $D/scenes_train $s
     done
     $PY -m e2e.render_dataset $D/scenes_train --out $D/train --maps-per-scene 500 --seed 10 --workers $WORKERS
+fi
+if [[ $what == train_light ]]; then  # same scenes (linked by train) and crops, other light
+    [[ -d $D/scenes_train ]] || { echo "run: bash scripts/e2e_data.sh train" >&2; exit 2; }
+    $PY -m e2e.render_dataset $D/scenes_train --out $D/train_light --maps-per-scene 500 --seed 10 \
+        --light-jitter 1.7 --workers $WORKERS
 fi
 if [[ $what == val || $what == all ]]; then
     $PY -m scenes.generate --count 4 --seed 2000 --out $D/generated_val >/dev/null

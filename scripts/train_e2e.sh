@@ -141,6 +141,13 @@ case ${1:?name} in
             --flip-pos-weight 0.5 --select plan_accuracy \
             --image-size 128 --init-trunk checkpoints/depth_nav128 \
             --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
+    e2e_spt_nav15_128v)  # _128l on the same training crops rendered with each scene's light
+        # strengths drawn at random (bash scripts/e2e_data.sh train_light; render_dataset
+        # --light-jitter 1.7): does light variety in training help on the held-out light?
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${frozen[@]}" \
+            --flip-pos-weight 0.5 --select plan_accuracy --data $D/train_light \
+            --image-size 128 --init-trunk checkpoints/depth_nav128 \
+            --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
     e2e_spt_nav15_64soft|e2e_spt_nav15_64soft_ft)  # the fine-tuning ablation: the flip
         # estimator plans without gradient, so both use the loss's gradient through the soft
         # map (--estimator soft), with the frozen planner (_64soft) or the planner trained

@@ -178,6 +178,42 @@ def test_render_dataset_end_to_end(tmp_path):
     assert (item["views"][~blocked].flatten(1).float().std(1) > 0).all()
 
 
+def test_light_jitter_varies_the_light_per_scene_not_the_crops(tmp_path):
+    from e2e import render_dataset
+    from e2e.dataset import RenderedDataset
+    from renderers.settings import ViewSettings
+
+    view = ViewSettings()
+    assert render_dataset.scene_light(view, 1.0, 5) == view
+    drawn = [render_dataset.scene_light(view, 2.0, s) for s in range(40)]
+    assert drawn[3] == render_dataset.scene_light(view, 2.0, 3)  # from the seed alone
+    for v in drawn:
+        assert view.ambient / 2 <= v.ambient <= view.ambient * 2
+        assert view.light / 2 <= v.light <= view.light * 2
+    assert len({v.light for v in drawn}) == 40 and min(v.light for v in drawn) < view.light
+    with pytest.raises(ValueError, match="light-jitter"):
+        render_dataset.scene_light(view, 0.5, 0)
+
+    (tmp_path / "scenes").mkdir()
+    write_room(tmp_path / "scenes" / "a.glb", 4.0)
+    args = ["--size", "8", "--maps-per-scene", "3", "--image-size", "16", "--seed", "4"]
+    out = {}
+    for jitter in ("1", "3"):
+        out[jitter] = tmp_path / f"out{jitter}"
+        assert render_dataset.main([str(tmp_path / "scenes"), "--out", str(out[jitter]), *args,
+                                    "--light-jitter", jitter]) == 0
+    plain, lit = (json.loads((out[j] / "a" / "scene.json").read_text()) for j in ("1", "3"))
+    assert (plain["ambient"], plain["light"]) == (view.ambient, view.light)
+    assert lit["light_jitter"] == 3.0 and (lit["ambient"], lit["light"]) != (plain["ambient"],
+                                                                             plain["light"])
+    a, b = RenderedDataset(out["1"])[1], RenderedDataset(out["3"])[1]
+    for key in ("maps", "goals", "dist"):  # the same crops
+        assert torch.equal(a[key], b[key])
+    free = a["maps"] == 0
+    assert not torch.equal(a["views"][free], b["views"][free])  # other light
+    assert (a["views"][~free] == b["views"][~free]).all()  # blocked cells stay all zero
+
+
 @pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
 def test_render_dataset_simple_room(tmp_path):
     from e2e import render_dataset
