@@ -110,8 +110,8 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
                                  "rotation": crops.rotation})
     info = {"scene": out_dir.name, "mesh": str(mesh_path), "navigable_cells": int(len(cells)),
             "views": int(4 * len(cells)), "maps": int(len(crops.maps)), "size": args.size,
-            **view.record(), "light_jitter": args.light_jitter, "cell": args.cell, "chunk": args.chunk,
-            "renderer": f"pyrender/{gl}", "seed": seed,
+            **view.record(), "light_jitter": args.light_jitter, "cell": args.cell,
+            "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
             "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
