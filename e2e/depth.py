@@ -40,8 +40,8 @@ from e2e.dataset import RenderedDataError, RenderedScenes, augment_views, scene_
 from e2e.mapper import MEAN, STD, make_trunk, normalise
 from e2e.render_dataset import map_jobs
 from e2e.views import VIEW_DIRECTIONS
-from fileio import atomic_write, save_npz, sha256
-from planners.checkpoints import CheckpointError, read_pair, stem, write_pair
+from fileio import atomic_write, save_npz
+from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
 from planners.train import (
     Logs,
     add_config_flags,
@@ -293,7 +293,7 @@ def init_weights(net: DepthNet, path: str) -> dict:
             raise CheckpointError(f"{stem(path)}.json: {k} {other.config[k]!r}, this run's "
                                   f"{net.config[k]!r}")
     net.load_state_dict(other.state_dict())
-    return {"path": str(path), "sha256": sha256(stem(path).with_suffix(".safetensors")),
+    return {"path": str(path), "sha256": weights_sha256(path),
             "image_size": other.config["image_size"]}
 
 

@@ -20,12 +20,12 @@ import torch
 from e2e.arm import ArmMapper
 from e2e.dataset import RenderedScenes
 from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
-from fileio import sha256
 from planners.checkpoints import (
     CheckpointError,
     load_domain_planner,
     read_pair,
     stem,
+    weights_sha256,
     write_pair,
 )
 from planners.metrics import action_correct
@@ -41,7 +41,7 @@ def load_planner(name: str, checkpoint: str | Path | None, torus: bool = False
     ``checkpoints/NAME_nav15`` by default, ``NAME_manip18`` with ``torus``."""
     planner, _, path = load_domain_planner(name, checkpoint, torus)
     return planner, {"model": name, "config": planner.config, "checkpoint": str(path),
-                     "sha256": sha256(path.with_suffix(".safetensors"))}
+                     "sha256": weights_sha256(path)}
 
 
 Mapper = NavMapper | ArmMapper

@@ -69,8 +69,7 @@ from e2e.model import (
     save_e2e,
     used_cells,
 )
-from fileio import sha256
-from planners.checkpoints import CheckpointError, read_pair, stem, write_pair
+from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
 from planners.train import (
     Logs,
     add_config_flags,
@@ -425,7 +424,7 @@ def init_trunk(mapper: NavMapper, path: str) -> dict:
         raise CheckpointError(f"{path}: the depth network's norm is {net.config['norm']}, the "
                               f"mapper's {mapper.config['norm']}")
     mapper.trunk.load_state_dict(net.trunk.state_dict())
-    return {"path": str(path), "sha256": sha256(stem(path).with_suffix(".safetensors")),
+    return {"path": str(path), "sha256": weights_sha256(path),
             "validation": info.get("validation"), "scenes": info.get("data", {}).get("scenes")}
 
 
@@ -441,7 +440,7 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
         raise CheckpointError(f"{weights}: trained through {info['planner']['checkpoint']}, "
                               f"not this run's {planner_info['checkpoint']}")
     mapper.load_state_dict(start.state_dict())
-    return {"path": str(path), "sha256": sha256(weights),
+    return {"path": str(path), "sha256": weights_sha256(path),
             **{k: info.get(k) for k in ("training", "validation", "init", "git_commit")}}
 
 

@@ -13,7 +13,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
-from fileio import atomic_write
+from fileio import atomic_write, sha256
 from planners.models import MODELS, GridPlanner
 
 #: The shipped checkpoints, beside the packages.
@@ -28,6 +28,12 @@ def stem(path: str | Path) -> Path:
     """``x``, ``x.json`` and ``x.safetensors`` all name the checkpoint ``x``."""
     path = Path(path)
     return path.with_suffix("") if path.suffix in (".json", ".safetensors") else path
+
+
+def weights_sha256(path: str | Path) -> str:
+    """The SHA-256 of checkpoint ``path``'s weights file: how a record names the exact
+    checkpoint it started from or planned through."""
+    return sha256(stem(path).with_suffix(".safetensors"))
 
 
 def write_pair(path: str | Path, tensors: dict[str, torch.Tensor], info: dict) -> None:
