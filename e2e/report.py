@@ -36,6 +36,8 @@ ROWS = (
     ("gppn", "GPPN (mapper through frozen GPPN; 64 px)", (69.06, 45.70)),
     ("oracle_gppn", "Oracle: true map + GPPN", None),
     ("spt64", "SPT at 64 px (`_64l`, the VIN and GPPN mappers' size)", None),
+    ("spt128v", "SPT at 128 px, trained on views of varied light (`_128v`; not shipped)",
+     None),
     ("spt", "SPT (mapper through frozen SPT; shipped, 128 px)", (82.58, 66.16)),
     ("oracle_spt", "Oracle: true map + SPT", None),
 )

@@ -9,7 +9,8 @@ rooms with pillars) or many small rooms; textured or flat-coloured floors and wa
 palettes; rugs (flat, never obstacles) and wall shelves above head height (visible, not
 obstacles) beside boxes, tables, beds and low clutter that are. Meshes are GLB in metres,
 Z up, like the project's real scenes, so they load, slice and render the same way. One
-seed decides everything.
+seed decides everything. Light is not part of a mesh: ``e2e.render_dataset --light-jitter``
+varies its strength per scene when the views are rendered.
 """
 
 from __future__ import annotations

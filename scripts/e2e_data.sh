@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The end-to-end navigation datasets: generated + real training scenes, real validation
 # scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
-# are skipped. Usage: bash scripts/e2e_data.sh [train|train_light|val|test|unseen|all]
-# (default all). train_light (not in all): the training scenes and crops again, each scene's
-# light strengths drawn at random (render_dataset --light-jitter 1.7).
+# are skipped. Usage: bash scripts/e2e_data.sh [train|train_light|val|val_light|test|unseen|all]
+# (default all). train_light / val_light (not in all): the training / validation scenes and
+# crops again, each scene's light strengths drawn at random (render_dataset --light-jitter 1.7).
 # unseen (not in all): three buildings no run, choice or test has used, one of them the
 # vertex-coloured copy of another (flat colours, no textures): a second held-out set.
 # Views are rendered at 128x128 (the paper's size) and stored as PNG; training at 64 px
@@ -39,6 +39,11 @@ if [[ $what == val || $what == all ]]; then
     for g in $D/generated_val/generated_*/; do link "$g/scene.glb" $D/scenes_val "val_$(basename "$g")"; done
     for s in husarion_office pal_home rmf_office; do link $SHARED/$s/scene.glb $D/scenes_val $s; done
     $PY -m e2e.render_dataset $D/scenes_val --out $D/val --maps-per-scene 100 --seed 11 --workers $WORKERS
+fi
+if [[ $what == val_light ]]; then  # same scenes (linked by val) and crops, other light
+    [[ -d $D/scenes_val ]] || { echo "run: bash scripts/e2e_data.sh val" >&2; exit 2; }
+    $PY -m e2e.render_dataset $D/scenes_val --out $D/val_light --maps-per-scene 100 --seed 11 \
+        --light-jitter 1.7 --workers $WORKERS
 fi
 if [[ $what == test || $what == all ]]; then  # held out: touched for the final table only
     link scenes/bookstore/scene.glb $D/scenes_test bookstore
