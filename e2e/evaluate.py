@@ -42,7 +42,7 @@ from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
 from fileio import atomic_write
-from planners.checkpoints import CheckpointError, stem
+from planners.checkpoints import CheckpointError, stem, weights_sha256
 
 
 def classical(args: argparse.Namespace) -> tuple:
@@ -81,7 +81,8 @@ def run_arm(args: argparse.Namespace) -> dict:
             raise ValueError(f"{args.data[0]}: workspace {data.workspace_size} px, M = "
                              f"{data.size}; the checkpoint {args.checkpoint} takes "
                              f"{mapper.cfg.workspace} px, M = {mapper.cfg.size}")
-        what = {"checkpoint": str(args.checkpoint), "planner": info["planner"],
+        what = {"checkpoint": str(args.checkpoint),
+                "checkpoint_sha256": weights_sha256(args.checkpoint), "planner": info["planner"],
                 "mapper": info["mapper"], "supervision": info["training"]["supervision"]}
     else:
         planner, pinfo = load_planner(args.planner, args.planner_checkpoint, torus=True)
@@ -110,7 +111,8 @@ def run(args: argparse.Namespace) -> dict:
         expect = dict(info["view_settings"])
         data = RenderedScenes(args.data, scenes=args.scenes, expect=expect,
                               image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
-        what = {"checkpoint": str(args.checkpoint), "planner": info["planner"],
+        what = {"checkpoint": str(args.checkpoint),
+                "checkpoint_sha256": weights_sha256(args.checkpoint), "planner": info["planner"],
                 "mapper": info["mapper"]}
     elif args.baseline.startswith("classical"):
         mapper, planner, data, what = classical(args)

@@ -24,6 +24,7 @@ from e2e.arm import (
 )
 from e2e.model import load_e2e, load_planner
 from e2e.train import ArmTask, E2EConfig, train
+from fileio import sha256
 from planners.checkpoints import CheckpointError
 from planners.datasets import DatasetSpec, generate, save_dataset
 from planners.exact import action_distances
@@ -202,6 +203,7 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     for k in ("map_accuracy", "plan_accuracy", "mse", "maps", "ms_per_map"):
         assert k in res
     assert res["maps"] == 4 and 0 <= res["plan_accuracy"] <= 1
+    assert res["checkpoint_sha256"] == sha256(tmp_path / "ck" / "arm.safetensors")
     for baseline, lo in (("oracle", 0.97), ("free", 0.0)):
         assert evaluate.main(["--baseline", baseline, "--data", str(arm_sets / "val.npz"),
                               "--json", str(out)]) == 0
