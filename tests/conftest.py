@@ -10,6 +10,22 @@ SHARED = REPO.parent / "shared"
 MAPS = SHARED / "data" / "maps"
 
 
+def run_torchrun(procs: int | str, port: int, module: str, args: list[str],
+                 timeout: int = 300, **env: str) -> None:
+    """``torchrun --nproc_per_node PROCS -m MODULE ARGS`` from the repository, beside this
+    Python; fails the test with the tail of its stderr if it does not exit 0."""
+    import os
+    import subprocess
+    import sys
+
+    torchrun = os.path.join(os.path.dirname(sys.executable), "torchrun")
+    cmd = [torchrun, "--nproc_per_node", str(procs), "--master_port", str(port), "-m", module,
+           *args]
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True,
+                          env={**os.environ, **env}, timeout=timeout)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+
 def is_commit(value: str) -> bool:
     """A hex commit id (maybe "-dirty") in a git checkout; "unknown" only outside one."""
     import re

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 import torch
-from conftest import REPO, SHARED, assert_same_resume, is_commit
+from conftest import REPO, SHARED, assert_same_resume, is_commit, run_torchrun
 from test_rendering import write_room
 
 from e2e import render_dataset
@@ -406,24 +406,16 @@ def test_shipped_navigation_mappers_were_chosen_on_validation_through_the_shippe
 def test_torchrun_two_processes_split_the_crops(rendered, tmp_path):
     """Under torchrun each process takes its own crops and gradients are averaged: the run
     takes half the steps of one process over the same epochs and records its world size."""
-    import os
-    import subprocess
-    import sys
-
-    torchrun = os.path.join(os.path.dirname(sys.executable), "torchrun")
     args = ["--planner", "spt", "--freeze", "--data", str(rendered / "r16"), "--val",
             str(rendered / "r16"), "--image-size", "16", "--epochs", "1", "--crops-per-step",
             "2", "--slack", "3", "--warmup-steps", "1", "--save-every", "2", "--log-every", "1",
             "--val-every", "100", "--threads", "1", "--seed", "5", "--no-bf16"]
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
     runs = {}
     for procs in (1, 2):
         out = tmp_path / f"w{procs}"
-        cmd = [torchrun, "--nproc_per_node", str(procs), "--master_port", str(29530 + procs),
-               "-m", "e2e.train", *args, "--out", str(out / "ck"), "--run-dir", str(out / "run")]
-        proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env=env,
-                              timeout=300)
-        assert proc.returncode == 0, proc.stderr[-3000:]
+        run_torchrun(procs, 29530 + procs, "e2e.train",
+                     [*args, "--out", str(out / "ck"), "--run-dir", str(out / "run")],
+                     OMP_NUM_THREADS="1")
         info = json.loads((out / "ck.json").read_text())
         steps = [int(r.split(",")[0]) for r in
                  (out / "run" / "log.csv").read_text().splitlines()[1:]]

@@ -2,13 +2,10 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 import torch
-from conftest import REPO, assert_same_resume, is_commit
+from conftest import assert_same_resume, is_commit, run_torchrun
 
 from planners.datasets import DatasetSpec, generate, load_dataset, save_dataset
 from planners.evaluate import evaluate, model_planner
@@ -84,16 +81,13 @@ def test_cli_errors(tiny_sets, tmp_path, capsys):
 
 
 def test_torchrun_two_processes(tiny_sets, tmp_path):
-    torchrun = os.path.join(os.path.dirname(sys.executable), "torchrun")
     out = tmp_path / "ddp"
-    cmd = [torchrun, "--nproc_per_node", "2", "--master_port", "29517", "-m", "planners.train",
-           "--model", "vin", "--data", str(tiny_sets / "train.npz"),
-           "--val", str(tiny_sets / "val.npz"), "--out", str(out), "--run-dir",
-           str(tmp_path / "ddp_run"), "--epochs", "2", "--batch-size", "10",
-           "--model-arg", "k=4", "--model-arg", "hidden=8", "--lr", "0.01", "--threads", "1"]
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env=env, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    run_torchrun(2, 29517, "planners.train",
+                 ["--model", "vin", "--data", str(tiny_sets / "train.npz"),
+                  "--val", str(tiny_sets / "val.npz"), "--out", str(out), "--run-dir",
+                  str(tmp_path / "ddp_run"), "--epochs", "2", "--batch-size", "10",
+                  "--model-arg", "k=4", "--model-arg", "hidden=8", "--lr", "0.01",
+                  "--threads", "1"], OMP_NUM_THREADS="1")
     info = json.loads(out.with_suffix(".json").read_text())
     assert info["world_size"] == 2 and info["model"] == "vin" and info["config"]["k"] == 4
 
@@ -102,18 +96,14 @@ def test_torchrun_two_processes(tiny_sets, tmp_path):
 def test_cuda_training_under_torchrun_stops_and_resumes(tiny_sets, tmp_path):
     """The GPU path: each process's GPU made current, the stop flag on the device, and with
     two GPUs NCCL and DDP on them; a --max-minutes cut, then the same command finishes."""
-    torchrun = os.path.join(os.path.dirname(sys.executable), "torchrun")
     out = tmp_path / "gpu"
     procs = str(min(2, torch.cuda.device_count()))
-    cmd = [torchrun, "--nproc_per_node", procs, "--master_port", "29519", "-m", "planners.train",
-           "--model", "spt", "--data", str(tiny_sets / "train.npz"),
-           "--val", str(tiny_sets / "val.npz"), "--out", str(out), "--run-dir",
-           str(tmp_path / "gpu_run"), "--epochs", "4", "--batch-size", "10", "--device", "cuda",
-           *[f"--model-arg={k}={v}" for k, v in TINY_SPT.items()]]
+    args = ["--model", "spt", "--data", str(tiny_sets / "train.npz"),
+            "--val", str(tiny_sets / "val.npz"), "--out", str(out), "--run-dir",
+            str(tmp_path / "gpu_run"), "--epochs", "4", "--batch-size", "10", "--device", "cuda",
+            *[f"--model-arg={k}={v}" for k, v in TINY_SPT.items()]]
     for extra in (["--max-minutes", "1e-9"], []):
-        proc = subprocess.run(cmd + extra, cwd=REPO, capture_output=True, text=True,
-                              timeout=600)
-        assert proc.returncode == 0, proc.stderr[-3000:]
+        run_torchrun(procs, 29519, "planners.train", args + extra, timeout=600)
     info = json.loads(out.with_suffix(".json").read_text())
     assert info["machine"]["device"].startswith("cuda") and info["world_size"] == int(procs)
     resume = json.loads((tmp_path / "gpu_run" / "resume.json").read_text())
