@@ -19,6 +19,12 @@ what=${1:-all}
 link() {  # link MESH as FOLDER/NAME.glb
     mkdir -p "$2"; ln -sfn "$(realpath "$1")" "$2/$3.glb"
 }
+render() {  # render SCENES OUT MAPS_PER_SCENE SEED [more render_dataset flags]
+    local scenes=$1 out=$2 maps=$3 seed=$4
+    shift 4
+    $PY -m e2e.render_dataset "$scenes" --out "$out" --maps-per-scene "$maps" --seed "$seed" \
+        --workers "$WORKERS" "$@"
+}
 
 if [[ $what == train || $what == all ]]; then
     $PY -m scenes.generate --count 40 --seed 1000 --out $D/generated_train >/dev/null
@@ -27,35 +33,32 @@ if [[ $what == train || $what == all ]]; then
     for s in fetch_test_zone fetchit_warehouse rmf_hotel_rooms rmf_hotel_lobby; do
         link $SHARED/$s/scene.glb $D/scenes_train $s
     done
-    $PY -m e2e.render_dataset $D/scenes_train --out $D/train --maps-per-scene 500 --seed 10 --workers $WORKERS
+    render $D/scenes_train $D/train 500 10
 fi
 if [[ $what == train_light ]]; then  # same scenes (linked by train) and crops, other light
     [[ -d $D/scenes_train ]] || { echo "run: bash scripts/e2e_data.sh train" >&2; exit 2; }
-    $PY -m e2e.render_dataset $D/scenes_train --out $D/train_light --maps-per-scene 500 --seed 10 \
-        --light-jitter 1.7 --workers $WORKERS
+    render $D/scenes_train $D/train_light 500 10 --light-jitter 1.7
 fi
 if [[ $what == val || $what == all ]]; then
     $PY -m scenes.generate --count 4 --seed 2000 --out $D/generated_val >/dev/null
     for g in $D/generated_val/generated_*/; do link "$g/scene.glb" $D/scenes_val "val_$(basename "$g")"; done
     for s in husarion_office pal_home rmf_office; do link $SHARED/$s/scene.glb $D/scenes_val $s; done
-    $PY -m e2e.render_dataset $D/scenes_val --out $D/val --maps-per-scene 100 --seed 11 --workers $WORKERS
+    render $D/scenes_val $D/val 100 11
 fi
 if [[ $what == val_light ]]; then  # same scenes (linked by val) and crops, other light
     [[ -d $D/scenes_val ]] || { echo "run: bash scripts/e2e_data.sh val" >&2; exit 2; }
-    $PY -m e2e.render_dataset $D/scenes_val --out $D/val_light --maps-per-scene 100 --seed 11 \
-        --light-jitter 1.7 --workers $WORKERS
+    render $D/scenes_val $D/val_light 100 11 --light-jitter 1.7
 fi
 if [[ $what == test || $what == all ]]; then  # held out: touched for the final table only
     link scenes/bookstore/scene.glb $D/scenes_test bookstore
     link scenes/cafe/scene.glb $D/scenes_test cafe
-    $PY -m e2e.render_dataset $D/scenes_test --out $D/test --maps-per-scene 500 --seed 12 --workers $WORKERS
+    render $D/scenes_test $D/test 500 12
 fi
 if [[ $what == unseen ]]; then  # held out too: scored for the final table only
     link $SHARED/clearpath_office/scene.glb $D/scenes_unseen clearpath_office
     ln -sfn "$(realpath $SHARED/clearpath_office/scene.ply)" $D/scenes_unseen/clearpath_office_flat.ply
-    $PY -m e2e.render_dataset $D/scenes_unseen --out $D/unseen --maps-per-scene 200 --seed 13 --workers $WORKERS
+    render $D/scenes_unseen $D/unseen 200 13
     # no floor mesh: the slicer is told where the floor is
     link $SHARED/turtlebot3_house/scene.glb $D/scenes_unseen_nofloor turtlebot3_house
-    $PY -m e2e.render_dataset $D/scenes_unseen_nofloor --out $D/unseen --maps-per-scene 200 --seed 13 \
-        --assume-floor 0 --workers $WORKERS
+    render $D/scenes_unseen_nofloor $D/unseen 200 13 --assume-floor 0
 fi
