@@ -16,6 +16,14 @@ ends as the configuration at its position: the patch -> configuration correspond
 arm pose sweeps a curve through the workspace) is non-local, and attention learns it. A
 shared linear decoder gives one logit per configuration.
 
+``encoder="polar"`` down-samples another way: the image is first resampled (bilinear, fixed)
+on a polar grid about the arm's base, 5M angles by 2M radii out to the links' reach, the same
+3x3 convolutions run there (the angle axis wraps around), and a 5 x 2 max-pool whose windows
+are centred on theta1 = 2 pi i / M gives the M x M tokens: token row i is then the
+workspace's ray at theta1 of configuration row i, and turning the workspace about the base
+shifts the tokens' rows exactly as it shifts the configuration space's. Nothing about the
+links is built in; attention still has to learn where the second link sweeps.
+
 Supervision (``--supervision``, paper Section 5), reproducible from the run's seed and each
 map's index so that every planner is trained on exactly the same targets:
 
@@ -36,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from e2e.mapper import planner_input
@@ -61,6 +70,63 @@ class ArmMapperConfig:
     # the planner sees the configuration space thresholded at 0.5 (straight-through in
     # training; as ``e2e.mapper.MapperConfig.binary``)
     binary: bool = False
+    # grid: max-pool the image's own grid to M x M; polar: resample about the arm's base first
+    encoder: str = "grid"
+
+
+ENCODERS = ("grid", "polar")
+POLAR_ANGLES, POLAR_RADII = 5, 2  # polar samples per configuration row / column
+ARM_REACH = 0.5  # the two links' reach, in workspace widths (planners.domains.manip)
+
+
+class PolarResample(nn.Module):
+    """(B, 1, P, P) unit-square image -> (B, 1, 5M, 2M) samples at angle 2 pi a / 5M and
+    radius (r + 1/2) / 2M * reach about the base (the image centre), bilinear."""
+
+    def __init__(self, size: int) -> None:
+        super().__init__()
+        a, r = POLAR_ANGLES * size, POLAR_RADII * size
+        phi = 2 * torch.pi * torch.arange(a, dtype=torch.float64) / a
+        rho = (torch.arange(r, dtype=torch.float64) + 0.5) / r * ARM_REACH
+        x = 0.5 + rho[None] * torch.cos(phi[:, None])  # unit square, base at (0.5, 0.5)
+        y = 0.5 + rho[None] * torch.sin(phi[:, None])
+        # grid_sample's (x, y) = (column, row) in [-1, 1] over the pixels' outer edges
+        self.register_buffer("grid", torch.stack([2 * x - 1, 2 * y - 1], -1)[None].float(),
+                             persistent=False)
+
+    def forward(self, image: torch.Tensor) -> torch.Tensor:
+        grid = self.grid.expand(len(image), -1, -1, -1).to(image.dtype)
+        return F.grid_sample(image, grid, mode="bilinear", align_corners=False)
+
+
+class WrapPad(nn.Module):
+    """Pad by one: around the angle axis (rows) circularly, the radius axis with zeros."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.pad(torch.cat([x[:, :, -1:], x, x[:, :, :1]], 2), (1, 1, 0, 0))
+
+
+class PolarPool(nn.Module):
+    """Max over 5 angles x 2 radii, the angle windows centred on the configuration rows."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.max_pool2d(torch.roll(x, POLAR_ANGLES // 2, 2), (POLAR_ANGLES, POLAR_RADII))
+
+
+def arm_encoder(kind: str, size: int, channels: tuple[int, int], d: int) -> nn.Sequential:
+    """The 3x3 convolutions from the image to (B, d, M, M) (module docstring)."""
+    c1, c2 = channels
+    if kind == "grid":
+        return nn.Sequential(
+            nn.Conv2d(1, c1, 3, padding=1), nn.ReLU(), nn.Conv2d(c1, c2, 3, padding=1), nn.ReLU(),
+            nn.AdaptiveMaxPool2d(size),
+            nn.Conv2d(c2, d, 3, padding=1), nn.ReLU(), nn.Conv2d(d, d, 3, padding=1), nn.ReLU())
+    if kind == "polar":
+        return nn.Sequential(
+            PolarResample(size), WrapPad(), nn.Conv2d(1, c1, 3), nn.ReLU(), WrapPad(),
+            nn.Conv2d(c1, c2, 3), nn.ReLU(), PolarPool(),
+            WrapPad(), nn.Conv2d(c2, d, 3), nn.ReLU(), WrapPad(), nn.Conv2d(d, d, 3), nn.ReLU())
+    raise ValueError(f"unknown arm encoder '{kind}' (expected one of {ENCODERS})")
 
 
 class ArmMapper(nn.Module):
@@ -69,20 +135,16 @@ class ArmMapper(nn.Module):
 
     def __init__(self, workspace: int = 90, size: int = 18,
                  channels: tuple[int, int] | list[int] = (16, 32), d: int = 64,
-                 layers: int = 5, heads: int = 8, d_fc: int = 512, binary: bool = False
-                 ) -> None:
+                 layers: int = 5, heads: int = 8, d_fc: int = 512, binary: bool = False,
+                 encoder: str = "grid") -> None:
         super().__init__()
         if workspace < size:
             raise ValueError(f"workspace of {workspace} px is smaller than the {size}x{size} "
                              "configuration space")
         self.cfg = ArmMapperConfig(workspace, size, tuple(channels), d, layers, heads, d_fc,
-                                   binary)
+                                   binary, encoder)
         self.config = asdict(self.cfg)
-        c1, c2 = self.cfg.channels
-        self.encoder = nn.Sequential(
-            nn.Conv2d(1, c1, 3, padding=1), nn.ReLU(), nn.Conv2d(c1, c2, 3, padding=1), nn.ReLU(),
-            nn.AdaptiveMaxPool2d(size),
-            nn.Conv2d(c2, d, 3, padding=1), nn.ReLU(), nn.Conv2d(d, d, 3, padding=1), nn.ReLU())
+        self.encoder = arm_encoder(encoder, size, self.cfg.channels, d)
         self.layers = nn.ModuleList(TransformerLayer(d, heads, d_fc, 0.0) for _ in range(layers))
         self.decoder = nn.Linear(d, 1)
         self.register_buffer("pe", positional_encoding(size, d), persistent=False)

@@ -47,6 +47,7 @@ import torch.distributed as dist
 from torch import nn
 
 from e2e.arm import (
+    ENCODERS,
     SUPERVISION,
     ArmData,
     ArmMapper,
@@ -156,6 +157,9 @@ class E2EConfig:
     device: str = "auto"
     # manipulation only (e2e.arm)
     supervision: str = "dense"  # dense | noisy | sparse | noisy-sparse (paper Section 5)
+    # the mapper's down-sampling: grid (max-pool the image's grid) | polar (about the arm's
+    # base, token rows = theta1; e2e.arm)
+    arm_encoder: str = "grid"
     batch_size: int = 32  # maps per step
     max_train_maps: int = 0  # train on the first N maps of --data (0 = all)
 
@@ -307,7 +311,8 @@ class ArmTask:
 
     def mapper(self) -> tuple[ArmMapper, dict]:
         mapper = ArmMapper(self.data.workspace_size, self.data.size,
-                           binary=self.cfg.binary or self.cfg.eval_binary)
+                           binary=self.cfg.binary or self.cfg.eval_binary,
+                           encoder=self.cfg.arm_encoder)
         with torch.no_grad():
             mapper.decoder.bias.fill_(self.cfg.init_logit)
         return mapper, {}
@@ -594,13 +599,15 @@ def parse_args(argv: list[str] | None = None) -> E2EConfig:
     ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default=defaults.planner)
     ap.add_argument("--supervision", choices=SUPERVISION, default=defaults.supervision,
                     help="manipulation: the distance targets (dense; e2e.arm)")
+    ap.add_argument("--arm-encoder", choices=ENCODERS, default=defaults.arm_encoder,
+                    help="manipulation: the mapper's down-sampling (grid; e2e.arm)")
     ap.add_argument("--select", choices=sorted(SELECT), default=defaults.select,
                     help="validation metric of the kept checkpoint (plan_accuracy)")
     ap.add_argument("--augment", nargs="*", choices=("flip", "jitter"),
                     default=defaults.augment, help="view augmentations (flip jitter); none: "
                     "give the flag alone")
     add_config_flags(ap, defaults, ("data", "val", "out", "planner", "augment", "select",
-                                     "supervision"))
+                                     "supervision", "arm_encoder"))
     return E2EConfig(**vars(ap.parse_args(argv)))
 
 

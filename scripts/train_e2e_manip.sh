@@ -39,17 +39,20 @@ fi
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27
 # (logit -1: the all-free base map, where the flips rank the true obstacles best).
 # _fliplabel: the same flips, trained on their signs (--flip-rule label, class-balanced).
-if [[ $name =~ ^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?(_flip|_fliplabel)?$ ]]
-then
+# _polar: the mapper's polar encoder (e2e.arm: the image resampled about the arm's base, token
+# rows = theta1) instead of the grid's max-pool.
+re='^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?(_polar)?(_flip|_fliplabel)?$'
+if [[ $name =~ $re ]]; then
     planner=${BASH_REMATCH[1]}
     sup=${BASH_REMATCH[3]:-dense}
-    flip=()
-    [[ -n ${BASH_REMATCH[4]} ]] && flip=(--estimator flip --flips 8 --init-logit -1)
-    [[ ${BASH_REMATCH[4]} == _fliplabel ]] && flip+=(--flip-rule label)
+    extra=()
+    [[ -n ${BASH_REMATCH[4]} ]] && extra=(--arm-encoder polar)
+    [[ -n ${BASH_REMATCH[5]} ]] && extra+=(--estimator flip --flips 8 --init-logit -1)
+    [[ ${BASH_REMATCH[5]} == _fliplabel ]] && extra+=(--flip-rule label)
 else
-    echo "unknown run $name" \
-        "(e2e_<spt|gppn|vin>_manip18[_noisy|_sparse|_noisy_sparse][_flip|_fliplabel])" >&2
+    echo "unknown run $name (e2e_<spt|gppn|vin>_manip18[_noisy|_sparse|_noisy_sparse]" \
+        "[_polar][_flip|_fliplabel])" >&2
     exit 2
 fi
 $PY -m e2e.train --planner "$planner" --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \
-    --supervision "${sup/_/-}" "${flip[@]}" --out "runs/cand/$name" --run-dir "runs/$name"
+    --supervision "${sup/_/-}" "${extra[@]}" --out "runs/cand/$name" --run-dir "runs/$name"

@@ -9,12 +9,14 @@ import json
 import numpy as np
 import pytest
 import torch
-from conftest import assert_same_resume, is_commit
+from conftest import REPO, assert_same_resume, is_commit
 
 from e2e import evaluate, report
 from e2e.arm import (
     ArmData,
     ArmMapper,
+    PolarPool,
+    PolarResample,
     evaluate_arm,
     map_rng,
     shortest_path,
@@ -27,6 +29,7 @@ from e2e.train import ArmTask, E2EConfig, train
 from fileio import sha256
 from planners.checkpoints import CheckpointError
 from planners.datasets import DatasetSpec, generate, save_dataset
+from planners.domains.manip import random_circles, rotate_circles, workspace_image
 from planners.exact import action_distances
 from planners.grid import ACTIONS
 
@@ -50,15 +53,41 @@ def config(root, tmp_path, **kw) -> E2EConfig:
     return E2EConfig(**{**base, **kw})
 
 
-def test_mapper_shapes_and_a_workspace_of_the_wrong_size():
+@pytest.mark.parametrize("encoder", ["grid", "polar"])
+def test_mapper_shapes_and_a_workspace_of_the_wrong_size(encoder):
     for p, m in ((90, 18), (60, 12)):
-        mapper = ArmMapper(p, m, layers=1)
+        mapper = ArmMapper(p, m, layers=1, encoder=encoder)
         out = mapper(torch.randint(0, 2, (3, p, p), dtype=torch.uint8))
         assert out.shape == (3, m, m) and 0 <= out.min() and out.max() <= 1
     with pytest.raises(ValueError, match="60x60"):
         ArmMapper(60, 12, layers=1)(torch.zeros(1, 90, 90))
     with pytest.raises(ValueError, match="smaller"):
         ArmMapper(10, 18)
+
+
+def test_polar_tokens_turn_with_the_workspace():
+    """Turning the workspace by 2 pi k / M about the base rolls the polar tokens' rows by k
+    (up to the image's rasterisation), and a circle on the ray at theta1 = 2 pi i / M lands in
+    token row i at its radius."""
+    m, p = 18, 90
+    pool = torch.nn.Sequential(PolarResample(m), PolarPool())
+    rng = np.random.default_rng(4)
+    circles = random_circles(rng, 6, 1, 5)
+    before = pool(torch.from_numpy(workspace_image(circles, p)).float()[:, None])
+    for k in (1, 5, 9):
+        turned = workspace_image(rotate_circles(circles, k, m), p)
+        after = pool(torch.from_numpy(turned).float()[:, None])
+        err = [(after - torch.roll(before, j, 2)).abs().mean() for j in (k - 1, k, k + 1)]
+        assert err[1] < 0.05 * before.mean() and err[1] < 0.2 * min(err[0], err[2])
+    for i in (0, 4, 13):
+        angle = 2 * np.pi * i / m
+        one = np.array([[[0.5 + 0.3 * np.cos(angle), 0.5 + 0.3 * np.sin(angle), 0.06]]])
+        tokens = pool(torch.from_numpy(workspace_image(one, p)).float()[:, None])[0, 0]
+        rows = torch.nonzero(tokens.amax(1) > 0.99).flatten().tolist()
+        assert rows == [i]
+        cols = torch.nonzero(tokens[i] > 0.99).flatten()
+        radii = (cols + 0.5) / m * 0.5  # each token column spans 0.5 / m of radius
+        assert radii.min() < 0.3 < radii.max() + 0.5 / m and radii.max() - radii.min() <= 0.15
 
 
 def torus_neighbours(a, b, m):
@@ -165,6 +194,22 @@ def test_init_starts_from_a_checkpoints_mapper_and_refuses_another_planner(arm_s
         train(config(arm_sets, tmp_path / "c", init=str(start), planner="vin"), progress=False)
     with pytest.raises(CheckpointError, match="mapper settings"):
         train(config(arm_sets, tmp_path / "d", init=str(start), binary=True), progress=False)
+
+
+def test_polar_encoder_is_recorded_and_loads_back(arm_sets, tmp_path):
+    train(config(arm_sets, tmp_path / "p", arm_encoder="polar", epochs=0.5, val_every=1),
+          progress=False)
+    mapper, _, info = load_e2e(tmp_path / "p" / "ck" / "arm")
+    assert info["mapper"]["encoder"] == "polar" and mapper.cfg.encoder == "polar"
+    assert isinstance(mapper.encoder[0], PolarResample)
+    with pytest.raises(CheckpointError, match="mapper settings"):  # a grid run from it
+        train(config(arm_sets, tmp_path / "g", init=str(tmp_path / "p" / "ck" / "arm")),
+              progress=False)
+    with pytest.raises(ValueError, match="unknown arm encoder"):
+        ArmMapper(encoder="hexagonal")
+    # checkpoints written before the option hold no "encoder": they load as the grid's
+    old, _, old_info = load_e2e(REPO / "checkpoints" / "e2e_spt_manip18")
+    assert "encoder" not in old_info["mapper"] and old.cfg.encoder == "grid"
 
 
 def test_logit_bound_widens_linearly_over_the_run(arm_sets, tmp_path):
