@@ -127,10 +127,14 @@ ARM_PAPER = {
 ARM_LABELS = {"spt": "SPT", "gppn": "GPPN", "vin": "VIN"}
 
 
-def arm_stem(planner: str, supervision: str) -> str:
+#: The arm mapper's encoders (``e2e.arm``) and the suffix of their runs' names.
+ARM_ENCODERS = {"grid": "", "polar": "_polar"}
+
+
+def arm_stem(planner: str, supervision: str, encoder: str = "grid") -> str:
     """The checkpoint (and result) name of a manipulation mapper."""
     tail = "" if supervision == "dense" else "_" + supervision.replace("-", "_")
-    return f"e2e_{planner}_manip18{tail}"
+    return f"e2e_{planner}_manip18{tail}{ARM_ENCODERS[encoder]}"
 
 
 def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
@@ -152,23 +156,26 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
         return text
 
     heads = {"test": "test (0-5 circles)", "more": "More Obstacles (15-20)"}
-    lines = ["| Mapper | supervision | " + " | ".join(
+    lines = ["| Mapper | encoder | supervision | " + " | ".join(
         f"ours, {heads.get(s, s)}: map / plan %" for s in splits) + " | paper (test) |",
-        "|---|---|" + "---|" * len(splits) + "---|"]
+        "|---|---|---|" + "---|" * len(splits) + "---|"]
     for stem, label in (("free", "none: every configuration free"),
                         ("oracle", "none: true configuration space")):
         for planner, name in ARM_LABELS.items():
             cells = [cell(f"{stem}_{planner}", s) for s in splits]
             if any(c != "-" for c in cells):
-                lines.append(f"| {label} + {name} | - | " + " | ".join(cells) + " | - |")
+                lines.append(f"| {label} + {name} | - | - | " + " | ".join(cells) + " | - |")
     for sup, rows in ARM_PAPER.items():
         for planner, paper in rows.items():
-            cells = [cell(arm_stem(planner, sup), s, planner) for s in splits]
-            if all(c == "-" for c in cells):
-                cells = ["not trained yet"] + ["-"] * (len(splits) - 1)
-            lines.append(f"| {ARM_LABELS[planner]} (through frozen {ARM_LABELS[planner]}) | "
-                         f"{sup} | " + " | ".join(cells) +
-                         f" | {paper[0]:.2f} / {paper[1]:.2f} |")
+            for encoder in ARM_ENCODERS:
+                cells = [cell(arm_stem(planner, sup, encoder), s, planner) for s in splits]
+                if all(c == "-" for c in cells):
+                    if encoder != "grid":  # other encoders: rows once they have results
+                        continue
+                    cells = ["not trained yet"] + ["-"] * (len(splits) - 1)
+                lines.append(f"| {ARM_LABELS[planner]} (through frozen {ARM_LABELS[planner]})"
+                             f" | {encoder} | {sup} | " + " | ".join(cells) +
+                             f" | {paper[0]:.2f} / {paper[1]:.2f} |")
     return "\n".join(lines)
 
 

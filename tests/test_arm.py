@@ -277,6 +277,11 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     row = next(line for line in report.arm_table(results).splitlines()
                if "SPT" in line and "noisy-sparse" in line)
     assert "(= the all-free map: nothing learned)" in row
+    assert "| polar |" not in report.arm_table(results)  # other encoders: rows with results
+    (results / "e2e_spt_manip18_polar_test.json").write_text(json.dumps(r))
+    text = report.arm_table(results)
+    row = next(line for line in text.splitlines() if "| polar | dense |" in line)
+    assert row.startswith("| SPT") and "98.96 / 98.42" in row and text.count("not trained") == 11
     # soft or thresholded: decided on the run's own validation set, recorded, then followed
     ck = str(tmp_path / "ck" / "arm")
     assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "p60.npz"),
