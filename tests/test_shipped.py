@@ -57,7 +57,8 @@ def test_shipped_e2e_mapper():
 
 
 #: the shipped dense manipulation mappers, each through its own frozen planner
-ARM_MAPPERS = ("spt", "gppn", "vin")
+ARM_MAPPERS = ("spt", "gppn", "vin")  # the paper's three, one (grid) encoder
+ARM_OTHERS = ("spt_polar",)  # e2e_spt_manip18_polar: the polar encoder (e2e.arm)
 
 
 @pytest.fixture(scope="module")
@@ -79,12 +80,14 @@ def arm_scores(fresh_arm_maps):
     from e2e.model import load_e2e, load_planner
 
     scores = {}
-    for name in ARM_MAPPERS:
-        path = CHECKPOINTS / f"e2e_{name}_manip18"
+    for name in ARM_MAPPERS + ARM_OTHERS:
+        planner_name, _, encoder = name.partition("_")
+        path = CHECKPOINTS / f"e2e_{planner_name}_manip18{'_' + encoder if encoder else ''}"
         if not path.with_suffix(".json").exists():
             continue
         mapper, planner, info = load_e2e(path, kind="e2e_manip")
-        shipped, pinfo = load_planner(name, None, torus=True)
+        assert mapper.cfg.encoder == (encoder or "grid")
+        shipped, pinfo = load_planner(planner_name, None, torus=True)
         assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
         for k, v in shipped.state_dict().items():
             assert torch.equal(planner.state_dict()[k], v), k
@@ -95,27 +98,27 @@ def arm_scores(fresh_arm_maps):
     return scores
 
 
-@pytest.mark.parametrize("name", ARM_MAPPERS)
+@pytest.mark.parametrize("name", ARM_MAPPERS + ARM_OTHERS)
 def test_shipped_arm_mapper_on_fresh_maps(arm_scores, name):
     """A shipped manipulation mapper (0.8 epoch, below the issue's targets; README) on fresh
     maps: its map above the all-free map's, its plan accuracy within 2 points of its
     validation record, the shipped planner unchanged inside; SPT's also plans no worse than
     the all-free map (GPPN's and VIN's do not: README)."""
     if name not in arm_scores:
-        pytest.skip(f"checkpoints/e2e_{name}_manip18 is not shipped yet")
+        pytest.skip(f"the {name} arm mapper is not shipped yet")
     ours, free, val = arm_scores[name]
     assert ours["map_accuracy"] > free["map_accuracy"] + 0.03
     assert abs(ours["plan_accuracy"] - val["plan_accuracy"]) <= 0.02
-    if name == "spt":
+    if name.startswith("spt"):
         assert ours["map_accuracy"] >= 0.94 and ours["map_accuracy"] > free["map_accuracy"] + 0.15
         assert ours["plan_accuracy"] >= free["plan_accuracy"] - 0.005
 
 
 def test_shipped_arm_mappers_keep_the_papers_order(arm_scores):
     """SPT > GPPN > VIN in plan accuracy through their frozen planners (paper Table 3)."""
-    if len(arm_scores) < len(ARM_MAPPERS):
+    if not set(ARM_MAPPERS) <= set(arm_scores):
         pytest.skip("not every arm mapper is shipped yet")
-    plan = {k: v[0]["plan_accuracy"] for k, v in arm_scores.items()}
+    plan = {k: arm_scores[k][0]["plan_accuracy"] for k in ARM_MAPPERS}
     assert plan["spt"] > plan["gppn"] > plan["vin"], plan
 
 
