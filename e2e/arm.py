@@ -49,6 +49,7 @@ from torch import nn
 
 from e2e.mapper import planner_input
 from planners.datasets import DatasetError, is_torus, load_dataset
+from planners.domains.manip import ARM_BASE, ARM_LINK
 from planners.grid import ACTIONS
 from planners.metrics import action_correct
 from planners.models.spt import TransformerLayer, positional_encoding
@@ -76,20 +77,20 @@ class ArmMapperConfig:
 
 ENCODERS = ("grid", "polar")
 POLAR_ANGLES, POLAR_RADII = 5, 2  # polar samples per configuration row / column
-ARM_REACH = 0.5  # the two links' reach, in workspace widths (planners.domains.manip)
+ARM_REACH = 2 * ARM_LINK  # the two links' reach, in workspace widths
 
 
 class PolarResample(nn.Module):
     """(B, 1, P, P) unit-square image -> (B, 1, 5M, 2M) samples at angle 2 pi a / 5M and
-    radius (r + 1/2) / 2M * reach about the base (the image centre), bilinear."""
+    radius (r + 1/2) / 2M * reach about the arm's base, bilinear."""
 
     def __init__(self, size: int) -> None:
         super().__init__()
         a, r = POLAR_ANGLES * size, POLAR_RADII * size
         phi = 2 * torch.pi * torch.arange(a, dtype=torch.float64) / a
         rho = (torch.arange(r, dtype=torch.float64) + 0.5) / r * ARM_REACH
-        x = 0.5 + rho[None] * torch.cos(phi[:, None])  # unit square, base at (0.5, 0.5)
-        y = 0.5 + rho[None] * torch.sin(phi[:, None])
+        x = ARM_BASE[0] + rho[None] * torch.cos(phi[:, None])  # in the unit square
+        y = ARM_BASE[1] + rho[None] * torch.sin(phi[:, None])
         # grid_sample's (x, y) = (column, row) in [-1, 1] over the pixels' outer edges
         self.register_buffer("grid", torch.stack([2 * x - 1, 2 * y - 1], -1)[None].float(),
                              persistent=False)
