@@ -48,7 +48,7 @@ def probe(encoder: str, steps: int, lr: float, train: dict, val: dict) -> list[d
                 acc = torch.cat([((mapper.logits(val["w"][i:i + 250]) >= 0) ==
                                   (val["y"][i:i + 250] > 0.5)).float().mean((1, 2))
                                  for i in range(0, len(val["w"]), 250)]).mean().item()
-            rows.append({"encoder": encoder, "step": step, "loss": float(loss),
+            rows.append({"encoder": encoder, "step": step, "loss": loss.item(),
                          "val_map_accuracy": acc, "seconds": time.time() - t0})
             print(json.dumps(rows[-1]), flush=True)
     return rows

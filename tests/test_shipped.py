@@ -78,15 +78,17 @@ def arm_scores(fresh_arm_maps):
     """(mapper, all-free baseline, recorded validation) scores of each shipped arm mapper."""
     from e2e.arm import evaluate_arm
     from e2e.model import load_e2e, load_planner
+    from e2e.report import arm_stem
 
     scores = {}
     for name in ARM_MAPPERS + ARM_OTHERS:
         planner_name, _, encoder = name.partition("_")
-        path = CHECKPOINTS / f"e2e_{planner_name}_manip18{'_' + encoder if encoder else ''}"
+        encoder = encoder or "grid"
+        path = CHECKPOINTS / arm_stem(planner_name, "dense", encoder)
         if not path.with_suffix(".json").exists():
             continue
         mapper, planner, info = load_e2e(path, kind="e2e_manip")
-        assert mapper.cfg.encoder == (encoder or "grid")
+        assert mapper.cfg.encoder == encoder
         shipped, pinfo = load_planner(planner_name, None, torus=True)
         assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
         for k, v in shipped.state_dict().items():
