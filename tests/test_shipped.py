@@ -56,9 +56,16 @@ def test_shipped_e2e_mapper():
     torch.testing.assert_close(logits, logits[:1].expand(3), atol=1e-5, rtol=1e-5)
 
 
-#: the shipped dense manipulation mappers, each through its own frozen planner
-ARM_MAPPERS = ("spt", "gppn", "vin")  # the paper's three, one (grid) encoder
-ARM_OTHERS = ("spt_polar",)  # e2e_spt_manip18_polar: the polar encoder (e2e.arm)
+#: the shipped manipulation mappers as (planner, supervision, encoder), each through its own
+#: frozen planner; the paper's three share one mapper per encoder
+ARM_SHIPPED = tuple((p, "dense", e) for e in ("grid", "polar") for p in ("spt", "gppn", "vin")) \
+    + (("spt", "noisy-sparse", "polar"),)
+
+
+def arm_name(planner: str, supervision: str, encoder: str) -> str:
+    from e2e.report import arm_stem
+
+    return arm_stem(planner, supervision, encoder).removeprefix("e2e_")
 
 
 @pytest.fixture(scope="module")
@@ -81,46 +88,55 @@ def arm_scores(fresh_arm_maps):
     from e2e.report import arm_stem
 
     scores = {}
-    for name in ARM_MAPPERS + ARM_OTHERS:
-        planner_name, _, encoder = name.partition("_")
-        encoder = encoder or "grid"
-        path = CHECKPOINTS / arm_stem(planner_name, "dense", encoder)
+    for planner_name, supervision, encoder in ARM_SHIPPED:
+        path = CHECKPOINTS / arm_stem(planner_name, supervision, encoder)
         if not path.with_suffix(".json").exists():
             continue
         mapper, planner, info = load_e2e(path, kind="e2e_manip")
         assert mapper.cfg.encoder == encoder
+        assert info["training"]["supervision"] == supervision
         shipped, pinfo = load_planner(planner_name, None, torus=True)
         assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
         for k, v in shipped.state_dict().items():
             assert torch.equal(planner.state_dict()[k], v), k
         choice = info.get("binary_choice")  # soft or thresholded, chosen on validation
         recorded = choice[choice["chosen"]] if choice else info["validation"]
-        scores[name] = (evaluate_arm(mapper, planner, fresh_arm_maps),
-                        evaluate_arm("free", planner, fresh_arm_maps), recorded)
+        scores[planner_name, supervision, encoder] = (
+            evaluate_arm(mapper, planner, fresh_arm_maps),
+            evaluate_arm("free", planner, fresh_arm_maps), recorded)
     return scores
 
 
-@pytest.mark.parametrize("name", ARM_MAPPERS + ARM_OTHERS)
-def test_shipped_arm_mapper_on_fresh_maps(arm_scores, name):
+@pytest.mark.parametrize("key", ARM_SHIPPED, ids=[arm_name(*k) for k in ARM_SHIPPED])
+def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
     """A shipped manipulation mapper (0.8 epoch, below the issue's targets; README) on fresh
     maps: its map above the all-free map's, its plan accuracy within 2 points of its
     validation record, the shipped planner unchanged inside; SPT's also plans no worse than
-    the all-free map (GPPN's and VIN's do not: README)."""
-    if name not in arm_scores:
-        pytest.skip(f"the {name} arm mapper is not shipped yet")
-    ours, free, val = arm_scores[name]
+    the all-free map (GPPN's and VIN's do not: README), and SPT's noisy-sparse one at the
+    issue's 92% or more."""
+    if key not in arm_scores:
+        pytest.skip(f"the {arm_name(*key)} arm mapper is not shipped yet")
+    planner, supervision, _ = key
+    ours, free, val = arm_scores[key]
     assert ours["map_accuracy"] > free["map_accuracy"] + 0.03
     assert abs(ours["plan_accuracy"] - val["plan_accuracy"]) <= 0.02
-    if name.startswith("spt"):
-        assert ours["map_accuracy"] >= 0.94 and ours["map_accuracy"] > free["map_accuracy"] + 0.15
+    if planner == "spt":
         assert ours["plan_accuracy"] >= free["plan_accuracy"] - 0.005
+        if supervision == "dense":
+            assert ours["map_accuracy"] >= 0.94
+            assert ours["map_accuracy"] > free["map_accuracy"] + 0.15
+        else:
+            assert ours["plan_accuracy"] >= 0.92
 
 
-def test_shipped_arm_mappers_keep_the_papers_order(arm_scores):
-    """SPT > GPPN > VIN in plan accuracy through their frozen planners (paper Table 3)."""
-    if not set(ARM_MAPPERS) <= set(arm_scores):
-        pytest.skip("not every arm mapper is shipped yet")
-    plan = {k: arm_scores[k][0]["plan_accuracy"] for k in ARM_MAPPERS}
+@pytest.mark.parametrize("encoder", ("grid", "polar"))
+def test_shipped_arm_mappers_keep_the_papers_order(arm_scores, encoder):
+    """SPT > GPPN > VIN in plan accuracy through their frozen planners (paper Table 3), the
+    same mapper (encoder) for all three."""
+    keys = {p: (p, "dense", encoder) for p in ("spt", "gppn", "vin")}
+    if not set(keys.values()) <= set(arm_scores):
+        pytest.skip(f"not every {encoder} arm mapper is shipped yet")
+    plan = {p: arm_scores[k][0]["plan_accuracy"] for p, k in keys.items()}
     assert plan["spt"] > plan["gppn"] > plan["vin"], plan
 
 
