@@ -9,6 +9,7 @@ import pytest
 import torch
 from conftest import REPO
 
+from e2e.report import ARM_ENCODERS, ARM_LABELS, arm_stem
 from planners.datasets import DatasetSpec, generate
 from planners.evaluate import checkpoint_planner, evaluate
 from planners.models import MODELS
@@ -58,13 +59,11 @@ def test_shipped_e2e_mapper():
 
 #: the shipped manipulation mappers as (planner, supervision, encoder), each through its own
 #: frozen planner; the paper's three share one mapper per encoder
-ARM_SHIPPED = tuple((p, "dense", e) for e in ("grid", "polar") for p in ("spt", "gppn", "vin")) \
+ARM_SHIPPED = tuple((p, "dense", e) for e in ARM_ENCODERS for p in ARM_LABELS) \
     + (("spt", "noisy-sparse", "polar"),)
 
 
 def arm_name(planner: str, supervision: str, encoder: str) -> str:
-    from e2e.report import arm_stem
-
     return arm_stem(planner, supervision, encoder).removeprefix("e2e_")
 
 
@@ -85,9 +84,8 @@ def arm_scores(fresh_arm_maps):
     """(mapper, all-free baseline, recorded validation) scores of each shipped arm mapper."""
     from e2e.arm import evaluate_arm
     from e2e.model import load_e2e, load_planner
-    from e2e.report import arm_stem
 
-    scores = {}
+    scores, free = {}, {}  # free: the all-free map through each planner, scored once
     for planner_name, supervision, encoder in ARM_SHIPPED:
         path = CHECKPOINTS / arm_stem(planner_name, supervision, encoder)
         if not path.with_suffix(".json").exists():
@@ -101,9 +99,10 @@ def arm_scores(fresh_arm_maps):
             assert torch.equal(planner.state_dict()[k], v), k
         choice = info.get("binary_choice")  # soft or thresholded, chosen on validation
         recorded = choice[choice["chosen"]] if choice else info["validation"]
+        if planner_name not in free:
+            free[planner_name] = evaluate_arm("free", planner, fresh_arm_maps)
         scores[planner_name, supervision, encoder] = (
-            evaluate_arm(mapper, planner, fresh_arm_maps),
-            evaluate_arm("free", planner, fresh_arm_maps), recorded)
+            evaluate_arm(mapper, planner, fresh_arm_maps), free[planner_name], recorded)
     return scores
 
 
@@ -112,8 +111,8 @@ def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
     """A shipped manipulation mapper (0.8 epoch, below the issue's targets; README) on fresh
     maps: its map above the all-free map's, its plan accuracy within 2 points of its
     validation record, the shipped planner unchanged inside; SPT's also plans no worse than
-    the all-free map (GPPN's and VIN's do not: README), and SPT's noisy-sparse one at the
-    issue's 92% or more."""
+    the all-free map (GPPN's and VIN's do not: README), and SPT's noisy-sparse one plans at
+    92% or more here (the issue's target, 94.5, is on 5,000 test maps; README)."""
     if key not in arm_scores:
         pytest.skip(f"the {arm_name(*key)} arm mapper is not shipped yet")
     planner, supervision, _ = key
@@ -129,11 +128,11 @@ def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
             assert ours["plan_accuracy"] >= 0.92
 
 
-@pytest.mark.parametrize("encoder", ("grid", "polar"))
+@pytest.mark.parametrize("encoder", tuple(ARM_ENCODERS))
 def test_shipped_arm_mappers_keep_the_papers_order(arm_scores, encoder):
     """SPT > GPPN > VIN in plan accuracy through their frozen planners (paper Table 3), the
     same mapper (encoder) for all three."""
-    keys = {p: (p, "dense", encoder) for p in ("spt", "gppn", "vin")}
+    keys = {p: (p, "dense", encoder) for p in ARM_LABELS}
     if not set(keys.values()) <= set(arm_scores):
         pytest.skip(f"not every {encoder} arm mapper is shipped yet")
     plan = {p: arm_scores[k][0]["plan_accuracy"] for p, k in keys.items()}
