@@ -438,14 +438,16 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     the same planner checkpoint); what the new checkpoint records of it."""
     start, _, info = load_e2e(path, kind=kind_of(mapper))
     weights = stem(path).with_suffix(".safetensors")
-    if start.config != mapper.config:
+    # ``binary`` (soft or thresholded map to the planner) changes no weight: a mapper shipped
+    # thresholded (``e2e.evaluate --choose-binary``) may go on training soft, and the reverse
+    if {**start.config, "binary": None} != {**mapper.config, "binary": None}:
         raise CheckpointError(f"{weights}: mapper settings {start.config} differ from this "
                               f"run's {mapper.config}")
     if info["planner"]["sha256"] != planner_info["sha256"]:
         raise CheckpointError(f"{weights}: trained through {info['planner']['checkpoint']}, "
                               f"not this run's {planner_info['checkpoint']}")
     mapper.load_state_dict(start.state_dict())
-    return {"path": str(path), "sha256": weights_sha256(path),
+    return {"path": str(path), "sha256": weights_sha256(path), "binary": start.config["binary"],
             **{k: info.get(k) for k in ("training", "validation", "init", "git_commit")}}
 
 

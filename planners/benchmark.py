@@ -241,7 +241,8 @@ def format_table(results: dict[int, dict[str, float]]) -> str:
         row.append(f"{r['scipy_dijkstra'] / r['bfs_batched']:.0f}x")
         row.append(f"{paper[0] / r['bfs_batched']:.0f}x" if paper[0] else "-")
         if learned:
-            row += [f"{r['spt_fp32']:.3f}", f"{r['spt_bf16']:.3f}"]
+            row += [f"{r['spt_fp32']:.3f}",
+                    f"{r['spt_bf16']:.3f}" if "spt_bf16" in r else "-"]
         row += [str(p) if p else "-" for p in paper[: 3 if learned else 2]]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
@@ -259,6 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", help="also write the figures here")
     ap.add_argument("--no-learned", action="store_true", help="exact planners only")
     ap.add_argument("--threads", type=int, default=0, help="torch threads (0 = default)")
+    ap.add_argument("--no-bf16", action="store_true",
+                    help="SPT in fp32 only: on CPUs without native bf16 (no AVX512-BF16 or AMX) "
+                         "autocast emulates it, about 20x slower than fp32 on a 2-core AMD EPYC")
     ap.add_argument("--memory-sizes", type=int, nargs="*", default=[50, 100],
                     help="M for the SPT peak-memory figures (default 50 100)")
     ap.add_argument("--choose-k", type=int, nargs="*", default=[], metavar="M",
@@ -287,9 +291,11 @@ def main(argv: list[str] | None = None) -> int:
         for m in args.sizes:
             batch = LEARNED_BATCH.get(m, 4)
             results[m]["spt_fp32"] = learned_ms(spt, m, batch, args.repeats)
-            results[m]["spt_bf16"] = learned_ms(spt, m, batch, args.repeats, bf16=True)
+            if not args.no_bf16:
+                results[m]["spt_bf16"] = learned_ms(spt, m, batch, args.repeats, bf16=True)
         extra["spt_peak_memory_mib"] = {
-            m: {"fp32": peak_memory_mb(m), "bf16": peak_memory_mb(m, bf16=True)}
+            m: {"fp32": peak_memory_mb(m)}
+            | ({} if args.no_bf16 else {"bf16": peak_memory_mb(m, bf16=True)})
             for m in args.memory_sizes}
         extra["choose_k"] = {
             m: k_rule(m, args.k_batch or [LEARNED_BATCH.get(m, 16)], args.repeats,
@@ -300,9 +306,9 @@ def main(argv: list[str] | None = None) -> int:
     print(format_table(results))
     for m, mem in extra.get("spt_peak_memory_mib", {}).items():
         dense = 8 * (m * m) ** 2 * 4 / 2**20  # one layer's (heads, M^2, M^2) fp32 scores
-        print(f"SPT peak memory of one M={m} map: {mem['fp32']:.0f} MiB fp32, "
-              f"{mem['bf16']:.0f} MiB bf16 (a hand-built attention matrix alone would be "
-              f"{dense:.0f} MiB)")
+        bf16 = f", {mem['bf16']:.0f} MiB bf16" if "bf16" in mem else ""
+        print(f"SPT peak memory of one M={m} map: {mem['fp32']:.0f} MiB fp32{bf16} (a hand-built "
+              f"attention matrix alone would be {dense:.0f} MiB)")
     for m, rule in extra.get("choose_k", {}).items():
         print(f"\nK rule at M={m} ({'circular' if args.torus else 'zero'} padding; the largest "
               f"K, a multiple of 10, within {K_RULE_RATIO}x SPT's ms per map, timed in turn):")

@@ -35,6 +35,17 @@ if [[ $name == e2e_spt_manip18_stage2 ]]; then
         --epochs 2 --init checkpoints/e2e_spt_manip18 --out "runs/cand/$name" --run-dir "runs/$name"
     exit
 fi
+if [[ $name == e2e_spt_manip18_polar_stage2 ]]; then
+    # the same second stage for the shipped polar mapper (its validation loss still fell and
+    # its map accuracy still rose when the 0.8-epoch schedule reached lr 0): 0.5 epoch (1,563
+    # steps), lr 3e-4, margin 4 -> 6, seed 1; sized to one session of the slower 2-core
+    # machine (3.7 s a step at 2 threads there, about 1.8 h with validation)
+    $PY -m e2e.train --planner spt --freeze "${common[@]}" --seed 1 --lr 3e-4 \
+        --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 \
+        --epochs 0.5 --arm-encoder polar --init checkpoints/e2e_spt_manip18_polar \
+        --out "runs/cand/$name" --run-dir "runs/$name"
+    exit
+fi
 # A _flip suffix trains with the flip estimator (e2e.flips: thresholded maps, 8 single-cell
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27
 # (logit -1: the all-free base map, where the flips rank the true obstacles best).

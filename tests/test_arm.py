@@ -193,7 +193,15 @@ def test_init_starts_from_a_checkpoints_mapper_and_refuses_another_planner(arm_s
     with pytest.raises(CheckpointError, match="not this run's"):
         train(config(arm_sets, tmp_path / "c", init=str(start), planner="vin"), progress=False)
     with pytest.raises(CheckpointError, match="mapper settings"):
-        train(config(arm_sets, tmp_path / "d", init=str(start), binary=True), progress=False)
+        train(config(arm_sets, tmp_path / "d", init=str(start), arm_encoder="polar"),
+              progress=False)
+    # thresholded or soft is no weight: a start shipped soft goes on thresholded (and back)
+    train(config(arm_sets, tmp_path / "e", init=str(start), binary=True, lr=0.0), progress=False)
+    third, _, info = load_e2e(tmp_path / "e" / "ck" / "arm")
+    assert third.cfg.binary and info["init"]["binary"] is False
+    for k, v in first.state_dict().items():
+        if not k.endswith("num_batches_tracked"):
+            assert torch.equal(third.state_dict()[k], v), k
 
 
 def test_polar_encoder_is_recorded_and_loads_back(arm_sets, tmp_path):

@@ -66,14 +66,21 @@ def test_bad_input_leaves_no_file(tmp_path, capsys):
 
 
 def test_benchmark_prints_ratios(tmp_path, capsys):
+    # fp32 only, peak memory at M = 15 only: bf16 autocast on a CPU without native bf16 took
+    # 56 of this test's 90 s (2-core AMD EPYC)
     assert benchmark.main(["--sizes", "15", "--maps", "100", "--single-maps", "20",
-                           "--repeats", "1", "--json", str(tmp_path / "b.json")]) == 0
+                           "--repeats", "1", "--memory-sizes", "15", "--no-bf16",
+                           "--json", str(tmp_path / "b.json")]) == 0
     out = capsys.readouterr().out
-    figures = json.loads((tmp_path / "b.json").read_text())["ms_per_map"]["15"]
+    written = json.loads((tmp_path / "b.json").read_text())
+    assert written["spt_peak_memory_mib"]["15"]["fp32"] > 0
+    figures = written["ms_per_map"]["15"]
     assert figures["bfs_batched"] > 0 and figures["scipy_dijkstra"] > 0
     # the printed row holds the measured figures and the ratio computed from them
     row = next(line for line in out.splitlines() if line.startswith("| 15 |")).split(" | ")
     assert float(row[1]) == pytest.approx(figures["bfs_batched"], abs=1e-4)
+    assert float(row[7]) == pytest.approx(figures["spt_fp32"], abs=1e-3) and row[8] == "-"
+    assert "spt_bf16" not in figures and "bf16" not in written["spt_peak_memory_mib"]["15"]
     ratio = figures["scipy_dijkstra"] / figures["bfs_batched"]
     assert row[5] == f"{ratio:.0f}x"
 

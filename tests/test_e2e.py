@@ -359,7 +359,11 @@ def test_tiny_overfit_on_simple_room(tmp_path):
     # it takes about a minute on the 2-core machine (not asserted: a loaded machine is slower)
     print(f"tiny overfit: {time.perf_counter() - t0:.0f} s")
     trivial = evaluate_scenes("trivial", planner, RenderedScenes(out))
+    # the trivial map (every faced cell free) is right on 0.90 of these cells; learning shows
+    # as a better map and distances far closer to the true ones (mse 4 against 25 here)
     assert res["map_accuracy"] >= 0.9, (res, trivial)
+    assert res["map_accuracy"] > trivial["map_accuracy"], (res, trivial)
+    assert res["mse"] < 0.5 * trivial["mse"], (res, trivial)
 
 
 def test_select_keeps_the_checkpoint_best_on_the_chosen_metric(rendered, tmp_path):
