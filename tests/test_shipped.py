@@ -4,6 +4,7 @@ freshly generated test set (seeds no training or validation set used)."""
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 import torch
@@ -16,6 +17,18 @@ from planners.models import MODELS
 
 torch.set_num_threads(1)
 CHECKPOINTS = REPO / "checkpoints"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def inference_threads():
+    """This module only scores (no training, no bit-exact comparison across runs): up to 2
+    threads here, the rest of the suite's single thread after it."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(min(2, os.cpu_count() or 1))
+    yield
+    torch.set_num_threads(before)
+
+
 #: Issue targets for SPT; the baselines are held to their own recorded validation accuracy.
 TARGETS = {"spt_nav15": 0.98, "spt_manip18": 0.97}
 SETS = {"nav15": ("nav", 15, "action"), "manip18": ("manip", 18, "action"),
