@@ -42,7 +42,7 @@ if [[ $name == e2e_spt_manip18_polar_stage2 ]]; then
     # machine (3.7 s a step at 2 threads there, about 1.8 h with validation)
     $PY -m e2e.train --planner spt --freeze "${common[@]}" --seed 1 --lr 3e-4 \
         --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 \
-        --epochs 0.5 --arm-encoder polar --init checkpoints/e2e_spt_manip18_polar \
+        --epochs 0.5 --arm-encoder polar --init checkpoints/stages/e2e_spt_manip18_polar_stage1 \
         --out "runs/cand/$name" --run-dir "runs/$name"
     exit
 fi
