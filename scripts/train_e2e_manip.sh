@@ -26,26 +26,25 @@ name=${1:?name}
 # 32), the same seed, so all planners see exactly the same batches and supervision.
 # Measured here, two runs at once, one thread each: VIN 1.1-1.4 s / step (0.8 epoch in 56 min),
 # GPPN 2.1-2.6 s (107 min), SPT 2.2 s (about 95 min); alone at 2 threads SPT 1.3 s (62 min).
-if [[ $name == e2e_spt_manip18_stage2 ]]; then
-    # a second dense stage from the shipped 0.8-epoch mapper: 2 epochs (6,250 steps), lr 3e-4,
-    # the bound's margin 4 -> 6, another seed (another order of the maps; the later flags win);
-    # 1.3 s / step at 2 threads, so about 2.5 h: it runs over sessions (rerun to resume)
+# A second dense stage of a shipped SPT mapper: lr 3e-4 (100 warm-up steps), the bound's
+# margin 4 -> 6, another seed (another order of the maps; the later flags win).
+stage2() {  # stage2 INIT EPOCHS [extra flags]
+    local init=$1 epochs=$2
+    shift 2
     $PY -m e2e.train --planner spt --freeze "${common[@]}" --seed 1 --lr 3e-4 \
         --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 \
-        --epochs 2 --init checkpoints/e2e_spt_manip18 --out "runs/cand/$name" --run-dir "runs/$name"
-    exit
-fi
-if [[ $name == e2e_spt_manip18_polar_stage2 ]]; then
-    # the same second stage for the shipped polar mapper (its validation loss still fell and
-    # its map accuracy still rose when the 0.8-epoch schedule reached lr 0): 0.5 epoch (1,563
-    # steps), lr 3e-4, margin 4 -> 6, seed 1; sized to one session of the slower 2-core
-    # machine (3.7 s a step at 2 threads there, about 1.8 h with validation)
-    $PY -m e2e.train --planner spt --freeze "${common[@]}" --seed 1 --lr 3e-4 \
-        --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 \
-        --epochs 0.5 --arm-encoder polar --init checkpoints/stages/e2e_spt_manip18_polar_stage1 \
-        --out "runs/cand/$name" --run-dir "runs/$name"
-    exit
-fi
+        --epochs "$epochs" --init "$init" "$@" --out "runs/cand/$name" --run-dir "runs/$name"
+}
+case $name in
+    # from the grid mapper: 2 epochs (6,250 steps), 1.3 s / step at 2 threads, about 2.5 h;
+    # it runs over sessions (rerun to resume)
+    e2e_spt_manip18_stage2) stage2 checkpoints/e2e_spt_manip18 2; exit ;;
+    # from the polar mapper's stage 1 (its validation loss still fell and its map accuracy
+    # still rose when the 0.8-epoch schedule reached lr 0): 0.5 epoch (1,563 steps), sized to
+    # one session of the slower 2-core machine (3.7 s a step at 2 threads, about 1.8 h)
+    e2e_spt_manip18_polar_stage2)
+        stage2 checkpoints/stages/e2e_spt_manip18_polar_stage1 0.5 --arm-encoder polar; exit ;;
+esac
 # A _flip suffix trains with the flip estimator (e2e.flips: thresholded maps, 8 single-cell
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27
 # (logit -1: the all-free base map, where the flips rank the true obstacles best).
