@@ -40,7 +40,7 @@ case $name in
     # it runs over sessions (rerun to resume)
     e2e_spt_manip18_stage2) stage2 checkpoints/e2e_spt_manip18 2; exit ;;
     # from the polar mapper's stage 1 (its validation loss still fell and its map accuracy
-    # still rose when the 0.8-epoch schedule reached lr 0): 0.5 epoch (1,563 steps), sized to
+    # still rose when the 0.8-epoch schedule reached lr 0): 0.5 epoch (1,562 steps), sized to
     # one session of the slower 2-core machine (3.7 s a step at 2 threads, about 1.8 h)
     e2e_spt_manip18_polar_stage2)
         stage2 checkpoints/stages/e2e_spt_manip18_polar_stage1 0.5 --arm-encoder polar; exit ;;
