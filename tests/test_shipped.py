@@ -121,7 +121,7 @@ def arm_scores(fresh_arm_maps):
 
 @pytest.mark.parametrize("key", ARM_SHIPPED, ids=[arm_name(*k) for k in ARM_SHIPPED])
 def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
-    """A shipped manipulation mapper (0.8 epoch, below the issue's targets; README) on fresh
+    """A shipped manipulation mapper (0.8-1.04 epoch, below the issue's targets; README) on fresh
     maps: its map above the all-free map's, its plan accuracy within 2 points of its
     validation record, the shipped planner unchanged inside; SPT's also plans no worse than
     the all-free map (GPPN's and VIN's do not: README), and SPT's noisy-sparse one plans at
