@@ -73,6 +73,11 @@ class ArmMapperConfig:
     binary: bool = False
     # grid: max-pool the image's own grid to M x M; polar: resample about the arm's base first
     encoder: str = "grid"
+    # test-time symmetry (no weights): the probabilities averaged over ``turns`` evenly spaced
+    # turns of the workspace about the base, each also mirrored when ``mirror``
+    # (``ArmMapper.views``; 1 and False: the one plain prediction)
+    turns: int = 1
+    mirror: bool = False
 
 
 ENCODERS = ("grid", "polar")
@@ -137,32 +142,80 @@ class ArmMapper(nn.Module):
     def __init__(self, workspace: int = 90, size: int = 18,
                  channels: tuple[int, int] | list[int] = (16, 32), d: int = 64,
                  layers: int = 5, heads: int = 8, d_fc: int = 512, binary: bool = False,
-                 encoder: str = "grid") -> None:
+                 encoder: str = "grid", turns: int = 1, mirror: bool = False) -> None:
         super().__init__()
         if workspace < size:
             raise ValueError(f"workspace of {workspace} px is smaller than the {size}x{size} "
                              "configuration space")
         self.cfg = ArmMapperConfig(workspace, size, tuple(channels), d, layers, heads, d_fc,
-                                   binary, encoder)
+                                   binary, encoder, turns, mirror)
+        self.views()  # refuses turns the encoder cannot take
         self.config = asdict(self.cfg)
         self.encoder = arm_encoder(encoder, size, self.cfg.channels, d)
         self.layers = nn.ModuleList(TransformerLayer(d, heads, d_fc, 0.0) for _ in range(layers))
         self.decoder = nn.Linear(d, 1)
         self.register_buffer("pe", positional_encoding(size, d), persistent=False)
 
-    def logits(self, workspace: torch.Tensor) -> torch.Tensor:
-        p, m = self.cfg.workspace, self.cfg.size
+    def encode(self, workspace: torch.Tensor) -> torch.Tensor:
+        """(B, P, P) images -> (B, d, M, M) tokens, before the positional encoding."""
+        p = self.cfg.workspace
         if workspace.shape[-2:] != (p, p):
             raise ValueError(f"workspace images are {tuple(workspace.shape[-2:])}, the mapper "
                              f"takes {p}x{p}")
-        x = self.encoder(workspace.float()[:, None])  # (B, d, M, M)
+        return self.encoder(workspace.float()[:, None])
+
+    def decode(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, d, M, M) tokens -> (B, M, M) logits: the Transformer and the per-cell decoder."""
+        m = self.cfg.size
         z = x.flatten(2).transpose(1, 2) + self.pe.to(x.dtype)  # position j = row * M + col
         for layer in self.layers:
             z = layer(z)
-        return self.decoder(z).view(len(workspace), m, m).float()
+        return self.decoder(z).view(len(x), m, m).float()
+
+    def logits(self, workspace: torch.Tensor) -> torch.Tensor:
+        return self.decode(self.encode(workspace))
+
+    def views(self) -> list[tuple[int, bool]]:
+        """The symmetries ``forward`` averages over, as (k, mirror) of
+        ``planners.train.arm_symmetry`` (mirrored in the line through the base, then turned by
+        2 pi k / M): ``turns`` evenly spaced k, each with and without the mirror when
+        ``mirror``. The mirror is pixel-exact on the image (its rows reversed), and so is the
+        half turn (rows and columns reversed), the only turn the grid encoder takes; the polar
+        encoder takes any ``turns`` dividing M, as a roll of its token rows (its angle axis
+        wraps and its pooling windows are centred on the rows, so the roll is what resampling
+        the turned image would give)."""
+        m, turns = self.cfg.size, self.cfg.turns
+        allowed = [t for t in range(1, m + 1) if m % t == 0]
+        if self.cfg.encoder == "grid":
+            allowed = [t for t in allowed if t <= 2]
+        if turns not in allowed:
+            raise ValueError(f"{turns} turns: the {self.cfg.encoder} encoder at M = {m} takes "
+                             f"{', '.join(map(str, allowed))}")
+        return [(k, mirror) for mirror in ((False, True) if self.cfg.mirror else (False,))
+                for k in range(0, m, m // turns)]
+
+    def view_logits(self, workspace: torch.Tensor, k: int, mirror: bool) -> torch.Tensor:
+        """The logits of ``workspace``'s configuration space read from its image mirrored (when
+        ``mirror``) and turned by k rows, then moved back."""
+        m = self.cfg.size
+        if mirror:
+            workspace = workspace.flip(-2)
+        if k and self.cfg.encoder == "grid":  # the half turn (views() allows no other)
+            x = self.encode(workspace.flip(-2, -1))
+        else:
+            x = self.encode(workspace).roll(k, 2)
+        out = self.decode(x).roll(-k, 1)
+        if mirror:
+            neg = (-torch.arange(m, device=out.device)) % m
+            out = out[:, neg][:, :, neg]
+        return out
 
     def forward(self, workspace: torch.Tensor) -> torch.Tensor:
-        return torch.sigmoid(self.logits(workspace))
+        views = self.views()
+        if views == [(0, False)]:
+            return torch.sigmoid(self.logits(workspace))
+        return torch.stack([torch.sigmoid(self.view_logits(workspace, k, mirror))
+                            for k, mirror in views]).mean(0)
 
 
 class ArmData:
@@ -281,6 +334,48 @@ def masked_mse(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> 
 
 
 @torch.no_grad()
+def predict_maps(mapper: ArmMapper | str, data: ArmData, n: int, batch: int = 256,
+                 bf16: bool = False, progress: bool = False,
+                 device: torch.device | str = "cpu") -> torch.Tensor:
+    """(n, M, M) collision probabilities of the first ``n`` maps: the mapper's (its views
+    averaged), or ``"oracle"`` (the true configuration space) or ``"free"`` (all zeros)."""
+    from tqdm import tqdm
+
+    if mapper == "oracle":
+        return torch.from_numpy(data.maps[:n]).float()
+    if mapper == "free":
+        return torch.zeros((n, data.size, data.size))
+    mapper.eval()
+    out = []
+    for i in tqdm(range(0, n, batch), disable=not progress, desc="maps", unit="batch"):
+        with torch.autocast(torch.device(device).type, torch.bfloat16, enabled=bf16):
+            out.append(mapper(data.workspace[i:i + batch].to(device)).float().cpu())
+    return torch.cat(out) if out else torch.zeros((0, data.size, data.size))
+
+
+@torch.no_grad()
+def score_maps(maps: torch.Tensor, planner: nn.Module, data: ArmData, binary: bool,
+               batch: int = 256) -> dict:
+    """The metrics of ``evaluate_arm`` for predicted maps (the first ``len(maps)`` of
+    ``data``), planned soft or thresholded at 0.5 (``binary``)."""
+    device = next(iter(planner.parameters()), torch.zeros(0)).device
+    planner.eval()
+    n, m = len(maps), data.size
+    right = correct = counted = 0
+    sq = 0.0
+    for i in range(0, n, batch):
+        sl = slice(i, min(i + batch, n))
+        true_map, dist = data.maps[sl], data.dist[sl].numpy()
+        pred_map = planner_input(maps[sl].to(device), binary)
+        pred = planner(pred_map, data.goals[sl].to(device)).float().cpu().numpy()
+        ok, cnt = action_correct(pred, dist, true_map, torus=True)
+        right += float(((maps[sl].numpy() >= 0.5) == (true_map == 1)).mean((1, 2)).sum())
+        correct, counted = correct + int(ok.sum()), counted + int(cnt.sum())
+        sq += float(((pred.astype(np.float64) - dist) ** 2).sum())
+    return {"map_accuracy": right / max(n, 1), "plan_accuracy": correct / counted if counted
+            else float("nan"), "mse": sq / (max(n, 1) * m * m), "maps": n, "cells": counted}
+
+
 def evaluate_arm(mapper: ArmMapper | str, planner: nn.Module, data: ArmData, max_maps: int = 0,
                  batch: int = 256, bf16: bool = False, progress: bool = False) -> dict:
     """The ``e2e.evaluate`` fields on a manipulation set: ``map_accuracy`` (per map, the
@@ -289,32 +384,10 @@ def evaluate_arm(mapper: ArmMapper | str, planner: nn.Module, data: ArmData, max
     distances on the true configuration space), ``mse`` (all cells, dense true targets),
     ``maps``, ``cells``, ``ms_per_map``. ``mapper`` may be ``"oracle"`` (the true
     configuration space goes to the planner) or ``"free"`` (every configuration free)."""
-    from tqdm import tqdm
-
     device = next(iter(planner.parameters()), torch.zeros(0)).device
-    planner.eval()
-    if isinstance(mapper, ArmMapper):
-        mapper.eval()
     n = min(len(data), max_maps or len(data))
-    right = correct = counted = 0
-    sq, t0 = 0.0, time.perf_counter()
-    for i in tqdm(range(0, n, batch), disable=not progress, desc="maps", unit="batch"):
-        sl = slice(i, min(i + batch, n))
-        true_map, dist = data.maps[sl], data.dist[sl].numpy()
-        if mapper == "oracle":
-            pred_map = torch.from_numpy(true_map).float().to(device)
-        elif mapper == "free":
-            pred_map = torch.zeros(true_map.shape, device=device)
-        else:
-            with torch.autocast(device.type, torch.bfloat16, enabled=bf16):
-                pred_map = planner_input(mapper(data.workspace[sl].to(device)).float(),
-                                         mapper.cfg.binary)
-        pred = planner(pred_map, data.goals[sl].to(device)).float().cpu().numpy()
-        ok, cnt = action_correct(pred, dist, true_map, torus=True)
-        right += float(((pred_map.cpu().numpy() >= 0.5) == (true_map == 1)).mean((1, 2)).sum())
-        correct, counted = correct + int(ok.sum()), counted + int(cnt.sum())
-        sq += float(((pred.astype(np.float64) - dist) ** 2).sum())
-    m = data.size
-    return {"map_accuracy": right / n, "plan_accuracy": correct / counted if counted else
-            float("nan"), "mse": sq / (n * m * m), "maps": n, "cells": counted,
-            "ms_per_map": 1000 * (time.perf_counter() - t0) / max(n, 1)}
+    t0 = time.perf_counter()
+    maps = predict_maps(mapper, data, n, batch, bf16, progress, device)
+    binary = mapper.cfg.binary if isinstance(mapper, ArmMapper) else False
+    out = score_maps(maps, planner, data, binary, batch)
+    return {**out, "ms_per_map": 1000 * (time.perf_counter() - t0) / max(n, 1)}

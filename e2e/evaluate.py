@@ -5,11 +5,16 @@
     python -m e2e.evaluate --baseline trivial --planner spt --data DIR --json OUT.json
     python -m e2e.evaluate --checkpoint checkpoints/e2e_spt_manip18 --data data/manip18_test.npz
     python -m e2e.evaluate --baseline oracle --planner spt --data data/manip18_test.npz
+    python -m e2e.evaluate --checkpoint checkpoints/e2e_spt_manip18_polar \
+        --data data/manip18_val.npz --max-maps 1000 --choose-views 1 1m 3m 6m
 
 Manipulation (``--data`` a planner ``.npz`` with ``workspace``, see ``e2e.arm``): the fields
 are ``map_accuracy`` over all M^2 configurations, ``plan_accuracy`` (wrap-around), ``mse``,
 ``maps``, ``cells``, ``ms_per_map``; baselines ``oracle`` (the true configuration space) and
 ``free`` (every configuration free: what the planner does knowing only the goal).
+A manipulation mapper may average its prediction over symmetries of the workspace (turns
+about the arm's base, mirror images; ``e2e.arm.ArmMapper.views``): ``--turns`` / ``--mirror``
+override the checkpoint's setting, ``--choose-views`` picks it on the run's validation set.
 
 Navigation:
 
@@ -37,7 +42,7 @@ from pathlib import Path
 
 import torch
 
-from e2e.arm import ArmData, evaluate_arm, is_arm_data
+from e2e.arm import ArmData, evaluate_arm, is_arm_data, predict_maps, score_maps
 from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
@@ -75,8 +80,7 @@ def run_arm(args: argparse.Namespace) -> dict:
     data = ArmData(args.data[0], args.max_maps)
     if args.checkpoint:
         mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_manip")
-        if args.binary is not None:
-            mapper.cfg.binary = args.binary
+        override(mapper, args)
         if (mapper.cfg.workspace, mapper.cfg.size) != (data.workspace_size, data.size):
             raise ValueError(f"{args.data[0]}: workspace {data.workspace_size} px, M = "
                              f"{data.size}; the checkpoint {args.checkpoint} takes "
@@ -94,7 +98,9 @@ def run_arm(args: argparse.Namespace) -> dict:
                        progress=True)
     return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
             "threads": torch.get_num_threads(), "bf16": args.bf16,
-            "binary": mapper.cfg.binary if args.checkpoint else True}
+            "binary": mapper.cfg.binary if args.checkpoint else True,
+            **({"turns": mapper.cfg.turns, "mirror": mapper.cfg.mirror} if args.checkpoint
+               else {})}
 
 
 def run(args: argparse.Namespace) -> dict:
@@ -104,6 +110,8 @@ def run(args: argparse.Namespace) -> dict:
         return run_arm(args)
     if args.baseline == "free":
         raise ValueError("--baseline free is for manipulation sets; navigation has trivial")
+    if args.turns is not None or args.mirror is not None:
+        raise ValueError("--turns / --mirror are the arm's test-time views: manipulation only")
     if args.checkpoint:
         mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
         if args.binary is not None:
@@ -133,14 +141,7 @@ def run(args: argparse.Namespace) -> dict:
 def choose_binary(args: argparse.Namespace) -> int:
     """Score the checkpoint on its validation set with soft and thresholded maps; write the
     rule with the better plan accuracy (soft on a tie) and both scores into its JSON."""
-    if not args.checkpoint:
-        raise ValueError("--choose-binary needs --checkpoint")
-    path = stem(args.checkpoint).with_suffix(".json")
-    info = json.loads(path.read_text())
-    val = info["training"]["val"]
-    if [str(Path(d)) for d in args.data] != [str(Path(val))]:
-        raise ValueError(f"--choose-binary decides on the run's validation set ({val}), not "
-                         f"{' '.join(args.data)}")
+    path, info = own_validation(args, "--choose-binary")
     scores = {}
     for rule, binary in (("soft", False), ("binary", True)):
         args.binary = binary
@@ -154,6 +155,73 @@ def choose_binary(args: argparse.Namespace) -> int:
     info["binary_choice"] = {"data": args.data, **scores, "chosen": chosen}
     atomic_write(path, lambda t: Path(t).write_text(json.dumps(info, indent=2)))
     print(f"{path}: plans on the {'thresholded' if chosen == 'binary' else 'soft'} map")
+    return 0
+
+
+def override(mapper, args: argparse.Namespace) -> None:
+    """The command line's --binary / --turns / --mirror over the checkpoint's settings."""
+    for key in ("binary", "turns", "mirror"):
+        if getattr(args, key, None) is not None:
+            setattr(mapper.cfg, key, getattr(args, key))
+    mapper.views()  # refuses turns the encoder cannot take
+
+
+def parse_views(spec: str) -> tuple[int, bool]:
+    """``T`` (T turns) or ``Tm`` (each also mirrored) -> (turns, mirror)."""
+    mirror = spec.endswith("m")
+    try:
+        turns = int(spec[:-1] if mirror else spec)
+    except ValueError:
+        raise ValueError(f"--choose-views {spec}: expected a number of turns, with m for "
+                         "mirrored too (1, 1m, 6m)") from None
+    return turns, mirror
+
+
+def own_validation(args: argparse.Namespace, flag: str) -> tuple[Path, dict]:
+    """The checkpoint's JSON path and record; refuses any --data but its validation set."""
+    if not args.checkpoint:
+        raise ValueError(f"{flag} needs --checkpoint")
+    path = stem(args.checkpoint).with_suffix(".json")
+    info = json.loads(path.read_text())
+    val = info["training"]["val"]
+    if [str(Path(d)) for d in args.data] != [str(Path(val))]:
+        raise ValueError(f"{flag} decides on the run's validation set ({val}), not "
+                         f"{' '.join(args.data)}")
+    return path, info
+
+
+def choose_views(args: argparse.Namespace) -> int:
+    """Score a manipulation checkpoint on (the first --max-maps of) its validation set with
+    each --choose-views setting, soft and thresholded; write the best plan accuracy's
+    settings (the earlier listed, then soft, on a tie) and every score into its JSON."""
+    path, info = own_validation(args, "--choose-views")
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    if not is_arm_data(args.data):
+        raise ValueError("--choose-views is for manipulation checkpoints")
+    mapper, planner, _ = load_e2e(args.checkpoint, args.device, kind="e2e_manip")
+    data = ArmData(args.data[0], args.max_maps)
+    scores, best = {}, None
+    for spec in args.choose_views:
+        mapper.cfg.turns, mapper.cfg.mirror = parse_views(spec)
+        n_views = len(mapper.views())
+        maps = predict_maps(mapper, data, len(data), args.batch_size, args.bf16, True,
+                            args.device)
+        for rule, binary in (("soft", False), ("binary", True)):
+            res = score_maps(maps, planner, data, binary, args.batch_size)
+            scores[f"{spec} {rule}"] = {**res, "views": n_views}
+            print(f"{spec} ({n_views} views) {rule}: map accuracy {res['map_accuracy']:.4f}, "
+                  f"plan accuracy {res['plan_accuracy']:.4f} on {res['maps']} maps")
+            if best is None or res["plan_accuracy"] > scores[best]["plan_accuracy"]:
+                best = f"{spec} {rule}"
+    spec, rule = best.split()
+    turns, mirror = parse_views(spec)
+    info["mapper"].update(turns=turns, mirror=mirror, binary=rule == "binary")
+    info["views_choice"] = {"data": args.data, "max_maps": len(data), "scores": scores,
+                            "chosen": best}
+    atomic_write(path, lambda t: Path(t).write_text(json.dumps(info, indent=2)))
+    print(f"{path}: {turns} turns{', mirrored too' if mirror else ''}, plans on the "
+          f"{'thresholded' if rule == 'binary' else 'soft'} map")
     return 0
 
 
@@ -194,13 +262,29 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --checkpoint and its own validation set as --data: score the "
                     "soft and the thresholded map, and record the better plan accuracy's rule "
                     "in the checkpoint's JSON (e2e.evaluate follows it from then on)")
+    ap.add_argument("--turns", type=int, default=None,
+                    help="manipulation: override the checkpoint's test-time views: average over "
+                    "this many evenly spaced turns of the workspace about the base (a divisor "
+                    "of M for the polar encoder; 1 or 2 for the grid)")
+    ap.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
+                    help="manipulation: override the checkpoint's test-time views: each turn "
+                    "also mirrored (--mirror) or not (--no-mirror)")
+    ap.add_argument("--choose-views", nargs="+", default=None, metavar="SPEC",
+                    help="with a manipulation --checkpoint and its own validation set as "
+                    "--data: score each setting (T turns, Tm mirrored too: 1 1m 3m 6m) soft "
+                    "and thresholded on the first --max-maps maps, and record the best plan "
+                    "accuracy's in the checkpoint's JSON")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--cache-gb", type=float, default=2.0)
     args = ap.parse_args(argv)
     try:
+        if args.choose_binary and args.choose_views:
+            raise ValueError("--choose-views also chooses soft or thresholded: give it alone")
         if args.choose_binary:
             return choose_binary(args)
+        if args.choose_views:
+            return choose_views(args)
         res = run(args)
     except (RenderedDataError, CheckpointError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

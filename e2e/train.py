@@ -438,9 +438,11 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     the same planner checkpoint); what the new checkpoint records of it."""
     start, _, info = load_e2e(path, kind=kind_of(mapper))
     weights = stem(path).with_suffix(".safetensors")
-    # ``binary`` (soft or thresholded map to the planner) changes no weight: a mapper shipped
-    # thresholded (``e2e.evaluate --choose-binary``) may go on training soft, and the reverse
-    if {**start.config, "binary": None} != {**mapper.config, "binary": None}:
+    # ``binary`` (soft or thresholded map to the planner) and the test-time views change no
+    # weight: a mapper shipped thresholded (``e2e.evaluate --choose-binary``) may go on
+    # training soft, and the reverse
+    free = dict.fromkeys(("binary", "turns", "mirror"))
+    if {**start.config, **free} != {**mapper.config, **free}:
         raise CheckpointError(f"{weights}: mapper settings {start.config} differ from this "
                               f"run's {mapper.config}")
     if info["planner"]["sha256"] != planner_info["sha256"]:

@@ -90,6 +90,44 @@ def test_polar_tokens_turn_with_the_workspace():
         assert radii.min() < 0.3 < radii.max() + 0.5 / m and radii.max() - radii.min() <= 0.15
 
 
+@pytest.mark.parametrize("encoder", ["grid", "polar"])
+def test_views_average_over_exact_symmetries_of_the_workspace(arm_sets, encoder):
+    """With turns and mirror the prediction is the average over those symmetries: mirroring
+    the image (rows reversed) mirrors it exactly, as (i, j) -> (-i, -j), and the half turn
+    (rows and columns reversed) rolls its rows by M / 2; the polar encoder's token roll is the
+    turned image's own tokens."""
+    torch.manual_seed(0)
+    m = 18
+    ws = ArmData(arm_sets / "val.npz").workspace.float()
+    mapper = ArmMapper(90, m, layers=1, encoder=encoder).eval()
+    neg = (-torch.arange(m)) % m
+    with torch.no_grad():
+        plain = mapper(ws)
+        assert torch.equal(plain, torch.sigmoid(mapper.logits(ws)))
+        mapper.cfg.turns, mapper.cfg.mirror = (2 if encoder == "grid" else m), True
+        assert len(mapper.views()) == 2 * mapper.cfg.turns
+        avg = mapper(ws)
+        assert not torch.allclose(avg, plain, atol=1e-3)
+        assert torch.allclose(mapper(ws.flip(-2)), avg[:, neg][:, :, neg], atol=1e-6)
+        half = mapper(ws.flip(-2, -1))
+        assert torch.allclose(half, avg.roll(m // 2, 1), atol=1e-6 if encoder == "grid" else 1e-4)
+        if encoder == "polar":  # the token roll is the turned image's
+            rolled = mapper.view_logits(ws, m // 2, False)
+            turned = mapper.logits(ws.flip(-2, -1)).roll(-(m // 2), 1)
+            assert torch.allclose(rolled, turned, atol=1e-4)
+            # and any turn: read through a workspace turned back by k, turned k by the view, it
+            # is the original's prediction moved back by k (up to the rasterisation)
+            circles, k = random_circles(np.random.default_rng(5), 4, 1, 5), 5
+            back = torch.from_numpy(workspace_image(rotate_circles(circles, m - k, m), 90))
+            base = mapper.logits(torch.from_numpy(workspace_image(circles, 90)).float())
+            view = mapper.view_logits(back.float(), k, False)
+            right, wrong = ((view - base.roll(j, 1)).abs().mean() for j in (-k, k))
+            assert right < 0.05 * wrong
+    for turns, allowed in ((3, "1, 2") if encoder == "grid" else (4, "1, 2, 3, 6, 9, 18"),):
+        with pytest.raises(ValueError, match=allowed):
+            ArmMapper(90, m, layers=1, encoder=encoder, turns=turns)
+
+
 def torus_neighbours(a, b, m):
     return any(((a[0] + dr) % m, (a[1] + dc) % m) == tuple(b) for dr, dc in ACTIONS)
 
@@ -307,6 +345,28 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     res = json.loads(out.read_text())
     assert res["binary"] == info["mapper"]["binary"]
     assert res["plan_accuracy"] == pytest.approx(choice[choice["chosen"]]["plan_accuracy"])
+    # test-time views: chosen on the run's own validation set with soft / thresholded, followed
+    assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "val.npz"),
+                          "--choose-views", "1", "x"]) == 2
+    assert "--choose-views x" in capsys.readouterr().err
+    assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "val.npz"),
+                          "--choose-views", "1", "1m", "2m"]) == 0
+    info = json.loads((tmp_path / "ck" / "arm.json").read_text())
+    choice = info["views_choice"]
+    assert len(choice["scores"]) == 6 and choice["scores"]["2m soft"]["views"] == 4
+    best = max(choice["scores"].values(), key=lambda r: r["plan_accuracy"])
+    assert choice["scores"][choice["chosen"]]["plan_accuracy"] == best["plan_accuracy"]
+    spec, rule = choice["chosen"].split()
+    assert (info["mapper"]["turns"], info["mapper"]["mirror"], info["mapper"]["binary"]) == (
+        int(spec.rstrip("m")), spec.endswith("m"), rule == "binary")
+    assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "val.npz"), "--json",
+                          str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert (res["turns"], res["mirror"]) == (info["mapper"]["turns"], info["mapper"]["mirror"])
+    assert res["plan_accuracy"] == pytest.approx(best["plan_accuracy"])
+    assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "val.npz"), "--turns",
+                          "3"]) == 2
+    assert "takes 1, 2" in capsys.readouterr().err
     png = tmp_path / "fig.png"
     assert report.main(["--arm-figure", str(tmp_path / "ck" / "arm"), str(arm_sets / "val.npz"),
                         str(png), "--readme", str(tmp_path / "none.md")]) == 0
