@@ -185,16 +185,27 @@ class ArmMapper(nn.Module):
         wraps and its pooling windows are centred on the rows, so the roll is what resampling
         the turned image would give)."""
         m, turns = self.cfg.size, self.cfg.turns
-        allowed = [t for t in range(1, m + 1) if m % t == 0]
-        if self.cfg.encoder == "grid":
-            allowed = [t for t in allowed if t <= 2]
+        allowed = self.allowed_turns()
         if turns not in allowed:
             raise ValueError(f"{turns} turns: the {self.cfg.encoder} encoder at M = {m} takes "
                              f"{', '.join(map(str, allowed))}")
         return [(k, mirror) for mirror in ((False, True) if self.cfg.mirror else (False,))
                 for k in range(0, m, m // turns)]
 
-    def view_logits(self, workspace: torch.Tensor, k: int, mirror: bool) -> torch.Tensor:
+    def allowed_turns(self) -> list[int]:
+        """The numbers of evenly spaced turns the encoder takes exactly (``views``)."""
+        m = self.cfg.size
+        return [t for t in range(1, m + 1) if m % t == 0 and (self.cfg.encoder != "grid"
+                                                             or t <= 2)]
+
+    def symmetries(self) -> list[tuple[int, bool]]:
+        """Every (k, mirror) ``symmetry_logits`` takes: 2M with the polar encoder, 4 with
+        the grid's."""
+        turns = self.allowed_turns()[-1]
+        return [(k, mirror) for mirror in (False, True) for k in range(0, self.cfg.size,
+                                                                       self.cfg.size // turns)]
+
+    def symmetry_logits(self, workspace: torch.Tensor, k: int, mirror: bool) -> torch.Tensor:
         """The logits of ``workspace``'s configuration space read from its image mirrored (when
         ``mirror``) and turned by k rows, then moved back."""
         m = self.cfg.size
@@ -214,7 +225,7 @@ class ArmMapper(nn.Module):
         views = self.views()
         if views == [(0, False)]:
             return torch.sigmoid(self.logits(workspace))
-        return torch.stack([torch.sigmoid(self.view_logits(workspace, k, mirror))
+        return torch.stack([torch.sigmoid(self.symmetry_logits(workspace, k, mirror))
                             for k, mirror in views]).mean(0)
 
 

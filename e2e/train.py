@@ -162,6 +162,9 @@ class E2EConfig:
     arm_encoder: str = "grid"
     batch_size: int = 32  # maps per step
     max_train_maps: int = 0  # train on the first N maps of --data (0 = all)
+    # the mapper sees each step's workspaces under one random symmetry (a turn about the base,
+    # mirrored or not: ArmMapper.symmetries), its prediction moved back before the planner
+    arm_augment: bool = False
 
 
 def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
@@ -344,8 +347,12 @@ class ArmTask:
         cfg = self.cfg
         idx, target, mask = self.batch(step, rank, world)
         goals, target, mask = (t.to(device) for t in (self.data.goals[idx], target, mask))
+        workspace = self.data.workspace[idx].to(device)
         with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
-            logits = mapper.logits(self.data.workspace[idx].to(device))
+            if cfg.arm_augment:
+                logits = mapper.symmetry_logits(workspace, *self.symmetry(mapper, step))
+            else:
+                logits = mapper.logits(workspace)
         if cfg.estimator == "flip":  # every cell but the goal is a candidate
             candidates = without_goals(torch.ones_like(mask, dtype=torch.bool), goals)
             gen = torch.Generator().manual_seed(cfg.seed * 1_000_003 + step * world + rank)
@@ -364,6 +371,12 @@ class ArmTask:
             loss, objective = loss + bound.detach(), objective + bound
         objective.backward()
         return float(loss.detach()), len(idx), len(idx)
+
+    def symmetry(self, mapper: ArmMapper, step: int) -> tuple[int, bool]:
+        """--arm-augment: the symmetry of ``step``, from the seed and the step alone."""
+        group = mapper.symmetries()
+        gen = torch.Generator().manual_seed(self.cfg.seed * 7919 + step)
+        return group[int(torch.randint(len(group), (1,), generator=gen))]
 
     def margin(self, step: int, world: int) -> float:
         """The logit bound at ``step``: --logit-margin, moving linearly to

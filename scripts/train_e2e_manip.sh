@@ -44,6 +44,14 @@ case $name in
     # one session of the slower 2-core machine (3.7 s a step at 2 threads, about 1.8 h)
     e2e_spt_manip18_polar_stage2)
         stage2 checkpoints/stages/e2e_spt_manip18_polar_stage1 0.5 --arm-encoder polar; exit ;;
+    # from stage 2 (its validation map accuracy held at 97.6 as lr fell to 0), with the
+    # workspace's symmetries (--arm-augment: a random turn about the base, mirrored or not, per
+    # step; averaging over them at test time had lifted stage 2's validation map accuracy by
+    # 0.8 point), the margin held at 6, seed 2: 0.25 epoch (781 steps, about 50 min at 2 threads
+    # on the slower machine)
+    e2e_spt_manip18_polar_stage3)
+        stage2 checkpoints/e2e_spt_manip18_polar 0.25 --arm-encoder polar --arm-augment \
+            --seed 2 --logit-margin 6 --logit-margin-final 0; exit ;;
 esac
 # A _flip suffix trains with the flip estimator (e2e.flips: thresholded maps, 8 single-cell
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27

@@ -112,7 +112,7 @@ def test_views_average_over_exact_symmetries_of_the_workspace(arm_sets, encoder)
         half = mapper(ws.flip(-2, -1))
         assert torch.allclose(half, avg.roll(m // 2, 1), atol=1e-6 if encoder == "grid" else 1e-4)
         if encoder == "polar":  # the token roll is the turned image's
-            rolled = mapper.view_logits(ws, m // 2, False)
+            rolled = mapper.symmetry_logits(ws, m // 2, False)
             turned = mapper.logits(ws.flip(-2, -1)).roll(-(m // 2), 1)
             assert torch.allclose(rolled, turned, atol=1e-4)
             # and any turn: read through a workspace turned back by k, turned k by the view, it
@@ -120,7 +120,7 @@ def test_views_average_over_exact_symmetries_of_the_workspace(arm_sets, encoder)
             circles, k = random_circles(np.random.default_rng(5), 4, 1, 5), 5
             back = torch.from_numpy(workspace_image(rotate_circles(circles, m - k, m), 90))
             base = mapper.logits(torch.from_numpy(workspace_image(circles, 90)).float())
-            view = mapper.view_logits(back.float(), k, False)
+            view = mapper.symmetry_logits(back.float(), k, False)
             right, wrong = ((view - base.roll(j, 1)).abs().mean() for j in (-k, k))
             assert right < 0.05 * wrong
     for turns, allowed in ((3, "1, 2") if encoder == "grid" else (4, "1, 2, 3, 6, 9, 18"),):
@@ -256,6 +256,31 @@ def test_polar_encoder_is_recorded_and_loads_back(arm_sets, tmp_path):
     # checkpoints written before the option hold no "encoder": they load as the grid's
     old, _, old_info = load_e2e(REPO / "checkpoints" / "e2e_spt_manip18")
     assert "encoder" not in old_info["mapper"] and old.cfg.encoder == "grid"
+
+
+def test_arm_augment_shows_the_mapper_one_symmetry_per_step(arm_sets, tmp_path):
+    """--arm-augment: each step's symmetry comes from the seed and the step, ranges over the
+    encoder's whole group, and the mapper trains under it."""
+    cfg = config(arm_sets, tmp_path, arm_augment=True, arm_encoder="polar", epochs=1)
+    task, mapper = ArmTask(cfg), ArmMapper(90, 18, layers=1, encoder="polar")
+    picks = [task.symmetry(mapper, step) for step in range(200)]
+    assert picks == [ArmTask(cfg).symmetry(mapper, step) for step in range(200)]
+    assert set(picks) == set(mapper.symmetries()) and len(set(picks)) == 36
+    assert len(ArmMapper(90, 18, layers=1).symmetries()) == 4  # grid: mirror x half turn
+    assert (0, False) not in picks[1:3]  # so the two steps below see turned workspaces
+    train(cfg, progress=False)
+    info = json.loads((tmp_path / "ck" / "arm.json").read_text())
+    assert info["training"]["arm_augment"] is True
+    plain = config(arm_sets, tmp_path / "plain", arm_encoder="polar", epochs=1)
+    train(plain, progress=False)
+
+    def losses(run_dir):
+        rows = (tmp_path / run_dir / "log.csv").read_text().splitlines()
+        head = rows[0].split(",")
+        return [float(r.split(",")[head.index("train_loss")]) for r in rows[1:]
+                if r.split(",")[head.index("train_loss")]]
+    ours, theirs = losses("run"), losses("plain/run")
+    assert len(ours) == len(theirs) == 2 and ours[0] != pytest.approx(theirs[0], rel=1e-4)
 
 
 def test_logit_bound_widens_linearly_over_the_run(arm_sets, tmp_path):
