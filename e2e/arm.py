@@ -189,8 +189,7 @@ class ArmMapper(nn.Module):
         if turns not in allowed:
             raise ValueError(f"{turns} turns: the {self.cfg.encoder} encoder at M = {m} takes "
                              f"{', '.join(map(str, allowed))}")
-        return [(k, mirror) for mirror in ((False, True) if self.cfg.mirror else (False,))
-                for k in range(0, m, m // turns)]
+        return self.group(turns, self.cfg.mirror)
 
     def allowed_turns(self) -> list[int]:
         """The numbers of evenly spaced turns the encoder takes exactly (``views``)."""
@@ -198,12 +197,16 @@ class ArmMapper(nn.Module):
         return [t for t in range(1, m + 1) if m % t == 0 and (self.cfg.encoder != "grid"
                                                              or t <= 2)]
 
+    def group(self, turns: int, mirror: bool) -> list[tuple[int, bool]]:
+        """(k, mirror) for ``turns`` evenly spaced k, with and without the mirror if ``mirror``."""
+        m = self.cfg.size
+        return [(k, mi) for mi in ((False, True) if mirror else (False,))
+                for k in range(0, m, m // turns)]
+
     def symmetries(self) -> list[tuple[int, bool]]:
         """Every (k, mirror) ``symmetry_logits`` takes: 2M with the polar encoder, 4 with
         the grid's."""
-        turns = self.allowed_turns()[-1]
-        return [(k, mirror) for mirror in (False, True) for k in range(0, self.cfg.size,
-                                                                       self.cfg.size // turns)]
+        return self.group(self.allowed_turns()[-1], True)
 
     def symmetry_logits(self, workspace: torch.Tensor, k: int, mirror: bool) -> torch.Tensor:
         """The logits of ``workspace``'s configuration space read from its image mirrored (when

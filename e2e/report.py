@@ -150,6 +150,9 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
         if r is None:
             return "-"
         text = f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"
+        views = r.get("turns", 1) * (2 if r.get("mirror") else 1)
+        if views > 1:  # test-time views (e2e.arm.ArmMapper.views)
+            text += f" ({views} views)"
         free = load(f"free_{planner}", split) if planner else None
         if free and abs(r["map_accuracy"] - free["map_accuracy"]) < 0.001:
             text += " (= the all-free map: nothing learned)"

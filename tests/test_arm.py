@@ -353,6 +353,12 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     text = report.arm_table(results)
     row = next(line for line in text.splitlines() if "| polar | dense |" in line)
     assert row.startswith("| SPT") and "98.96 / 98.42" in row and text.count("not trained") == 11
+    assert "views" not in row
+    (results / "e2e_spt_manip18_polar_test.json").write_text(json.dumps({**r, "turns": 6,
+                                                                       "mirror": True}))
+    row = next(line for line in report.arm_table(results).splitlines()
+               if "| polar | dense |" in line)
+    assert f"{100 * r['plan_accuracy']:.2f} (12 views)" in row
     # soft or thresholded: decided on the run's own validation set, recorded, then followed
     ck = str(tmp_path / "ck" / "arm")
     assert evaluate.main(["--checkpoint", ck, "--data", str(arm_sets / "p60.npz"),
