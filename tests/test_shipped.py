@@ -110,8 +110,13 @@ def arm_scores(fresh_arm_maps):
         assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
         for k, v in shipped.state_dict().items():
             assert torch.equal(planner.state_dict()[k], v), k
-        choice = info.get("binary_choice")  # soft or thresholded, chosen on validation
-        recorded = choice[choice["chosen"]] if choice else info["validation"]
+        # the test-time views with soft or thresholded, or that alone, chosen on validation
+        if "views_choice" in info:
+            recorded = info["views_choice"]["scores"][info["views_choice"]["chosen"]]
+        elif "binary_choice" in info:
+            recorded = info["binary_choice"][info["binary_choice"]["chosen"]]
+        else:
+            recorded = info["validation"]
         if planner_name not in free:
             free[planner_name] = evaluate_arm("free", planner, fresh_arm_maps)
         scores[planner_name, supervision, encoder] = (
