@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> dict:
         return run_arm(args)
     if args.baseline == "free":
         raise ValueError("--baseline free is for manipulation sets; navigation has trivial")
-    if args.turns is not None or args.mirror is not None:
+    if getattr(args, "turns", None) is not None or getattr(args, "mirror", None) is not None:
         raise ValueError("--turns / --mirror are the arm's test-time views: manipulation only")
     if args.checkpoint:
         mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
