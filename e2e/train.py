@@ -80,6 +80,7 @@ from planners.train import (
     init_distributed,
     machine_info,
     optimizer_state,
+    pick_symmetry,
     restore_optimizer,
     time_is_up,
     warmup_cosine,
@@ -375,8 +376,7 @@ class ArmTask:
     def symmetry(self, mapper: ArmMapper, step: int) -> tuple[int, bool]:
         """--arm-augment: the symmetry of ``step``, from the seed and the step alone."""
         group = mapper.symmetries()
-        gen = torch.Generator().manual_seed(self.cfg.seed * 7919 + step)
-        return group[int(torch.randint(len(group), (1,), generator=gen))]
+        return group[pick_symmetry(self.cfg.seed, step, len(group))]
 
     def margin(self, step: int, world: int) -> float:
         """The logit bound at ``step``: --logit-margin, moving linearly to

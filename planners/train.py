@@ -385,6 +385,12 @@ def epoch_batch(seed: int, step: int, steps_per_epoch: int, n: int, batch_size: 
     return idx[rank * per_rank: (rank + 1) * per_rank]
 
 
+def pick_symmetry(seed: int, step: int, count: int) -> int:
+    """The index of ``step``'s symmetry among ``count``, from the seed and the step alone."""
+    gen = torch.Generator().manual_seed(seed * 7919 + step)
+    return int(torch.randint(count, (1,), generator=gen))
+
+
 def batch_at(run: Run, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """This process's share of the batch of ``step``: an epoch's permutation from the seed,
     then one symmetry per batch (when augmenting), reproducible from seed + step."""
@@ -395,9 +401,7 @@ def batch_at(run: Run, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Ten
     if cfg.augment != "none":
         group, apply = AUGMENT[cfg.augment]
         elements = group(maps.shape[-1])
-        pick = torch.randint(len(elements), (1,), generator=torch.Generator().manual_seed(
-            cfg.seed * 7919 + step)).item()
-        bm, bg, bd = apply(bm, bg, bd, elements[pick])
+        bm, bg, bd = apply(bm, bg, bd, elements[pick_symmetry(cfg.seed, step, len(elements))])
     return bm, bg, bd
 
 
