@@ -22,7 +22,9 @@ on a polar grid about the arm's base, 5M angles by 2M radii out to the links' re
 are centred on theta1 = 2 pi i / M gives the M x M tokens: token row i is then the
 workspace's ray at theta1 of configuration row i, and turning the workspace about the base
 shifts the tokens' rows exactly as it shifts the configuration space's. Nothing about the
-links is built in; attention still has to learn where the second link sweeps.
+links is built in; attention still has to learn where the second link sweeps. The max-pool
+keeps whether a feature is in a token's window, not where; ``fine`` adds to each token a linear
+map of its whole window (``PolarWindows``), zero at initialisation.
 
 Supervision (``--supervision``, paper Section 5), reproducible from the run's seed and each
 map's index so that every planner is trained on exactly the same targets:
@@ -49,11 +51,12 @@ from torch import nn
 
 from e2e.mapper import planner_input
 from planners.datasets import DatasetError, is_torus, load_dataset
-from planners.domains.manip import ARM_BASE, ARM_LINK
+from planners.domains.manip import ARM_BASE, ARM_LINK, arm_joints
 from planners.grid import ACTIONS
 from planners.metrics import action_correct
 from planners.models.spt import TransformerLayer, positional_encoding
 
+ARM_BASELINES = ("oracle", "free", "geometric")  # the maps of no learned mapper (predict_maps)
 SUPERVISION = ("dense", "noisy", "sparse", "noisy-sparse")
 PATHS = 5  # trajectories per map under sparse supervision (the paper's)
 NOISE_SIGMA = 1.0  # the paper's
@@ -78,6 +81,10 @@ class ArmMapperConfig:
     # (``ArmMapper.views``; 1 and False: the one plain prediction)
     turns: int = 1
     mirror: bool = False
+    # polar only: each token also gets a linear map of its whole 5 x 2 window of the
+    # full-resolution features (``PolarWindows``, zero at initialisation), so where an
+    # obstacle's edge lies inside the window survives the max-pool
+    fine: bool = False
 
 
 ENCODERS = ("grid", "polar")
@@ -119,6 +126,26 @@ class PolarPool(nn.Module):
         return F.max_pool2d(torch.roll(x, POLAR_ANGLES // 2, 2), (POLAR_ANGLES, POLAR_RADII))
 
 
+class PolarWindows(nn.Module):
+    """(B, c, 5M, 2M) features -> (B, d, M, M): each token's 5 x 2 window (the max-pool's,
+    ``PolarPool``) flattened and mapped linearly, so that the position of an edge inside the
+    window reaches the token. Zero at initialisation: a mapper trained without it is unchanged
+    until training moves it. Turning the workspace rolls the windows with the token rows."""
+
+    def __init__(self, channels: int, d: int) -> None:
+        super().__init__()
+        self.linear = nn.Linear(channels * POLAR_ANGLES * POLAR_RADII, d)
+        nn.init.zeros_(self.linear.weight)
+        nn.init.zeros_(self.linear.bias)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        b, c, a, r = x.shape
+        m, n = a // POLAR_ANGLES, r // POLAR_RADII
+        w = torch.roll(x, POLAR_ANGLES // 2, 2).view(b, c, m, POLAR_ANGLES, n, POLAR_RADII)
+        w = w.permute(0, 2, 4, 1, 3, 5).reshape(b, m, n, -1)
+        return self.linear(w).permute(0, 3, 1, 2)
+
+
 def arm_encoder(kind: str, size: int, channels: tuple[int, int], d: int) -> nn.Sequential:
     """The 3x3 convolutions from the image to (B, d, M, M) (module docstring)."""
     c1, c2 = channels
@@ -142,16 +169,23 @@ class ArmMapper(nn.Module):
     def __init__(self, workspace: int = 90, size: int = 18,
                  channels: tuple[int, int] | list[int] = (16, 32), d: int = 64,
                  layers: int = 5, heads: int = 8, d_fc: int = 512, binary: bool = False,
-                 encoder: str = "grid", turns: int = 1, mirror: bool = False) -> None:
+                 encoder: str = "grid", turns: int = 1, mirror: bool = False,
+                 fine: bool = False) -> None:
         super().__init__()
         if workspace < size:
             raise ValueError(f"workspace of {workspace} px is smaller than the {size}x{size} "
                              "configuration space")
         self.cfg = ArmMapperConfig(workspace, size, tuple(channels), d, layers, heads, d_fc,
-                                   binary, encoder, turns, mirror)
+                                   binary, encoder, turns, mirror, fine)
         self.views()  # refuses turns the encoder cannot take
+        if fine and encoder != "polar":
+            raise ValueError(f"fine windows need the polar encoder, not '{encoder}'")
         self.config = asdict(self.cfg)
         self.encoder = arm_encoder(encoder, size, self.cfg.channels, d)
+        if fine:  # the encoder's layers before its max-pool, and the windows beside it
+            self.pool_at = next(i for i, layer in enumerate(self.encoder)
+                                if isinstance(layer, PolarPool))
+            self.fine = PolarWindows(self.cfg.channels[1], d)
         self.layers = nn.ModuleList(TransformerLayer(d, heads, d_fc, 0.0) for _ in range(layers))
         self.decoder = nn.Linear(d, 1)
         self.register_buffer("pe", positional_encoding(size, d), persistent=False)
@@ -162,7 +196,11 @@ class ArmMapper(nn.Module):
         if workspace.shape[-2:] != (p, p):
             raise ValueError(f"workspace images are {tuple(workspace.shape[-2:])}, the mapper "
                              f"takes {p}x{p}")
-        return self.encoder(workspace.float()[:, None])
+        x = workspace.float()[:, None]
+        if not self.cfg.fine:
+            return self.encoder(x)
+        x = self.encoder[:self.pool_at](x)
+        return self.encoder[self.pool_at:](x) + self.fine(x)
 
     def decode(self, x: torch.Tensor) -> torch.Tensor:
         """(B, d, M, M) tokens -> (B, M, M) logits: the Transformer and the per-cell decoder."""
@@ -347,18 +385,45 @@ def masked_mse(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> 
     return (((pred.float() - target) ** 2) * mask).sum() / mask.sum().clamp(min=1.0)
 
 
+def link_pixels(p: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """(M, M, S) rows and columns of the P x P image's pixels under both links of each
+    configuration: S points evenly along each link, at least two per pixel they cross."""
+    base, elbow, tip = arm_joints(m)
+    t = np.linspace(0.0, 1.0, int(np.ceil(2 * ARM_LINK * p)) * 2 + 1)[:, None]
+    pts = np.concatenate([base[..., None, :] + t * (elbow - base)[..., None, :],
+                          elbow[..., None, :] + t * (tip - elbow)[..., None, :]], -2)
+    # pixel (row, col) covers y in [row, row + 1) / P, x in [col, col + 1) / P
+    rows, cols = (np.clip(np.floor(pts[..., k] * p).astype(np.int64), 0, p - 1)
+                  for k in (1, 0))
+    return rows, cols
+
+
+def geometric_maps(workspace: torch.Tensor, m: int, batch: int = 256) -> torch.Tensor:
+    """The classical reference (``--baseline geometric``): a configuration collides when a
+    pixel under either link is an obstacle pixel (``link_pixels``). It knows the arm's base
+    and links, which the mappers learn from distances alone; its errors are what the image
+    leaves uncertain (sub-pixel edges)."""
+    rows, cols = link_pixels(workspace.shape[-1], m)
+    ws = workspace.bool().numpy()
+    return torch.cat([torch.from_numpy(ws[i:i + batch][:, rows, cols].any(-1)).float()
+                      for i in range(0, len(ws), batch)] or [torch.zeros((0, m, m))])
+
+
 @torch.no_grad()
 def predict_maps(mapper: ArmMapper | str, data: ArmData, n: int, batch: int = 256,
                  bf16: bool = False, progress: bool = False,
                  device: torch.device | str = "cpu") -> torch.Tensor:
     """(n, M, M) collision probabilities of the first ``n`` maps: the mapper's (its views
-    averaged), or ``"oracle"`` (the true configuration space) or ``"free"`` (all zeros)."""
+    averaged), or ``"oracle"`` (the true configuration space), ``"free"`` (all zeros) or
+    ``"geometric"`` (``geometric_maps``)."""
     from tqdm import tqdm
 
     if mapper == "oracle":
         return torch.from_numpy(data.maps[:n]).float()
     if mapper == "free":
         return torch.zeros((n, data.size, data.size))
+    if mapper == "geometric":
+        return geometric_maps(data.workspace[:n], data.size)
     mapper.eval()
     out = []
     for i in tqdm(range(0, n, batch), disable=not progress, desc="maps", unit="batch"):
@@ -396,8 +461,8 @@ def evaluate_arm(mapper: ArmMapper | str, planner: nn.Module, data: ArmData, max
     fraction of its M^2 configurations whose prediction, colliding iff p >= 0.5, is right;
     averaged over maps), ``plan_accuracy`` (the paper's metric, wrap-around, against the true
     distances on the true configuration space), ``mse`` (all cells, dense true targets),
-    ``maps``, ``cells``, ``ms_per_map``. ``mapper`` may be ``"oracle"`` (the true
-    configuration space goes to the planner) or ``"free"`` (every configuration free)."""
+    ``maps``, ``cells``, ``ms_per_map``. ``mapper`` may be a baseline's name
+    (``ARM_BASELINES``, ``predict_maps``)."""
     device = next(iter(planner.parameters()), torch.zeros(0)).device
     n = min(len(data), max_maps or len(data))
     t0 = time.perf_counter()

@@ -10,8 +10,10 @@
 
 Manipulation (``--data`` a planner ``.npz`` with ``workspace``, see ``e2e.arm``): the fields
 are ``map_accuracy`` over all M^2 configurations, ``plan_accuracy`` (wrap-around), ``mse``,
-``maps``, ``cells``, ``ms_per_map``; baselines ``oracle`` (the true configuration space) and
-``free`` (every configuration free: what the planner does knowing only the goal).
+``maps``, ``cells``, ``ms_per_map``; baselines ``oracle`` (the true configuration space),
+``free`` (every configuration free: what the planner does knowing only the goal) and
+``geometric`` (classical, no learning: a configuration collides when a pixel under one of its
+links is an obstacle pixel; it knows the arm, ``e2e.arm.geometric_maps``).
 A manipulation mapper may average its prediction over symmetries of the workspace (turns
 about the arm's base, mirror images; ``e2e.arm.ArmMapper.views``): ``--turns`` / ``--mirror``
 override the checkpoint's setting, ``--choose-views`` picks it on the run's validation set.
@@ -42,7 +44,7 @@ from pathlib import Path
 
 import torch
 
-from e2e.arm import ArmData, evaluate_arm, is_arm_data, predict_maps, score_maps
+from e2e.arm import ARM_BASELINES, ArmData, evaluate_arm, is_arm_data, predict_maps, score_maps
 from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
@@ -74,9 +76,9 @@ def classical(args: argparse.Namespace) -> tuple:
 
 def run_arm(args: argparse.Namespace) -> dict:
     """A manipulation checkpoint or baseline on a manipulation planner dataset."""
-    if args.baseline not in (None, "oracle", "free"):
+    if args.baseline not in (None, *ARM_BASELINES):
         raise ValueError(f"--baseline {args.baseline} is for navigation; a manipulation set "
-                         "takes oracle or free")
+                         f"takes {', '.join(ARM_BASELINES)}")
     data = ArmData(args.data[0], args.max_maps)
     if args.checkpoint:
         mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_manip")
@@ -108,8 +110,9 @@ def run(args: argparse.Namespace) -> dict:
         torch.set_num_threads(args.threads)
     if is_arm_data(args.data):
         return run_arm(args)
-    if args.baseline == "free":
-        raise ValueError("--baseline free is for manipulation sets; navigation has trivial")
+    if args.baseline in ARM_BASELINES and args.baseline != "oracle":
+        raise ValueError(f"--baseline {args.baseline} is for manipulation sets; navigation "
+                         "has trivial")
     if getattr(args, "turns", None) is not None or getattr(args, "mirror", None) is not None:
         raise ValueError("--turns / --mirror are the arm's test-time views: manipulation only")
     if args.checkpoint:
@@ -231,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
     what = ap.add_mutually_exclusive_group(required=True)
     what.add_argument("--checkpoint", help="an e2e.train checkpoint")
     what.add_argument("--baseline", choices=("oracle", "trivial", "classical",
-                                             "classical-rendered", "free"))
+                                             "classical-rendered", "free", "geometric"))
     ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default="spt",
                     help="with --baseline: the planner (checkpoints/<planner>_nav15, or "
                     "_manip18 on a manipulation set)")

@@ -163,7 +163,9 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
         f"ours, {heads.get(s, s)}: map / plan %" for s in splits) + " | paper (test) |",
         "|---|---|---|" + "---|" * len(splits) + "---|"]
     for stem, label in (("free", "none: every configuration free"),
-                        ("oracle", "none: true configuration space")):
+                        ("oracle", "none: true configuration space"),
+                        ("geometric", "classical: a link over an obstacle pixel (knows the arm; "
+                         "no learning)")):
         for planner, name in ARM_LABELS.items():
             cells = [cell(f"{stem}_{planner}", s) for s in splits]
             if any(c != "-" for c in cells):

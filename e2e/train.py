@@ -166,6 +166,9 @@ class E2EConfig:
     # the mapper sees each step's workspaces under one random symmetry (a turn about the base,
     # mirrored or not: ArmMapper.symmetries), its prediction moved back before the planner
     arm_augment: bool = False
+    # the polar mapper's tokens also read their whole pooling window (ArmMapperConfig.fine);
+    # --init from a mapper without it adds the windows at zero
+    arm_fine: bool = False
 
 
 def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
@@ -316,7 +319,7 @@ class ArmTask:
     def mapper(self) -> tuple[ArmMapper, dict]:
         mapper = ArmMapper(self.data.workspace_size, self.data.size,
                            binary=self.cfg.binary or self.cfg.eval_binary,
-                           encoder=self.cfg.arm_encoder)
+                           encoder=self.cfg.arm_encoder, fine=self.cfg.arm_fine)
         with torch.no_grad():
             mapper.decoder.bias.fill_(self.cfg.init_logit)
         return mapper, {}
@@ -455,13 +458,20 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     # weight: a mapper shipped thresholded (``e2e.evaluate --choose-binary``) may go on
     # training soft, and the reverse
     free = dict.fromkeys(("binary", "turns", "mirror"))
+    # an arm mapper without the fine windows may start one with them (added at zero), not
+    # the reverse (its windows' weights would be lost)
+    added = not start.config.get("fine", False) and mapper.config.get("fine", False)
+    if added:
+        free["fine"] = None
     if {**start.config, **free} != {**mapper.config, **free}:
         raise CheckpointError(f"{weights}: mapper settings {start.config} differ from this "
                               f"run's {mapper.config}")
     if info["planner"]["sha256"] != planner_info["sha256"]:
         raise CheckpointError(f"{weights}: trained through {info['planner']['checkpoint']}, "
                               f"not this run's {planner_info['checkpoint']}")
-    mapper.load_state_dict(start.state_dict())
+    missing, unexpected = mapper.load_state_dict(start.state_dict(), strict=not added)
+    if unexpected or any(not k.startswith("fine.") for k in missing):
+        raise CheckpointError(f"{weights}: weights {missing + unexpected} do not match")
     return {"path": str(path), "sha256": weights_sha256(path), "binary": start.config["binary"],
             **{k: info.get(k) for k in ("training", "validation", "init", "git_commit")}}
 

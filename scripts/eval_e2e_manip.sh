@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Score every shipped manipulation mapper (checkpoints/e2e_*_manip18*) and the planner-only
-# baselines (every configuration free / the true configuration space, through each frozen
-# planner) on the test set (seed 202, 0-5 circles) and on More Obstacles (seed 203, 15-20
-# circles: out of distribution, never trained or selected on). Rerun-safe: a result newer than
-# its checkpoint is kept. Then the README table: python -m e2e.report --arm results/e2e_manip
+# baselines (every configuration free / the true configuration space / the classical geometric
+# map, through each frozen planner) on the test set (seed 202, 0-5 circles) and on More
+# Obstacles (seed 203, 15-20 circles: out of distribution, never trained or selected on).
+# Rerun-safe: a result newer than its checkpoint is kept. Then the README table:
+# python -m e2e.report --arm results/e2e_manip
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -20,7 +21,7 @@ for split in test more; do
             --json "$out" "${T[@]}"
     done
     for planner in spt gppn vin; do
-        for b in free oracle; do
+        for b in free oracle geometric; do
             out=$R/${b}_${planner}_$split.json
             [ -f "$out" ] || $PY -m e2e.evaluate --baseline $b --planner $planner \
                 --data "data/manip18_$split.npz" --json "$out" "${T[@]}"

@@ -52,6 +52,12 @@ case $name in
     e2e_spt_manip18_polar_stage3)
         stage2 checkpoints/e2e_spt_manip18_polar 0.25 --arm-encoder polar --arm-augment \
             --seed 2 --logit-margin 6 --logit-margin-final 0; exit ;;
+    # stage 3 again with the fine windows (--arm-fine: each token also reads its whole 5 x 2
+    # pooling window, added at zero to stage 2's weights), everything else as stage 3 (seed,
+    # batches, symmetries): the difference between the two is the windows alone
+    e2e_spt_manip18_polar_stage3_fine)
+        stage2 checkpoints/e2e_spt_manip18_polar 0.25 --arm-encoder polar --arm-augment \
+            --arm-fine --seed 2 --logit-margin 6 --logit-margin-final 0; exit ;;
 esac
 # A _flip suffix trains with the flip estimator (e2e.flips: thresholded maps, 8 single-cell
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27

@@ -17,7 +17,9 @@ from e2e.arm import (
     ArmMapper,
     PolarPool,
     PolarResample,
+    PolarWindows,
     evaluate_arm,
+    geometric_maps,
     map_rng,
     shortest_path,
     sparse_mask,
@@ -29,7 +31,13 @@ from e2e.train import ArmTask, E2EConfig, train
 from fileio import sha256
 from planners.checkpoints import CheckpointError
 from planners.datasets import DatasetSpec, generate, save_dataset
-from planners.domains.manip import random_circles, rotate_circles, workspace_image
+from planners.domains.manip import (
+    arm_joints,
+    configuration_space,
+    random_circles,
+    rotate_circles,
+    workspace_image,
+)
 from planners.exact import action_distances
 from planners.grid import ACTIONS
 
@@ -90,16 +98,18 @@ def test_polar_tokens_turn_with_the_workspace():
         assert radii.min() < 0.3 < radii.max() + 0.5 / m and radii.max() - radii.min() <= 0.15
 
 
-@pytest.mark.parametrize("encoder", ["grid", "polar"])
-def test_views_average_over_exact_symmetries_of_the_workspace(arm_sets, encoder):
+@pytest.mark.parametrize("encoder, fine", [("grid", False), ("polar", False), ("polar", True)])
+def test_views_average_over_exact_symmetries_of_the_workspace(arm_sets, encoder, fine):
     """With turns and mirror the prediction is the average over those symmetries: mirroring
     the image (rows reversed) mirrors it exactly, as (i, j) -> (-i, -j), and the half turn
     (rows and columns reversed) rolls its rows by M / 2; the polar encoder's token roll is the
-    turned image's own tokens."""
+    turned image's own tokens, with its fine windows too."""
     torch.manual_seed(0)
     m = 18
     ws = ArmData(arm_sets / "val.npz").workspace.float()
-    mapper = ArmMapper(90, m, layers=1, encoder=encoder).eval()
+    mapper = ArmMapper(90, m, layers=1, encoder=encoder, fine=fine).eval()
+    if fine:  # zero at initialisation: give the windows weights to move
+        torch.nn.init.normal_(mapper.fine.linear.weight, std=0.05)
     neg = (-torch.arange(m)) % m
     with torch.no_grad():
         plain = mapper(ws)
@@ -126,6 +136,66 @@ def test_views_average_over_exact_symmetries_of_the_workspace(arm_sets, encoder)
     for turns, allowed in ((3, "1, 2") if encoder == "grid" else (4, "1, 2, 3, 6, 9, 18"),):
         with pytest.raises(ValueError, match=allowed):
             ArmMapper(90, m, layers=1, encoder=encoder, turns=turns)
+
+
+def test_fine_windows_start_as_the_plain_mapper_and_read_inside_the_pooling_window():
+    """Zero at initialisation, the windows leave a mapper's prediction unchanged; with
+    weights they tell apart two feature maps the max-pool cannot (one feature moved inside
+    its window); only the polar encoder has them."""
+    torch.manual_seed(0)
+    plain = ArmMapper(90, 18, layers=1, encoder="polar").eval()
+    fine = ArmMapper(90, 18, layers=1, encoder="polar", fine=True).eval()
+    missing, unexpected = fine.load_state_dict(plain.state_dict(), strict=False)
+    assert sorted(missing) == ["fine.linear.bias", "fine.linear.weight"] and not unexpected
+    ws = torch.from_numpy(workspace_image(random_circles(np.random.default_rng(6), 4, 1, 5),
+                                          90)).float()
+    with torch.no_grad():
+        assert torch.equal(fine(ws), plain(ws))
+    # one feature at two places inside token (3, 7)'s window: the pool sees one value, the
+    # windows two (5 angles centred on row 3: samples 13-17; 2 radii: samples 14-15)
+    x = torch.zeros(2, 32, 90, 36)
+    x[0, 5, 13, 14] = x[1, 5, 17, 15] = 1.0
+    pooled = PolarPool()(x)
+    assert torch.equal(pooled[0], pooled[1]) and pooled[0, 5, 3, 7] == 1
+    windows = PolarWindows(32, 64)
+    assert not windows(x).any()
+    torch.nn.init.normal_(windows.linear.weight)
+    out = windows(x)
+    assert (out[0, :, 3, 7] - out[1, :, 3, 7]).abs().max() > 0.1
+    assert not out[:, :, [2, 4]].any() and not out[:, :, :, [6, 8]].any()  # that token only
+    with pytest.raises(ValueError, match="polar"):
+        ArmMapper(90, 18, layers=1, encoder="grid", fine=True)
+
+
+def link_margin(circles, m):
+    """(n, M, M): the least over circles of (distance from the centre to a link) - radius."""
+    base, elbow, tip = arm_joints(m)
+
+    def seg(p, a, b):
+        t = np.clip(((p - a) * (b - a)).sum(-1) / ((b - a) ** 2).sum(-1), 0, 1)
+        return np.linalg.norm(p - (a + t[..., None] * (b - a)), axis=-1)
+
+    c = circles.astype(np.float64)[:, :, None, None, :]  # (n, k, 1, 1, 3)
+    d = np.minimum(seg(c[..., :2], base, elbow), seg(c[..., :2], elbow, tip)) - c[..., 2]
+    return np.nanmin(d, 1)
+
+
+def test_geometric_baseline_is_exact_but_for_edges_under_a_pixel(arm_sets, tmp_path):
+    """The classical reference reads the links' pixels: wherever a link clears every circle,
+    or crosses one, by more than 1.5 pixels it agrees with the exact configuration space."""
+    m, p = 18, 90
+    circles = random_circles(np.random.default_rng(7), 40, 1, 5)
+    true = configuration_space(circles, m)
+    pred = geometric_maps(torch.from_numpy(workspace_image(circles, p)), m).numpy()
+    clear = np.abs(link_margin(circles, m)) > 1.5 / p
+    assert clear.mean() > 0.9 and true[clear].mean() > 0.1  # both kinds of cell are tested
+    assert np.array_equal(pred[clear], true[clear])
+    assert (pred == true).mean() > 0.98
+    out = tmp_path / "g.json"
+    assert evaluate.main(["--baseline", "geometric", "--data", str(arm_sets / "val.npz"),
+                          "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["baseline"] == "geometric" and res["map_accuracy"] > 0.95
 
 
 def torus_neighbours(a, b, m):
@@ -253,6 +323,17 @@ def test_polar_encoder_is_recorded_and_loads_back(arm_sets, tmp_path):
               progress=False)
     with pytest.raises(ValueError, match="unknown arm encoder"):
         ArmMapper(encoder="hexagonal")
+    # the fine windows: added at zero to a mapper without them, never dropped from one with them
+    start = str(tmp_path / "p" / "ck" / "arm")
+    train(config(arm_sets, tmp_path / "f", arm_encoder="polar", arm_fine=True, init=start,
+                 lr=0.0, epochs=0.5, val_every=1), progress=False)
+    fine, _, info = load_e2e(tmp_path / "f" / "ck" / "arm")
+    assert info["mapper"]["fine"] is True and not fine.fine.linear.weight.any()
+    for k, v in mapper.state_dict().items():
+        assert torch.equal(fine.state_dict()[k], v), k
+    with pytest.raises(CheckpointError, match="mapper settings"):
+        train(config(arm_sets, tmp_path / "n", arm_encoder="polar",
+                     init=str(tmp_path / "f" / "ck" / "arm")), progress=False)
     # checkpoints written before the option hold no "encoder": they load as the grid's
     old, _, old_info = load_e2e(REPO / "checkpoints" / "e2e_spt_manip18")
     assert "encoder" not in old_info["mapper"] and old.cfg.encoder == "grid"
