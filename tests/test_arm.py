@@ -196,6 +196,12 @@ def test_geometric_baseline_is_exact_but_for_edges_under_a_pixel(arm_sets, tmp_p
                           "--json", str(out)]) == 0
     res = json.loads(out.read_text())
     assert res["baseline"] == "geometric" and res["map_accuracy"] > 0.95
+    results = tmp_path / "results"  # the report's row for it
+    results.mkdir()
+    (results / "geometric_spt_test.json").write_text(json.dumps(res))
+    row = next(line for line in report.arm_table(results).splitlines() if "classical" in line)
+    assert row.startswith("| classical") and "+ SPT" in row and (
+        f"{100 * res['map_accuracy']:.2f} / {100 * res['plan_accuracy']:.2f}" in row)
 
 
 def torus_neighbours(a, b, m):
