@@ -77,6 +77,11 @@ demo: setup
 		--out $(DEMO)/e2e_spt_manip_demo --run-dir $(DEMO)/e2e_spt_manip_demo_run
 	$(PY) -m e2e.evaluate --checkpoint $(DEMO)/e2e_spt_manip_demo --data $(DEMO)/manip18_val.npz \
 		--json $(DEMO)/e2e_manip_demo.json
+	# the shipped polar mapper (12 test-time views) and the classical geometric map, 100 maps
+	$(PY) -m e2e.evaluate --checkpoint checkpoints/e2e_spt_manip18_polar \
+		--data $(DEMO)/manip18_val.npz --max-maps 100 --json $(DEMO)/e2e_manip_polar.json
+	$(PY) -m e2e.evaluate --baseline geometric --data $(DEMO)/manip18_val.npz --max-maps 100 \
+		--json $(DEMO)/e2e_manip_geometric.json
 	# anytime navigation: the shipped SPT trained on Fast Marching distances, and exact Fast
 	# Marching, drive a point agent through the cafe on partial maps (120 moves; GIF + plot)
 	$(PY) -m e2e.anytime_eval --scenes scenes/cafe --episodes 4 --planner spt fmm fmm-true \
