@@ -409,6 +409,16 @@ def geometric_maps(workspace: torch.Tensor, m: int, batch: int = 256) -> torch.T
                       for i in range(0, len(ws), batch)] or [torch.zeros((0, m, m))])
 
 
+def edge_cells(maps: np.ndarray) -> np.ndarray:
+    """(n, M, M) bool: the configurations with an 8-neighbour (wrap-around) of the other
+    class, the colliding bands' edges."""
+    edge = np.zeros(maps.shape, bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            edge |= np.roll(maps, (dr, dc), (1, 2)) != maps
+    return edge
+
+
 @torch.no_grad()
 def predict_maps(mapper: ArmMapper | str, data: ArmData, n: int, batch: int = 256,
                  bf16: bool = False, progress: bool = False,

@@ -2,7 +2,8 @@
 
 Manipulation: ``--arm results/e2e_manip`` writes the table between ``<!-- e2e_manip:start -->``
 markers (the paper's Tables 3 and 4, manipulation); ``--arm-figure CHECKPOINT DATA PNG`` draws
-examples like the paper's Appendix E. Navigation:
+examples like the paper's Appendix E; ``--arm-errors CHECKPOINT DATA PNG`` where a mapper's
+configuration space is wrong, beside the classical geometric map's. Navigation:
 
 Reads ``RESULTS/<row>_<split>.json`` (written by ``e2e.evaluate --json``; rows ``trivial``,
 ``classical``, ``classical_rendered``, ``vin``, ``gppn``, ``spt``, ``oracle_spt``), rewrites
@@ -237,6 +238,57 @@ def arm_figure(checkpoint: Path, data: Path, out: Path, maps: int = 3, seed: int
                   f"{Path(data).name}; rows: theta1, columns: theta2; red star: goal", out)
 
 
+ERROR_COLOURS = np.array([[1.0, 1.0, 1.0], [0.7, 0.7, 0.7], [0.85, 0.1, 0.1],
+                          [0.1, 0.3, 0.9]])  # right free, right colliding, missed, false
+
+
+def arm_errors(checkpoint: Path, data: Path, out: Path, maps: int = 4, count: int = 200,
+               seed: int = 0) -> dict:
+    """Where a mapper's configuration space is wrong, beside the classical geometric map's
+    (``--baseline geometric``): per configuration missed collisions (red) and false ones
+    (blue), for ``maps`` of the first ``count`` maps of ``data``; the rates over all
+    ``count``, and the share of the errors on the bands' edges (``e2e.arm.edge_cells``),
+    in the title and returned."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from e2e.arm import ArmData, edge_cells, geometric_maps, predict_maps
+    from e2e.model import load_e2e
+
+    mapper, _, _ = load_e2e(checkpoint, kind="e2e_manip")
+    ds = ArmData(data, count)
+    true = ds.maps.astype(bool)
+    preds = {"mapper": predict_maps(mapper, ds, len(ds)).numpy() >= 0.5,
+             "geometric": geometric_maps(ds.workspace, ds.size).numpy() >= 0.5}
+    edge = edge_cells(ds.maps)
+    stats = {}
+    for name, pred in preds.items():
+        wrong = pred != true
+        stats[name] = {"wrong": float(wrong.mean()), "missed": float((wrong & true).mean()),
+                       "false": float((wrong & ~true).mean()),
+                       "on_edges": float((wrong & edge).sum() / max(wrong.sum(), 1))}
+    views = mapper.cfg.turns * (2 if mapper.cfg.mirror else 1)
+    labels = {"mapper": f"{Path(checkpoint).name} ({views} views)", "geometric": "geometric"}
+    pick = np.random.default_rng(seed).choice(len(ds), size=min(maps, len(ds)), replace=False)
+    fig, axes = plt.subplots(len(pick), 3, figsize=(7.5, 2.5 * len(pick)), squeeze=False)
+    for row, i in zip(axes, pick, strict=True):
+        row[0].imshow(ds.workspace[i].numpy(), cmap="gray_r", origin="lower")
+        row[0].set_title("workspace", fontsize=8)
+        for ax, name in zip(row[1:], preds, strict=True):
+            pred, t = preds[name][i], true[i]
+            kind = np.where(pred == t, t.astype(int), np.where(t, 2, 3))
+            ax.imshow(ERROR_COLOURS[kind])
+            ax.set_title(f"{labels[name]}: {100 * (pred == t).mean():.1f}% right", fontsize=8)
+    text = "\n".join(f"{labels[k]} {100 * v['wrong']:.2f}% wrong ({100 * v['missed']:.2f} "
+                     f"missed, {100 * v['false']:.2f} false; {100 * v['on_edges']:.0f}% of "
+                     f"them on edges)" for k, v in stats.items())
+    save_examples(fig, axes, f"red: missed collision, blue: false collision, gray: colliding\n"
+                  f"first {len(ds)} maps of {Path(data).name}:\n{text}", out)
+    return stats
+
+
 def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 0) -> None:
     """Three crops: four views of one cell, true map, predicted map, the planner's distances
     from the predicted map, and the true distances."""
@@ -335,6 +387,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="write the manipulation table (between e2e_manip markers) from DIR")
     ap.add_argument("--arm-figure", nargs=3, metavar=("CHECKPOINT", "DATA", "PNG"),
                     action="append", default=[], help="draw manipulation examples")
+    ap.add_argument("--arm-errors", nargs=3, metavar=("CHECKPOINT", "DATA", "PNG"),
+                    default=None, help="draw where a manipulation mapper's configuration "
+                    "space is wrong, beside the geometric map's")
     ap.add_argument("--curves", nargs="+", metavar="LOG", default=None,
                     help="draw learning curves of e2e.train logs (to --figure-out)")
     args = ap.parse_args(argv)
@@ -342,6 +397,12 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.figure_out or "docs/e2e_curves.png")  # never the examples' file
         curves([Path(p) for p in args.curves], out)
         print(f"wrote {out}")
+        return 0
+    if args.arm_errors:
+        ck, data, png = args.arm_errors
+        stats = arm_errors(Path(ck), Path(data), Path(png))
+        print(json.dumps(stats, indent=1))
+        print(f"wrote {png}")
         return 0
     if args.arm or args.arm_figure:
         if args.arm:

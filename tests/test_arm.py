@@ -18,6 +18,7 @@ from e2e.arm import (
     PolarPool,
     PolarResample,
     PolarWindows,
+    edge_cells,
     evaluate_arm,
     geometric_maps,
     map_rng,
@@ -202,6 +203,28 @@ def test_geometric_baseline_is_exact_but_for_edges_under_a_pixel(arm_sets, tmp_p
     row = next(line for line in report.arm_table(results).splitlines() if "classical" in line)
     assert row.startswith("| classical") and "+ SPT" in row and (
         f"{100 * res['map_accuracy']:.2f} / {100 * res['plan_accuracy']:.2f}" in row)
+
+
+def test_edge_cells_and_the_error_figure(arm_sets, tmp_path):
+    """A configuration is on an edge when an 8-neighbour, around the torus, is of the other
+    class; the error figure's rates are the evaluation's."""
+    one = np.zeros((1, 6, 6), np.uint8)
+    one[0, 0, 0] = 1  # a corner cell: its neighbours wrap to the far rows and columns
+    edge = edge_cells(one)[0]
+    assert edge.sum() == 9 and edge[0, 0] and edge[5, 5] and edge[1, 5] and not edge[2, 2]
+    assert not edge_cells(np.ones((1, 6, 6), np.uint8)).any()
+    png = tmp_path / "errors.png"
+    assert report.main(["--arm-errors", str(REPO / "checkpoints" / "e2e_spt_manip18_polar"),
+                        str(arm_sets / "val.npz"), str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    stats = report.arm_errors(REPO / "checkpoints" / "e2e_spt_manip18_polar",
+                              arm_sets / "val.npz", png, maps=2)
+    res = evaluate_arm("geometric", load_planner("spt", None, torus=True)[0],
+                       ArmData(arm_sets / "val.npz"))
+    geo = stats["geometric"]
+    assert geo["wrong"] == pytest.approx(1 - res["map_accuracy"])
+    assert geo["wrong"] == pytest.approx(geo["missed"] + geo["false"])
+    assert all(0 <= v["on_edges"] <= 1 for v in stats.values())
 
 
 def torus_neighbours(a, b, m):
