@@ -254,14 +254,14 @@ def arm_errors(checkpoint: Path, data: Path, out: Path, maps: int = 4, count: in
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from e2e.arm import ArmData, edge_cells, geometric_maps, predict_maps
+    from e2e.arm import ArmData, edge_cells, predict_maps
     from e2e.model import load_e2e
 
     mapper, _, _ = load_e2e(checkpoint, kind="e2e_manip")
     ds = ArmData(data, count)
     true = ds.maps.astype(bool)
-    preds = {"mapper": predict_maps(mapper, ds, len(ds)).numpy() >= 0.5,
-             "geometric": geometric_maps(ds.workspace, ds.size).numpy() >= 0.5}
+    preds = {name: predict_maps(m, ds, len(ds)).numpy() >= 0.5
+             for name, m in (("mapper", mapper), ("geometric", "geometric"))}
     edge = edge_cells(ds.maps)
     stats = {}
     for name, pred in preds.items():
@@ -269,8 +269,8 @@ def arm_errors(checkpoint: Path, data: Path, out: Path, maps: int = 4, count: in
         stats[name] = {"wrong": float(wrong.mean()), "missed": float((wrong & true).mean()),
                        "false": float((wrong & ~true).mean()),
                        "on_edges": float((wrong & edge).sum() / max(wrong.sum(), 1))}
-    views = mapper.cfg.turns * (2 if mapper.cfg.mirror else 1)
-    labels = {"mapper": f"{Path(checkpoint).name} ({views} views)", "geometric": "geometric"}
+    labels = {"mapper": f"{Path(checkpoint).name} ({len(mapper.views())} views)",
+              "geometric": "geometric"}
     pick = np.random.default_rng(seed).choice(len(ds), size=min(maps, len(ds)), replace=False)
     fig, axes = plt.subplots(len(pick), 3, figsize=(7.5, 2.5 * len(pick)), squeeze=False)
     for row, i in zip(axes, pick, strict=True):
