@@ -73,7 +73,7 @@ def test_shipped_e2e_mapper():
 #: the shipped manipulation mappers as (planner, supervision, encoder), each through its own
 #: frozen planner; the paper's three share one mapper per encoder
 ARM_SHIPPED = tuple((p, "dense", e) for e in ARM_ENCODERS for p in ARM_LABELS) \
-    + tuple((p, "noisy-sparse", "polar") for p in ARM_LABELS)
+    + tuple((p, "noisy-sparse", "polar") for p in ARM_LABELS) + (("vin", "noisy", "polar"),)
 
 
 def arm_name(planner: str, supervision: str, encoder: str) -> str:
