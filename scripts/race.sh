@@ -8,7 +8,10 @@
 # (scripts/k_rule.sh, README "Choosing K"): 32 hidden channels K = 20, or 64 channels K = 10;
 # the two are compared on validation after stage 1 and the better one goes on to stage 2.
 # Usage: bash scripts/race.sh NAME [THREADS], NAME = <model>_<nav15|manip18>_<variant>_s<1|2>,
-# e.g. gppn_nav15_k20h32_s1. Rerun the same line to resume. Candidates in runs/race/cand/.
+# e.g. gppn_nav15_k20h32_s1. Rerun the same line to resume. Candidates (the best step on
+# validation so far) go to checkpoints/race/, tracked, so a commit keeps them: the first race's
+# candidates, in runs/race/cand/, were lost with a move to another machine. Resume states stay
+# in runs/race/NAME/.
 # Measured here, two runs at once on one thread each (validation included): GPPN nav K=20 /
 # 32 channels 0.42 s / step (4 epochs in 87 min), VIN nav K=30 0.04 s (4 epochs in 8-9 min).
 set -euo pipefail
@@ -40,9 +43,9 @@ common=(--model "$model" "${args[@]}" --data "data/${domain}_train.npz"
         --log-every 100 --threads "$threads")
 if [[ $stage == 1 ]]; then
     $PY -m planners.train "${common[@]}" --lr $lr1 --warmup-steps 500 --seed 0 \
-        --out "runs/race/cand/$name" --run-dir "runs/race/$name"
+        --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 else
     $PY -m planners.train "${common[@]}" --lr $lr2 --warmup-steps 200 --seed 1 \
-        --augment $aug --init "runs/race/cand/${name%_s2}_s1" \
-        --out "runs/race/cand/$name" --run-dir "runs/race/$name"
+        --augment $aug --init "checkpoints/race/${name%_s2}_s1" \
+        --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 fi

@@ -14,8 +14,8 @@ case $domain in
     # GPPN: 64 channels K=10 won stage 1 on validation (99.40 against 99.35% for 32 / K=20)
     nav15) sets=(nav15_test nav15_more nav15_real)
            rows=(spt_nav15=checkpoints/spt_nav15
-                 gppn_nav15_k10h64_s2=runs/race/cand/gppn_nav15_k10h64_s2
-                 vin_nav15_k30_s2=runs/race/cand/vin_nav15_k30_s2) ;;
+                 gppn_nav15_k10h64_s2=checkpoints/race/gppn_nav15_k10h64_s2
+                 vin_nav15_k30_s2=checkpoints/race/vin_nav15_k30_s2) ;;
     *) echo "unknown domain $domain (nav15; manip18 once its race is run)" >&2; exit 2 ;;
 esac
 need "${sets[@]}"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 13: copy each equal-budget run's log and candidate record (scripts/race.sh, runs/race/)
+# Issue 13: copy each equal-budget run's log (runs/race/) and candidate record (checkpoints/race/)
 # into results/race/ and rewrite the README's race table from them. Rerun any time: runs that
 # are still going show how far they got.
 set -euo pipefail
@@ -8,8 +8,8 @@ PY=${PY:-.venv/bin/python}
 mkdir -p results/race
 for dir in runs/race/*/; do
     name=$(basename "$dir")
-    [[ -f $dir/log.csv && -f runs/race/cand/$name.json ]] || continue
+    [[ -f $dir/log.csv && -f checkpoints/race/$name.json ]] || continue
     cp "$dir/log.csv" "results/race/${name}_log.csv"
-    cp "runs/race/cand/$name.json" "results/race/$name.json"
+    cp "checkpoints/race/$name.json" "results/race/$name.json"
 done
 $PY -m planners.report --race results/race
