@@ -70,10 +70,15 @@ def test_shipped_e2e_mapper():
     torch.testing.assert_close(logits, logits[:1].expand(3), atol=1e-5, rtol=1e-5)
 
 
-#: the shipped manipulation mappers as (planner, supervision, encoder), each through its own
-#: frozen planner; the paper's three share one mapper per encoder
+#: the manipulation mappers as (planner, supervision, encoder), each through its own frozen
+#: planner (the paper's three share one mapper per encoder); the ones not shipped yet are skipped
 ARM_SHIPPED = tuple((p, "dense", e) for e in ARM_ENCODERS for p in ARM_LABELS) \
-    + tuple((p, "noisy-sparse", "polar") for p in ARM_LABELS) + (("vin", "noisy", "polar"),)
+    + tuple((p, s, "polar") for s in ("noisy", "sparse", "noisy-sparse") for p in ARM_LABELS)
+
+#: shipped as their comparison's rows, these learned no map better than the all-free one
+#: (README, "What the numbers say"): their maps are not checked against it
+ARM_NO_MAP_LEARNED = {("gppn", "noisy-sparse", "polar"), ("vin", "noisy-sparse", "polar"),
+                      ("vin", "sparse", "polar")}
 
 
 def arm_name(planner: str, supervision: str, encoder: str) -> str:
@@ -130,14 +135,13 @@ def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
     maps: its map above the all-free map's, its plan accuracy within 2 points of its
     validation record, the shipped planner unchanged inside; SPT's also plans no worse than
     the all-free map (GPPN's and VIN's do not: README), and SPT's noisy-sparse one plans at
-    92% or more here (the issue's target, 94.5, is on 5,000 test maps; README). GPPN's and
-    VIN's noisy-sparse ones, shipped as the comparison's rows, learned no map better than the
-    all-free one (README): only their validation records are checked."""
+    92% or more here (the issue's target, 94.5, is on 5,000 test maps; README). The ones in
+    ARM_NO_MAP_LEARNED have only their validation records checked."""
     if key not in arm_scores:
         pytest.skip(f"the {arm_name(*key)} arm mapper is not shipped yet")
     planner, supervision, _ = key
     ours, free, val = arm_scores[key]
-    if planner == "spt" or supervision != "noisy-sparse":
+    if key not in ARM_NO_MAP_LEARNED:
         assert ours["map_accuracy"] > free["map_accuracy"] + 0.03
     assert abs(ours["plan_accuracy"] - val["plan_accuracy"]) <= 0.02
     if planner == "spt":
