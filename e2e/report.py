@@ -2,7 +2,8 @@
 
 Manipulation: ``--arm results/e2e_manip`` writes the table between ``<!-- e2e_manip:start -->``
 markers (the paper's Tables 3 and 4, manipulation); ``--arm-figure CHECKPOINT DATA PNG`` draws
-examples like the paper's Appendix E; ``--arm-errors CHECKPOINT DATA PNG`` where a mapper's
+examples like the paper's Appendix E; ``--arm-bars PNG`` (with ``--arm``) map and plan accuracy
+by supervision; ``--arm-errors CHECKPOINT DATA PNG`` where a mapper's
 configuration space is wrong, beside the classical geometric map's. Navigation:
 
 Reads ``RESULTS/<row>_<split>.json`` (written by ``e2e.evaluate --json``; rows ``trivial``,
@@ -183,6 +184,78 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
                              f" | {encoder} | {sup} | " + " | ".join(cells) +
                              f" | {paper[0]:.2f} / {paper[1]:.2f} |")
     return "\n".join(lines)
+
+
+def arm_supervision_values(results: Path, split: str = "test") -> dict:
+    """For each supervision and planner: ours (map, plan %, encoder; the polar encoder's run
+    where it has a result, else the grid's, else None), the paper's (map, plan %) and the
+    all-free map's plan % through that planner (None without its result)."""
+    def load(stem: str) -> dict | None:
+        f = results / f"{stem}_{split}.json"
+        return json.loads(f.read_text()) if f.exists() else None
+
+    values = {}
+    for sup, rows in ARM_PAPER.items():
+        for planner, paper in rows.items():
+            ours = None
+            for encoder in ("polar", "grid"):
+                r = load(arm_stem(planner, sup, encoder))
+                if r is not None:
+                    ours = (100 * r["map_accuracy"], 100 * r["plan_accuracy"], encoder)
+                    break
+            free = load(f"free_{planner}")
+            values[sup, planner] = {"ours": ours, "paper": paper,
+                                    "free": None if free is None else 100 * free["plan_accuracy"]}
+    return values
+
+
+def arm_supervision_figure(results: Path, out: Path, split: str = "test") -> dict:
+    """Map and plan accuracy by supervision (the paper's Tables 3 and 4), one bar per planner:
+    ours (hatched where only the grid encoder's run has a result), the paper's as a black tick,
+    the all-free map as a dashed line (map) and through each planner as a cross (plan)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    values = arm_supervision_values(results, split)
+    sups, planners = list(ARM_PAPER), list(ARM_LABELS)
+    colours = {"spt": "tab:blue", "gppn": "tab:orange", "vin": "tab:green"}
+    width = 0.8 / len(planners)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
+    for k, (ax, what) in enumerate(zip(axes, ("map", "plan"))):
+        for j, planner in enumerate(planners):
+            for i, sup in enumerate(sups):
+                v, x = values[sup, planner], i + (j - (len(planners) - 1) / 2) * width
+                if v["ours"] is not None:
+                    ax.bar(x, v["ours"][k], width * 0.9, color=colours[planner],
+                           hatch="//" if v["ours"][2] == "grid" else None)
+                else:
+                    ax.text(x, 51, "not trained", rotation=90, fontsize=6, ha="center")
+                ax.plot([x - width / 2, x + width / 2], [v["paper"][k]] * 2, "k-", lw=2)
+                if what == "plan" and v["free"] is not None:
+                    ax.plot(x, v["free"], "x", color="0.3", ms=5)
+        ax.set_xticks(range(len(sups)), sups)
+        ax.set_ylim(50, 100)
+        ax.set_title(f"{what} accuracy % ({split})", fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    free_map = [r["map_accuracy"] for r in (
+        json.loads(f.read_text()) for f in results.glob(f"free_*_{split}.json"))]
+    if free_map:  # the same all-configurations-free map whatever the planner
+        axes[0].axhline(100 * free_map[0], color="0.3", ls="--", lw=1)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    handles = [Patch(color=colours[p], label=ARM_LABELS[p]) for p in planners] + [
+        Patch(facecolor="white", edgecolor="k", hatch="//", label="grid encoder (else polar)"),
+        Line2D([], [], color="k", lw=2, label="paper"),
+        Line2D([], [], color="0.3", ls="--", lw=1, label="all-free map"),
+        Line2D([], [], color="0.3", marker="x", ls="", label="all-free map + planner")]
+    fig.legend(handles=handles, loc="center right", fontsize=7)
+    fig.suptitle("Manipulation mappers through their frozen planners, by supervision", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 0.84, 1))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+    return values
 
 
 def save_examples(fig, axes, title: str, out: Path) -> None:
@@ -385,6 +458,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="write the FMM-target table (between fmm markers) from DIR")
     ap.add_argument("--arm", default=None, metavar="DIR",
                     help="write the manipulation table (between e2e_manip markers) from DIR")
+    ap.add_argument("--arm-bars", default=None, metavar="PNG",
+                    help="with --arm: also draw map / plan accuracy by supervision to PNG")
     ap.add_argument("--arm-figure", nargs=3, metavar=("CHECKPOINT", "DATA", "PNG"),
                     action="append", default=[], help="draw manipulation examples")
     ap.add_argument("--arm-errors", nargs=3, metavar=("CHECKPOINT", "DATA", "PNG"),
@@ -412,6 +487,9 @@ def main(argv: list[str] | None = None) -> int:
                     Path(args.readme), text, marker="e2e_manip"):
                 print(f"{args.readme}: no <!-- e2e_manip:start --> markers; table not written",
                       file=sys.stderr)
+            if args.arm_bars:
+                arm_supervision_figure(Path(args.arm), Path(args.arm_bars))
+                print(f"wrote {args.arm_bars}")
         for ck, data, png in args.arm_figure:
             arm_figure(Path(ck), Path(data), Path(png))
             print(f"wrote {png}")

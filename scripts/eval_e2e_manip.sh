@@ -4,7 +4,7 @@
 # map, through each frozen planner) on the test set (seed 202, 0-5 circles) and on More
 # Obstacles (seed 203, 15-20 circles: out of distribution, never trained or selected on).
 # Rerun-safe: a result newer than its checkpoint is kept. Then the README table:
-# python -m e2e.report --arm results/e2e_manip
+# python -m e2e.report --arm results/e2e_manip --arm-bars docs/e2e_manip_supervision.png
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -28,4 +28,4 @@ for split in test more; do
         done
     done
 done
-$PY -m e2e.report --arm $R
+$PY -m e2e.report --arm $R --arm-bars docs/e2e_manip_supervision.png

@@ -157,3 +157,35 @@ def test_e2e_table_of_each_split_goes_between_its_own_markers(tmp_path):
     test_part, unseen_part = text.split("b\n")
     assert "50.00 / 50.00" in test_part and "25.00" not in test_part
     assert "25.00 / 25.00" in unseen_part and "50.00" not in unseen_part
+
+
+def test_arm_supervision_figure_prefers_polar_and_marks_the_missing(tmp_path, capsys):
+    """The by-supervision bars: the polar run's result where there is one, else the grid's;
+    a planner without either is None ("not trained" on the figure); the paper's figures and
+    the all-free map through each planner beside them."""
+    from e2e import report as e2e_report
+
+    results = tmp_path / "results"
+    results.mkdir()
+
+    def put(stem, m, p):
+        (results / f"{stem}_test.json").write_text(json.dumps({"map_accuracy": m,
+                                                               "plan_accuracy": p}))
+    put("e2e_spt_manip18", 0.90, 0.91)          # grid only: used
+    put("e2e_vin_manip18", 0.80, 0.60)          # grid and polar: the polar one is used
+    put("e2e_vin_manip18_polar", 0.85, 0.65)
+    put("e2e_gppn_manip18_noisy_sparse_polar", 0.75, 0.94)
+    put("free_gppn", 0.75, 0.943)
+    png = tmp_path / "bars.png"
+    assert e2e_report.main(["--arm", str(results), "--arm-bars", str(png),
+                            "--readme", str(tmp_path / "none.md")]) == 0
+    assert png.stat().st_size > 10_000 and f"wrote {png}" in capsys.readouterr().out
+    v = e2e_report.arm_supervision_values(results)
+    assert v["dense", "spt"]["ours"][2] == "grid"
+    assert v["dense", "spt"]["ours"][:2] == pytest.approx((90.0, 91.0))
+    assert v["dense", "vin"]["ours"][2] == "polar"
+    assert v["dense", "vin"]["ours"][:2] == pytest.approx((85.0, 65.0))
+    assert v["dense", "gppn"]["ours"] is None and v["sparse", "spt"]["ours"] is None
+    assert v["noisy-sparse", "gppn"]["free"] == pytest.approx(94.3)
+    assert v["noisy-sparse", "spt"]["free"] is None
+    assert v["noisy-sparse", "spt"]["paper"] == (77.17, 94.34)
