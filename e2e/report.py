@@ -222,7 +222,7 @@ def arm_supervision_figure(results: Path, out: Path, split: str = "test") -> dic
     colours = {"spt": "tab:blue", "gppn": "tab:orange", "vin": "tab:green"}
     width = 0.8 / len(planners)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
-    for k, (ax, what) in enumerate(zip(axes, ("map", "plan"))):
+    for k, (ax, what) in enumerate(zip(axes, ("map", "plan"), strict=True)):
         for j, planner in enumerate(planners):
             for i, sup in enumerate(sups):
                 v, x = values[sup, planner], i + (j - (len(planners) - 1) / 2) * width
