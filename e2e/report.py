@@ -139,13 +139,18 @@ def arm_stem(planner: str, supervision: str, encoder: str = "grid") -> str:
     return f"e2e_{planner}_manip18{tail}{ARM_ENCODERS[encoder]}"
 
 
+def arm_result(results: Path, stem: str, split: str) -> dict | None:
+    """``RESULTS/<stem>_<split>.json`` (``e2e.evaluate --json``), or None without it."""
+    f = results / f"{stem}_{split}.json"
+    return json.loads(f.read_text()) if f.exists() else None
+
+
 def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
     """Map / plan accuracy (%) of the manipulation mappers and the planner-only baselines on
     each split (``RESULTS/<stem>_<split>.json``, ``e2e.evaluate --json``; the first split is
     the paper's test set), ours beside the paper's."""
     def load(stem: str, split: str) -> dict | None:
-        f = results / f"{stem}_{split}.json"
-        return json.loads(f.read_text()) if f.exists() else None
+        return arm_result(results, stem, split)
 
     def cell(stem: str, split: str, planner: str | None = None) -> str:
         r = load(stem, split)
@@ -189,10 +194,9 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
 def arm_supervision_values(results: Path, split: str = "test") -> dict:
     """For each supervision and planner: ours (map, plan %, encoder; the polar encoder's run
     where it has a result, else the grid's, else None), the paper's (map, plan %) and the
-    all-free map's plan % through that planner (None without its result)."""
+    all-free map's plan % through that planner and its map % (None without its result)."""
     def load(stem: str) -> dict | None:
-        f = results / f"{stem}_{split}.json"
-        return json.loads(f.read_text()) if f.exists() else None
+        return arm_result(results, stem, split)
 
     values = {}
     for sup, rows in ARM_PAPER.items():
@@ -204,8 +208,10 @@ def arm_supervision_values(results: Path, split: str = "test") -> dict:
                     ours = (100 * r["map_accuracy"], 100 * r["plan_accuracy"], encoder)
                     break
             free = load(f"free_{planner}")
-            values[sup, planner] = {"ours": ours, "paper": paper,
-                                    "free": None if free is None else 100 * free["plan_accuracy"]}
+            values[sup, planner] = {
+                "ours": ours, "paper": paper,
+                "free": None if free is None else 100 * free["plan_accuracy"],
+                "free_map": None if free is None else 100 * free["map_accuracy"]}
     return values
 
 
@@ -238,10 +244,9 @@ def arm_supervision_figure(results: Path, out: Path, split: str = "test") -> dic
         ax.set_ylim(50, 100)
         ax.set_title(f"{what} accuracy % ({split})", fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-    free_map = [r["map_accuracy"] for r in (
-        json.loads(f.read_text()) for f in results.glob(f"free_*_{split}.json"))]
+    free_map = [v["free_map"] for v in values.values() if v["free_map"] is not None]
     if free_map:  # the same all-configurations-free map whatever the planner
-        axes[0].axhline(100 * free_map[0], color="0.3", ls="--", lw=1)
+        axes[0].axhline(free_map[0], color="0.3", ls="--", lw=1)
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     handles = [Patch(color=colours[p], label=ARM_LABELS[p]) for p in planners] + [

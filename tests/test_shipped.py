@@ -134,7 +134,7 @@ def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
     """A shipped manipulation mapper (0.8-1.04 epoch, below the issue's targets; README) on fresh
     maps: its map above the all-free map's, its plan accuracy within 2 points of its
     validation record, the shipped planner unchanged inside; SPT's also plans no worse than
-    the all-free map (GPPN's and VIN's do not: README), and SPT's noisy-sparse one plans at
+    the all-free map (GPPN's and VIN's do not: README), and SPT's noisy / sparse ones plan at
     92% or more here (the issue's target, 94.5, is on 5,000 test maps; README). The ones in
     ARM_NO_MAP_LEARNED have only their validation records checked."""
     if key not in arm_scores:
