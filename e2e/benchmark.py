@@ -28,6 +28,7 @@ from e2e.mapper import NORMS, NavMapper
 from e2e.model import load_planner
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients
 from fileio import atomic_write
+from planners.precision import use_bf16
 
 
 def time_plain(mapper, planner, ds: RenderedDataset, crops: list[int], batch: int,
@@ -86,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
+    args.bf16 = use_bf16(args.bf16, "cpu")
     data = RenderedScenes(args.data, image_size=args.image_size, cache_gb=8)
     ds = RenderedDataset(args.data[0], image_size=args.image_size, cache_gb=8)  # one crop
     # at a time, from the first folder

@@ -42,6 +42,7 @@ from e2e.render_dataset import map_jobs
 from e2e.views import VIEW_DIRECTIONS
 from fileio import atomic_write, save_npz
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
+from planners.precision import use_bf16
 from planners.train import (
     Logs,
     add_config_flags,
@@ -168,7 +169,8 @@ class DepthNet(nn.Module):
         self.eval()
         out = [torch.zeros(0, self.cfg.size, self.cfg.size)]
         for i in range(0, len(images), chunk):
-            with torch.autocast(images.device.type, torch.bfloat16, enabled=bf16):
+            with torch.autocast(images.device.type, torch.bfloat16,
+                                enabled=use_bf16(bf16, images.device.type)):
                 out.append(self(images[i: i + chunk]).exp().clamp(DEPTH_MIN, DEPTH_MAX).cpu())
         self.train(mode)
         return torch.cat(out)
@@ -324,6 +326,7 @@ def train_depth(cfg: DepthTrainConfig, progress: bool = True) -> dict:
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
+    cfg.bf16 = use_bf16(cfg.bf16, "cpu")
     data = DepthViews(cfg.depth, cfg.views, cfg.image_size)
     val = DepthViews(cfg.val_depth, cfg.val_views, cfg.image_size, cfg.val_cells, cfg.seed)
     torch.manual_seed(cfg.seed)

@@ -50,6 +50,7 @@ from e2e.mapper import UNSEEN
 from e2e.model import evaluate_scenes, load_e2e, load_planner
 from fileio import atomic_write
 from planners.checkpoints import CheckpointError, stem, weights_sha256
+from planners.precision import use_bf16
 
 
 def classical(args: argparse.Namespace) -> tuple:
@@ -281,6 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--cache-gb", type=float, default=2.0)
     args = ap.parse_args(argv)
+    args.bf16 = use_bf16(args.bf16, torch.device(args.device).type)
     try:
         if args.choose_binary and args.choose_views:
             raise ValueError("--choose-views also chooses soft or thresholded: give it alone")

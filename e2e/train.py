@@ -71,6 +71,7 @@ from e2e.model import (
     used_cells,
 )
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
+from planners.precision import use_bf16
 from planners.train import (
     Logs,
     add_config_flags,
@@ -544,6 +545,7 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
 
     world, rank, cfg.device = init_distributed(cfg.device, cfg.threads)
     device = torch.device(cfg.device)
+    cfg.bf16 = use_bf16(cfg.bf16, device.type)  # recorded as run: fp32 where bf16 is emulated
     task, mapper, planner, info, trainable, opt = build(cfg, device)
     out = Path(cfg.out)
     run_dir = Path(cfg.run_dir or Path("runs") / out.name)

@@ -50,7 +50,10 @@ def model_planner(model, device: str = "cpu", bf16: bool = False, batch: int = 2
     """Wrap a learned planner (torch module) as a numpy ``Planner``, batched inference."""
     import torch
 
+    from planners.precision import use_bf16
+
     model = model.to(device).eval()
+    bf16 = use_bf16(bf16, torch.device(device).type)
 
     def plan(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.ndarray:
         out = []
@@ -142,10 +145,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         data = load_dataset(args.data)
         if args.checkpoint:
-            if args.threads:
-                import torch
+            import torch
 
+            from planners.precision import use_bf16
+
+            if args.threads:
                 torch.set_num_threads(args.threads)
+            args.bf16 = use_bf16(args.bf16, torch.device(args.device).type)
             planner, info = checkpoint_planner(args.checkpoint, data["meta"], args.device,
                                                args.bf16, args.batch_size)
             name = info["model"]
