@@ -239,3 +239,25 @@ def test_a_new_domain_is_one_class_and_one_registration(monkeypatch, tmp_path):
     for m, g, d in zip(back["maps"], back["goals"], back["dist"], strict=True):
         np.testing.assert_array_equal(d, reference_distances(m, tuple(g), torus=True))
         assert m.sum() == 7  # one full row
+
+
+def test_workspace_raster_rules_bracket_the_datasets_rule():
+    """The other generators' raster rules of ``scripts/arm_raster_probe.py``: "touch" only
+    adds obstacle pixels and "inside" only removes them, "corner" is "centre" half a pixel
+    off, and a circle inside a pixel, clear of its centre and corner, shows only to "touch"."""
+    from planners.domains.manip import RASTER_RULES, random_circles, workspace_image
+
+    p = 30
+    c = random_circles(np.random.default_rng(4), 20, 1, 5)
+    w = {r: workspace_image(c, p, r) for r in RASTER_RULES}
+    assert (w["centre"] == workspace_image(c, p)).all()
+    assert (w["touch"] >= w["centre"]).all() and (w["inside"] <= w["centre"]).all()
+    assert (w["touch"] > w["centre"]).any() and (w["inside"] < w["centre"]).any()
+    shifted = c.copy()
+    shifted[..., :2] += 0.5 / p
+    assert (w["corner"] == workspace_image(shifted, p)).all()
+    dot = np.array([[[(3 + 0.3) / p, (7 + 0.3) / p, 0.1 / p]]], np.float32)  # in pixel (7, 3)
+    on = {r: np.argwhere(workspace_image(dot, p, r)[0]).tolist() for r in RASTER_RULES}
+    assert on == {"centre": [], "corner": [], "touch": [[7, 3]], "inside": []}
+    with pytest.raises(ValueError, match="raster rule"):
+        workspace_image(c, p, "antialiased")

@@ -55,12 +55,32 @@ def configuration_space(circles: np.ndarray, m: int) -> np.ndarray:
     return hit.astype(np.uint8)
 
 
-def workspace_image(circles: np.ndarray, p: int) -> np.ndarray:
-    """(n,p,p) uint8: pixel (row, col) at x=(col+.5)/p, y=(row+.5)/p is 1 inside a circle."""
-    xs = (np.arange(p) + 0.5) / p
+RASTER_RULES = ("centre", "corner", "touch", "inside")
+
+
+def workspace_image(circles: np.ndarray, p: int, rule: str = "centre") -> np.ndarray:
+    """(n,p,p) uint8: pixel (row, col), the square x in [col/p, (col+1)/p), y in [row/p,
+    (row+1)/p), is 1 where ``rule`` says it is in a circle: "centre" (the datasets' rule:
+    its centre, x=(col+.5)/p, y=(row+.5)/p, is inside), "corner" (its corner x=col/p,
+    y=row/p is: the image half a pixel off), "touch" (any of its square is: circles grow by
+    up to a pixel's diagonal), "inside" (all of it is: they shrink). The last three are
+    other generators' conventions, for ``scripts/arm_raster_probe.py``."""
+    if rule not in RASTER_RULES:
+        raise ValueError(f"unknown raster rule {rule!r} (expected one of {RASTER_RULES})")
+    lo = np.arange(p) / p
+    hi, mid = lo + 1 / p, lo + 0.5 / p
     inside = np.zeros((len(circles), p, p), bool)
     for c in circles.astype(np.float64).transpose(1, 0, 2)[:, :, None, None, :]:
-        dx, dy = xs[None, None, :] - c[..., 0], xs[None, :, None] - c[..., 1]
+        cx, cy = c[..., 0], c[..., 1]
+        if rule in ("centre", "corner"):
+            xs = mid if rule == "centre" else lo
+            dx, dy = xs[None, None, :] - cx, xs[None, :, None] - cy
+        elif rule == "touch":  # the square's point nearest the centre
+            dx = np.clip(cx, lo[None, None, :], hi[None, None, :]) - cx
+            dy = np.clip(cy, lo[None, :, None], hi[None, :, None]) - cy
+        else:  # "inside": its farthest corner
+            dx = np.maximum(abs(lo[None, None, :] - cx), abs(hi[None, None, :] - cx))
+            dy = np.maximum(abs(lo[None, :, None] - cy), abs(hi[None, :, None] - cy))
         inside |= dx * dx + dy * dy <= c[..., 2] ** 2
     return inside.astype(np.uint8)
 
