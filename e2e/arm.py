@@ -51,7 +51,7 @@ from torch import nn
 
 from e2e.mapper import planner_input
 from planners.datasets import DatasetError, is_torus, load_dataset
-from planners.domains.manip import ARM_BASE, ARM_LINK, arm_joints
+from planners.domains.manip import ARM_BASE, ARM_LINK, RASTER_RULES, arm_joints, workspace_image
 from planners.grid import ACTIONS
 from planners.metrics import action_correct
 from planners.models.spt import TransformerLayer, positional_encoding
@@ -287,6 +287,7 @@ class ArmData:
         self.goals = torch.from_numpy(data["goals"][:n]).long()
         self.dist = torch.from_numpy(data["dist"][:n]).float()
         self.maps = data["maps"][:n]  # evaluation only
+        self.circles = data["circles"][:n] if "circles" in data else None  # --arm-raster
 
     def __len__(self) -> int:
         return len(self.goals)
@@ -312,9 +313,27 @@ def is_arm_data(paths: list[str]) -> bool:
                                   and any(p.glob("*.npz")))
 
 
-def map_rng(seed: int, index: int, stream: int) -> np.random.Generator:
-    """The generator of map ``index``'s supervision: stream 0 = noise, 1 = paths."""
-    return np.random.default_rng([seed, index, stream])
+def map_rng(seed: int, index: int, stream: int, *more: int) -> np.random.Generator:
+    """The generator of map ``index``'s supervision: stream 0 = noise, 1 = paths (and 2, with
+    the step, = its raster rule)."""
+    return np.random.default_rng([seed, index, stream, *more])
+
+
+def redrawn_workspaces(data: ArmData, idx: torch.Tensor, seed: int, step: int) -> torch.Tensor:
+    """``--arm-raster``: maps ``idx``'s workspace images at ``step``, each drawn by a rule
+    (``RASTER_RULES``, uniform) from the seed, its index and the step alone, so any planner
+    and any number of processes see the same images."""
+    if data.circles is None:
+        raise DatasetError(f"{data.path}: no 'circles' array, so its images cannot be redrawn "
+                           "(--arm-raster)")
+    out = data.workspace[idx].clone()
+    picks = np.array([map_rng(seed, int(i), 2, step).integers(len(RASTER_RULES)) for i in idx])
+    for k, rule in enumerate(RASTER_RULES):
+        sel = np.flatnonzero(picks == k)
+        if rule != "centre" and len(sel):  # the stored images are the centre rule's
+            circles = data.circles[idx.numpy()[sel]]
+            out[sel] = torch.from_numpy(workspace_image(circles, data.workspace_size, rule))
+    return out
 
 
 def shortest_path(dist: np.ndarray, start: tuple[int, int], ties: np.ndarray

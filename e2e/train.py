@@ -54,6 +54,7 @@ from e2e.arm import (
     evaluate_arm,
     is_arm_data,
     masked_mse,
+    redrawn_workspaces,
     supervision,
 )
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
@@ -170,6 +171,10 @@ class E2EConfig:
     # the polar mapper's tokens also read their whole pooling window (ArmMapperConfig.fine);
     # --init from a mapper without it adds the windows at zero
     arm_fine: bool = False
+    # each step redraws every map's workspace image by a raster rule drawn from the seed, the
+    # map and the step (the pixel's centre as stored, its corner, any or all of it:
+    # planners.domains.manip.RASTER_RULES), so the mapper does not learn one way of drawing
+    arm_raster: bool = False
 
 
 def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
@@ -308,6 +313,8 @@ class ArmTask:
             raise ValueError(f"unknown --supervision '{cfg.supervision}'")
         self.cfg = cfg
         self.data = ArmData(cfg.data[0], cfg.max_train_maps)
+        if cfg.arm_raster and self.data.circles is None:
+            raise ValueError(f"{cfg.data[0]}: no 'circles' array to redraw (--arm-raster)")
         self.val = ArmData(cfg.val, cfg.val_maps)
         for k in ("size", "workspace_size"):
             if getattr(self.data, k) != getattr(self.val, k):
@@ -352,7 +359,8 @@ class ArmTask:
         cfg = self.cfg
         idx, target, mask = self.batch(step, rank, world)
         goals, target, mask = (t.to(device) for t in (self.data.goals[idx], target, mask))
-        workspace = self.data.workspace[idx].to(device)
+        workspace = (redrawn_workspaces(self.data, idx, cfg.seed, step) if cfg.arm_raster
+                     else self.data.workspace[idx]).to(device)
         with torch.autocast(device.type, torch.bfloat16, enabled=cfg.bf16):
             if cfg.arm_augment:
                 logits = mapper.symmetry_logits(workspace, *self.symmetry(mapper, step))

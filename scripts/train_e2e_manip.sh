@@ -58,6 +58,13 @@ case $name in
     e2e_spt_manip18_polar_stage3_fine)
         stage2 checkpoints/e2e_spt_manip18_polar 0.25 --arm-encoder polar --arm-augment \
             --arm-fine --seed 2 --logit-margin 6 --logit-margin-final 0; exit ;;
+    # stage 3's recipe (from stage 2, seed 2, margin held at 6, 0.25 epoch) with the images
+    # redrawn by a random raster rule per map and step (--arm-raster) instead of the
+    # symmetries: scripts/arm_raster_probe.py found the shipped mapper 0.3-0.7 map points
+    # and up to 1.4 plan points worse on images drawn another way
+    e2e_spt_manip18_polar_raster)
+        stage2 checkpoints/e2e_spt_manip18_polar 0.25 --arm-encoder polar --arm-raster \
+            --seed 2 --logit-margin 6 --logit-margin-final 0; exit ;;
 esac
 # A _flip suffix trains with the flip estimator (e2e.flips: thresholded maps, 8 single-cell
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27

@@ -31,7 +31,7 @@ from e2e.model import load_e2e, load_planner
 from e2e.train import ArmTask, E2EConfig, train
 from fileio import sha256
 from planners.checkpoints import CheckpointError
-from planners.datasets import DatasetSpec, generate, save_dataset
+from planners.datasets import DatasetError, DatasetSpec, generate, save_dataset
 from planners.domains.manip import (
     arm_joints,
     configuration_space,
@@ -391,6 +391,37 @@ def test_arm_augment_shows_the_mapper_one_symmetry_per_step(arm_sets, tmp_path):
                 if r.split(",")[head.index("train_loss")]]
     ours, theirs = losses("run"), losses("plain/run")
     assert len(ours) == len(theirs) == 2 and ours[0] != pytest.approx(theirs[0], rel=1e-4)
+
+
+def test_arm_raster_redraws_each_map_by_a_rule_from_seed_map_and_step(arm_sets, tmp_path):
+    """--arm-raster: every image is its circles drawn by one of the raster rules, which
+    comes from the seed, the map's index and the step alone (not the batch it is in); over
+    steps every rule appears; a set without circles is refused; the run records the flag."""
+    from e2e.arm import redrawn_workspaces
+    from planners.domains.manip import RASTER_RULES
+
+    data = ArmData(arm_sets / "train.npz")
+    idx = torch.arange(len(data))
+    drawn = {r: workspace_image(data.circles, 90, r) for r in RASTER_RULES}
+    assert (drawn["centre"] == data.workspace.numpy()).all()
+    seen = set()
+    for step in range(12):
+        out = redrawn_workspaces(data, idx, seed=3, step=step).numpy()
+        for i in range(len(idx)):
+            rules = {r for r in RASTER_RULES if (out[i] == drawn[r][i]).all()}
+            assert rules, f"map {i} at step {step} is no rule's image"
+            seen.add(frozenset(rules))
+        alone = redrawn_workspaces(data, idx[[5, 2]], seed=3, step=step).numpy()
+        assert (alone == out[[5, 2]]).all()  # the batch it is in does not matter
+    assert all(any(r in s and len(s) == 1 for s in seen) for r in ("corner", "touch", "inside"))
+    assert not (redrawn_workspaces(data, idx, 3, 0) == redrawn_workspaces(data, idx, 4, 0)).all()
+    data.circles = None
+    with pytest.raises(DatasetError, match="circles"):
+        redrawn_workspaces(data, idx, 3, 0)
+    cfg = config(arm_sets, tmp_path, arm_raster=True, epochs=0.5)
+    train(cfg, progress=False)
+    info = json.loads((tmp_path / "ck" / "arm.json").read_text())
+    assert info["training"]["arm_raster"] is True
 
 
 def test_logit_bound_widens_linearly_over_the_run(arm_sets, tmp_path):
