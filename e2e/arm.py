@@ -319,13 +319,18 @@ def map_rng(seed: int, index: int, stream: int, *more: int) -> np.random.Generat
     return np.random.default_rng([seed, index, stream, *more])
 
 
+def require_circles(data: ArmData) -> None:
+    """Refuse a set whose images cannot be redrawn (``--arm-raster``): it has no circles."""
+    if data.circles is None:
+        raise DatasetError(f"{data.path}: no 'circles' array, so its images cannot be redrawn "
+                           "(--arm-raster)")
+
+
 def redrawn_workspaces(data: ArmData, idx: torch.Tensor, seed: int, step: int) -> torch.Tensor:
     """``--arm-raster``: maps ``idx``'s workspace images at ``step``, each drawn by a rule
     (``RASTER_RULES``, uniform) from the seed, its index and the step alone, so any planner
     and any number of processes see the same images."""
-    if data.circles is None:
-        raise DatasetError(f"{data.path}: no 'circles' array, so its images cannot be redrawn "
-                           "(--arm-raster)")
+    require_circles(data)
     out = data.workspace[idx].clone()
     picks = np.array([map_rng(seed, int(i), 2, step).integers(len(RASTER_RULES)) for i in idx])
     for k, rule in enumerate(RASTER_RULES):

@@ -55,6 +55,7 @@ from e2e.arm import (
     is_arm_data,
     masked_mse,
     redrawn_workspaces,
+    require_circles,
     supervision,
 )
 from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
@@ -313,8 +314,8 @@ class ArmTask:
             raise ValueError(f"unknown --supervision '{cfg.supervision}'")
         self.cfg = cfg
         self.data = ArmData(cfg.data[0], cfg.max_train_maps)
-        if cfg.arm_raster and self.data.circles is None:
-            raise ValueError(f"{cfg.data[0]}: no 'circles' array to redraw (--arm-raster)")
+        if cfg.arm_raster:
+            require_circles(self.data)  # before the planner and the validation set load
         self.val = ArmData(cfg.val, cfg.val_maps)
         for k in ("size", "workspace_size"):
             if getattr(self.data, k) != getattr(self.val, k):

@@ -418,6 +418,10 @@ def test_arm_raster_redraws_each_map_by_a_rule_from_seed_map_and_step(arm_sets, 
     data.circles = None
     with pytest.raises(DatasetError, match="circles"):
         redrawn_workspaces(data, idx, 3, 0)
+    with np.load(arm_sets / "train.npz") as z:  # and refused before anything else loads
+        np.savez(tmp_path / "bare.npz", **{k: z[k] for k in z.files if k != "circles"})
+    with pytest.raises(DatasetError, match="bare.npz.*circles"):
+        ArmTask(config(arm_sets, tmp_path, arm_raster=True, data=[str(tmp_path / "bare.npz")]))
     cfg = config(arm_sets, tmp_path, arm_raster=True, epochs=0.5)
     train(cfg, progress=False)
     info = json.loads((tmp_path / "ck" / "arm.json").read_text())
