@@ -78,7 +78,7 @@ ARM_SHIPPED = tuple((p, "dense", e) for e in ARM_ENCODERS for p in ARM_LABELS) \
 #: shipped as their comparison's rows, these learned no map better than the all-free one
 #: (README, "What the numbers say"): their maps are not checked against it
 ARM_NO_MAP_LEARNED = {("gppn", "noisy-sparse", "polar"), ("vin", "noisy-sparse", "polar"),
-                      ("vin", "sparse", "polar")}
+                      ("gppn", "sparse", "polar"), ("vin", "sparse", "polar")}
 
 
 def arm_name(planner: str, supervision: str, encoder: str) -> str:
