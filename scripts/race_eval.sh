@@ -4,7 +4,8 @@
 # sets, which nothing in the race chose on. Writes results/race/final/ROW/{checkpoint.json,
 # <set>.json} and the README's final table (python -m planners.report --race-final).
 # Usage: bash scripts/race_eval.sh nav15 (THREADS=2 default: run it on an idle machine, the
-# ms / map column is wall time). Rerun-safe: finished rows are kept.
+# ms / map column is wall time). Rerun-safe: finished rows are kept, a retrained checkpoint
+# (its JSON changed) is scored again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -22,8 +23,16 @@ need "${sets[@]}"
 for pair in "${rows[@]}"; do
     row=${pair%%=*} ck=${pair#*=}
     out=results/race/final/$row
+    if [[ ! -f $ck.json ]]; then  # weights lost (runs/race/, before checkpoints/race/)
+        [[ -f $out/checkpoint.json ]] || { echo "$ck.json: no checkpoint; run scripts/race.sh $row" >&2; exit 2; }
+        echo "$ck.json is gone: keeping the row scored from it in $out" >&2
+        continue
+    fi
     mkdir -p "$out"
-    cp "$ck.json" "$out/checkpoint.json"
+    if ! cmp -s "$ck.json" "$out/checkpoint.json"; then  # retrained: score it again
+        rm -f "$out"/*.json
+        cp "$ck.json" "$out/checkpoint.json"
+    fi
     for s in "${sets[@]}"; do
         [[ -f $out/$s.json ]] && continue
         $PY -m planners.evaluate --checkpoint "$ck" --data "data/$s.npz" \

@@ -49,6 +49,32 @@ def test_shipped_checkpoint(name):
     assert acc >= target - 0.02, f"{name}: {acc:.4f} on fresh maps, target {target:.4f}"
 
 
+RACE = sorted(p.stem for p in (CHECKPOINTS / "race").glob("*_s2.json"))
+
+
+@pytest.mark.parametrize("name", RACE or ["none"])
+def test_race_checkpoint_records_its_budget(name):
+    """Issue 13: a race's second stage records 4 epochs started from its own 4-epoch first
+    stage (the shipped SPT's 8 in two stages), the domain's augmentation, and on fresh maps
+    scores within 2 points of the validation it was selected on."""
+    if name == "none":
+        pytest.skip("no race checkpoint in checkpoints/race yet")
+    info = json.loads((CHECKPOINTS / "race" / f"{name}.json").read_text())
+    s2, s1 = info["training"], info["init"]["training"]
+    assert (s1["epochs"], s2["epochs"]) == (4, 4)
+    assert s2["init"] == f"checkpoints/race/{name.removesuffix('_s2')}_s1"
+    task = name.split("_")[1]
+    assert (s1["augment"], s2["augment"]) == ("none", "arm" if task == "manip18" else "dihedral")
+    assert info["selected_on"]["data"] == s2["val"] and "test" not in s2["val"]
+    domain, size, target_kind = SETS[task]
+    data = generate(DatasetSpec(domain, size, 300, seed=90211, target=target_kind),
+                    progress=False)
+    data["meta"] = json.loads(str(data["meta"]))
+    planner, info = checkpoint_planner(str(CHECKPOINTS / "race" / name), data["meta"])
+    acc = evaluate(planner, data)["accuracy"]
+    assert acc >= info["validation"]["val_accuracy"] - 0.02, (name, acc)
+
+
 def test_shipped_e2e_mapper():
     """The shipped navigation mapper loads, holds the shipped SPT unchanged (frozen), and
     records the view settings it was trained on."""
