@@ -35,17 +35,23 @@ SETS = {"nav15": ("nav", 15, "action"), "manip18": ("manip", 18, "action"),
         "nav15_fmm": ("nav", 15, "fmm")}
 
 
+def fresh_accuracy(path, task: str, seed: int) -> tuple[float, dict]:
+    """A planner checkpoint's accuracy on 300 fresh maps of ``task`` (a SETS key), and its
+    JSON record."""
+    domain, size, target_kind = SETS[task]
+    data = generate(DatasetSpec(domain, size, 300, seed=seed, target=target_kind),
+                    progress=False)
+    data["meta"] = json.loads(str(data["meta"]))
+    planner, info = checkpoint_planner(str(path), data["meta"])
+    return evaluate(planner, data)["accuracy"], info
+
+
 @pytest.mark.parametrize("name", [f"{m}_{task}" for task in SETS for m in MODELS])
 def test_shipped_checkpoint(name):
     if not (CHECKPOINTS / f"{name}.json").exists():
         pytest.skip(f"checkpoints/{name} is not shipped yet")
-    domain, size, target_kind = SETS[name.split("_", 1)[1]]
-    data = generate(DatasetSpec(domain, size, 300, seed=90210, target=target_kind),
-                    progress=False)
-    data["meta"] = json.loads(str(data["meta"]))
-    planner, info = checkpoint_planner(str(CHECKPOINTS / name), data["meta"])
+    acc, info = fresh_accuracy(CHECKPOINTS / name, name.split("_", 1)[1], seed=90210)
     target = TARGETS.get(name, info["validation"]["val_accuracy"])
-    acc = evaluate(planner, data)["accuracy"]
     assert acc >= target - 0.02, f"{name}: {acc:.4f} on fresh maps, target {target:.4f}"
 
 
@@ -59,19 +65,13 @@ def test_race_checkpoint_records_its_budget(name):
     scores within 2 points of the validation it was selected on."""
     if name == "none":
         pytest.skip("no race checkpoint in checkpoints/race yet")
-    info = json.loads((CHECKPOINTS / "race" / f"{name}.json").read_text())
+    acc, info = fresh_accuracy(CHECKPOINTS / "race" / name, name.split("_")[1], seed=90211)
     s2, s1 = info["training"], info["init"]["training"]
     assert (s1["epochs"], s2["epochs"]) == (4, 4)
     assert s2["init"] == f"checkpoints/race/{name.removesuffix('_s2')}_s1"
-    task = name.split("_")[1]
-    assert (s1["augment"], s2["augment"]) == ("none", "arm" if task == "manip18" else "dihedral")
+    augment = "arm" if name.split("_")[1] == "manip18" else "dihedral"
+    assert (s1["augment"], s2["augment"]) == ("none", augment)
     assert info["selected_on"]["data"] == s2["val"] and "test" not in s2["val"]
-    domain, size, target_kind = SETS[task]
-    data = generate(DatasetSpec(domain, size, 300, seed=90211, target=target_kind),
-                    progress=False)
-    data["meta"] = json.loads(str(data["meta"]))
-    planner, info = checkpoint_planner(str(CHECKPOINTS / "race" / name), data["meta"])
-    acc = evaluate(planner, data)["accuracy"]
     assert acc >= info["validation"]["val_accuracy"] - 0.02, (name, acc)
 
 
