@@ -11,7 +11,8 @@
 # e.g. gppn_nav15_k20h32_s1. Rerun the same line to resume. Candidates (the best step on
 # validation so far) go to checkpoints/race/, tracked, so a commit keeps them: the first race's
 # candidates, in runs/race/cand/, were lost with a move to another machine. Resume states stay
-# in runs/race/NAME/.
+# in runs/race/NAME/; `bash scripts/race_park.sh NAME` copies a cut run's into the tracked
+# checkpoints/race/parked/NAME/, from which this script resumes on a machine without them.
 # Measured here, two runs at once on one thread each (validation included): GPPN nav K=20 /
 # 32 channels 0.42 s / step (4 epochs in 87 min), VIN nav K=30 0.04 s (4 epochs in 8-9 min).
 set -euo pipefail
@@ -41,6 +42,7 @@ common=(--model "$model" "${args[@]}" --data "data/${domain}_train.npz"
         --val "data/${domain}_val.npz" --epochs 4 --batch-size 32 --optimizer adamw
         --schedule cosine --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250
         --log-every 100 --threads "$threads")
+bash scripts/race_park.sh --restore "$name"  # a cut run kept across machines
 if [[ $stage == 1 ]]; then
     $PY -m planners.train "${common[@]}" --lr $lr1 --warmup-steps 500 --seed 0 \
         --out "checkpoints/race/$name" --run-dir "runs/race/$name"
@@ -49,3 +51,4 @@ else
         --augment $aug --init "checkpoints/race/${name%_s2}_s1" \
         --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 fi
+rm -rf "checkpoints/race/parked/$name"  # finished: a parked state would only restart it

@@ -63,6 +63,50 @@ def test_killed_run_resumes_to_the_same_weights(tiny_sets, tmp_path):
     assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
 
 
+def test_a_parked_run_resumes_on_another_machine_to_the_same_weights(tiny_sets, tmp_path):
+    """scripts/race_park.sh keeps a cut run in the tracked tree; restored where runs/ is gone
+    (another machine), the same command finishes it with the uninterrupted run's weights."""
+    import os
+    import shutil
+    import subprocess
+    import time
+    from pathlib import Path
+
+    root = tmp_path / "repo"  # the script works from its checkout's root
+    (root / "scripts").mkdir(parents=True)
+    shutil.copy(Path(__file__).parents[1] / "scripts" / "race_park.sh", root / "scripts")
+    park = ["bash", str(root / "scripts" / "race_park.sh")]
+    run = root / "runs" / "race" / "x"
+
+    def cfg(**kw):
+        return config(tiny_sets, tmp_path, run_dir=str(run), out=str(tmp_path / "ck_b"), **kw)
+
+    train(config(tiny_sets, tmp_path / "a"), progress=False)
+    train(cfg(max_minutes=1e-9), progress=False)  # cut after one step
+    missing = subprocess.run(park + ["y"], capture_output=True, text=True)
+    assert missing.returncode == 2 and "runs/race/y/resume.safetensors: missing" in missing.stderr
+    # weights newer than their JSON: a save in progress, refused and nothing parked
+    later = time.time() + 5
+    os.utime(run / "resume.safetensors", (later, later))
+    torn = subprocess.run(park + ["x"], capture_output=True, text=True)
+    assert torn.returncode == 1 and "changed while it was copied" in torn.stderr
+    assert not (root / "checkpoints" / "race" / "parked" / "x").exists()
+    os.utime(run / "resume.json", (later + 1, later + 1))
+    done = subprocess.run(park + ["x"], capture_output=True, text=True, check=True)
+    assert '"step": 1' in done.stdout
+    shutil.rmtree(root / "runs")  # the move to another machine
+    subprocess.run(park + ["--restore", "x"], check=True, capture_output=True)
+    assert json.loads((run / "resume.json").read_text())["step"] == 1
+    train(cfg(), progress=False)
+    assert_same_resume(tmp_path / "a" / "run", run)
+    rows = list(csv.DictReader((run / "log.csv").open()))
+    assert [r["step"] for r in rows if r["val_accuracy"]] == ["6", "12", "18"]
+    # a run that has its own resume state is never overwritten by a parked one
+    before = (run / "resume.json").read_text()
+    subprocess.run(park + ["--restore", "x"], check=True, capture_output=True)
+    assert (run / "resume.json").read_text() == before
+
+
 def test_paper_defaults_and_schedules():
     cfg = TrainConfig("spt", "d", "v", "o")
     assert (cfg.optimizer, cfg.lr, cfg.lr_decay, cfg.epochs, cfg.batch_size) == (
