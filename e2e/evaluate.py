@@ -229,7 +229,7 @@ def choose_views(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m e2e.evaluate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     what = ap.add_mutually_exclusive_group(required=True)
@@ -281,7 +281,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--cache-gb", type=float, default=2.0)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def summary(res: dict) -> str:
+    """The result's lines for the terminal."""
+    if "by_scene" not in res:  # manipulation
+        return (f"map accuracy {res['map_accuracy']:.4f}, plan accuracy "
+                f"{res['plan_accuracy']:.4f}, mse {res['mse']:.3f} on {res['maps']} maps "
+                f"({res['ms_per_map']:.1f} ms/map)")
+    lines = [f"map accuracy {res['map_accuracy']:.4f} (faced cells "
+             f"{res['map_accuracy_faced']:.4f}), plan accuracy {res['plan_accuracy']:.4f}, "
+             f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop); "
+             f"faced cells: obstacle recall {res['obstacle_recall_faced']:.4f}, free cells "
+             f"called obstacles {res['false_obstacle_rate_faced']:.4f}"]
+    lines += [f"  {name}: map {r['map_accuracy']:.4f}, plan {r['plan_accuracy']:.4f} "
+              f"({r['maps']} crops)" for name, r in res["by_scene"].items()]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
     args.bf16 = use_bf16(args.bf16, torch.device(args.device).type)
     try:
         if args.choose_binary and args.choose_views:
@@ -294,19 +314,7 @@ def main(argv: list[str] | None = None) -> int:
     except (RenderedDataError, CheckpointError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    if "by_scene" not in res:  # manipulation
-        print(f"map accuracy {res['map_accuracy']:.4f}, plan accuracy "
-              f"{res['plan_accuracy']:.4f}, mse {res['mse']:.3f} on {res['maps']} maps "
-              f"({res['ms_per_map']:.1f} ms/map)")
-    else:
-        print(f"map accuracy {res['map_accuracy']:.4f} (faced cells "
-              f"{res['map_accuracy_faced']:.4f}), plan accuracy {res['plan_accuracy']:.4f}, "
-              f"mse {res['mse']:.3f} on {res['maps']} crops ({res['ms_per_map']:.1f} ms/crop); "
-              f"faced cells: obstacle recall {res['obstacle_recall_faced']:.4f}, free cells "
-              f"called obstacles {res['false_obstacle_rate_faced']:.4f}")
-    for name, r in res.get("by_scene", {}).items():
-        print(f"  {name}: map {r['map_accuracy']:.4f}, plan {r['plan_accuracy']:.4f} "
-              f"({r['maps']} crops)")
+    print(summary(res))
     if args.json:
         atomic_write(Path(args.json), lambda t: Path(t).write_text(json.dumps(res, indent=2)))
     return 0

@@ -444,7 +444,19 @@ def curves(logs: list[Path], out: Path) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
+def write_table(readme: str, text: str, marker: str) -> None:
+    """Print ``text`` and write it into ``readme`` between its ``marker`` comments, saying
+    on stderr when the README or its markers are missing (the table is then only printed)."""
+    print(text)
+    path = Path(readme)
+    if not path.is_file():
+        print(f"{readme}: not found; table not written", file=sys.stderr)
+    elif not rewrite_readme(path, text, marker=marker):
+        print(f"{readme}: no <!-- {marker}:start --> / <!-- {marker}:end --> markers; "
+              "table not written", file=sys.stderr)
+
+
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m e2e.report", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", default="results/e2e")
@@ -472,63 +484,41 @@ def main(argv: list[str] | None = None) -> int:
                     "space is wrong, beside the geometric map's")
     ap.add_argument("--curves", nargs="+", metavar="LOG", default=None,
                     help="draw learning curves of e2e.train logs (to --figure-out)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
     if args.curves:
         out = Path(args.figure_out or "docs/e2e_curves.png")  # never the examples' file
         curves([Path(p) for p in args.curves], out)
         print(f"wrote {out}")
-        return 0
-    if args.arm_errors:
+    elif args.arm_errors:
         ck, data, png = args.arm_errors
         stats = arm_errors(Path(ck), Path(data), Path(png))
         print(json.dumps(stats, indent=1))
         print(f"wrote {png}")
-        return 0
-    if args.arm or args.arm_figure:
+    elif args.arm or args.arm_figure:
         if args.arm:
-            text = arm_table(Path(args.arm))
-            print(text)
-            if not Path(args.readme).is_file() or not rewrite_readme(
-                    Path(args.readme), text, marker="e2e_manip"):
-                print(f"{args.readme}: no <!-- e2e_manip:start --> markers; table not written",
-                      file=sys.stderr)
+            write_table(args.readme, arm_table(Path(args.arm)), "e2e_manip")
             if args.arm_bars:
                 arm_supervision_figure(Path(args.arm), Path(args.arm_bars))
                 print(f"wrote {args.arm_bars}")
         for ck, data, png in args.arm_figure:
             arm_figure(Path(ck), Path(data), Path(png))
             print(f"wrote {png}")
-        return 0
-    if args.fmm:
-        text = fmm_table(Path(args.fmm))
-        print(text)
-        if not Path(args.readme).is_file() or not rewrite_readme(Path(args.readme), text,
-                                                                  marker="fmm"):
-            print(f"{args.readme}: no <!-- fmm:start --> markers; table not written",
-                  file=sys.stderr)
-        return 0
-    if args.anytime is not None:
+    elif args.fmm:
+        write_table(args.readme, fmm_table(Path(args.fmm)), "fmm")
+    elif args.anytime is not None:
         files = [(a.split("=", 1)[0], Path(a.split("=", 1)[1])) for a in args.anytime]
-        text = anytime_table(files)
-        print(text)
-        if not Path(args.readme).is_file():
-            print(f"{args.readme}: not found; table not written", file=sys.stderr)
-        elif not rewrite_readme(Path(args.readme), text, marker=args.marker):
-            print(f"{args.readme}: no <!-- {args.marker}:start --> / <!-- {args.marker}:end "
-                  "--> markers; table not written", file=sys.stderr)
-        return 0
-    text = table(Path(args.results), args.split)
-    print(text)
-    marker = "e2e" if args.split == "test" else f"e2e_{args.split}"  # a table per split
-    if not Path(args.readme).is_file():
-        print(f"{args.readme}: not found; table not written", file=sys.stderr)
-    elif not rewrite_readme(Path(args.readme), text, marker=marker):
-        print(f"{args.readme}: no <!-- {marker}:start --> / <!-- {marker}:end --> markers; "
-              "table not written", file=sys.stderr)
-    if args.figure:
-        out = Path(args.figure_out or "docs/e2e_examples.png")
-        figure(Path(args.figure[0]), Path(args.figure[1]), out)
-        print(f"wrote {out}")
+        write_table(args.readme, anytime_table(files), args.marker)
+    else:
+        marker = "e2e" if args.split == "test" else f"e2e_{args.split}"  # a table per split
+        write_table(args.readme, table(Path(args.results), args.split), marker)
+        if args.figure:
+            out = Path(args.figure_out or "docs/e2e_examples.png")
+            figure(Path(args.figure[0]), Path(args.figure[1]), out)
+            print(f"wrote {out}")
     return 0
 
 
