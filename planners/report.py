@@ -142,6 +142,86 @@ def race_table(folder: Path) -> str:
     return "\n".join(lines)
 
 
+RACE_RUN = re.compile(r"^(?P<chain>(?P<model>[a-z]+)_(?P<domain>nav15|manip18)_[a-z0-9]+)"
+                      r"_s(?P<stage>[12])$")
+
+
+def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[str, list]]:
+    """The race's validation curves for a figure: per domain (``nav15``, ``manip18``), per
+    chain (``gppn_nav15_k10h64``: a run's stages) the points ``(epochs, wall hours,
+    accuracy)`` from ``folder``'s ``NAME_log.csv`` files, a stage 2 placed after the end
+    of its stage 1 (its last logged epoch and second). ``records``: checkpoint JSONs whose
+    logs were not kept (the shipped SPTs), each one point per stage (its kept step; stage 2
+    after stage 1's kept step), named by the file."""
+    runs = {}
+    for log in sorted(folder.glob("*_log.csv")):
+        m = RACE_RUN.match(log.name[: -len("_log.csv")])
+        if m:
+            runs[(m["domain"], m["chain"], int(m["stage"]))] = csv_rows(log)
+    curves: dict[str, dict[str, list]] = {}
+    for (domain, chain, stage), rows in sorted(runs.items()):
+        epoch0 = hours0 = 0.0
+        if stage == 2:
+            first = runs.get((domain, chain, 1))
+            if not first:
+                continue  # a stage 2 without its stage 1's log has no place on the axis
+            epoch0, hours0 = float(first[-1]["epoch"]), float(first[-1]["seconds"]) / 3600
+        curves.setdefault(domain, {}).setdefault(chain, []).extend(
+            (epoch0 + float(r["epoch"]), hours0 + float(r["seconds"]) / 3600,
+             float(r["val_accuracy"])) for r in rows if r["val_accuracy"])
+    for path in records:
+        info, stages = json.loads(path.read_text()), []
+        while info:
+            stages.append(info)
+            info = info.get("init")
+        meta = stages[0]["train_meta"]
+        domain = f"{meta['domain']}{meta['size']}"
+        points, epoch0, hours0 = [], 0.0, 0.0
+        for st in stages[::-1]:
+            v = st["validation"]
+            points.append((epoch0 + v["epoch"], hours0 + v["seconds"] / 3600, v["val_accuracy"]))
+            epoch0, hours0 = points[-1][0], points[-1][1]
+        curves.setdefault(domain, {})[f"{path.stem} (kept steps)"] = points
+    return curves
+
+
+def plot_race_curves(curves: dict[str, dict[str, list]], out: Path) -> None:
+    """Validation error (log scale) against epochs and against wall hours, a row per domain:
+    the race's comparison at equal epochs and at equal CPU time in one picture."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    domains = [d for d in ("nav15", "manip18") if d in curves]
+    if not domains:
+        raise FileNotFoundError("no race logs (NAME_log.csv of scripts/race.sh runs) to draw")
+    fig, axes = plt.subplots(len(domains), 2, figsize=(11, 3.6 * len(domains)), squeeze=False)
+    colours = {"spt": "C0", "gppn": "C1", "vin": "C2"}
+    for row, domain in zip(axes, domains, strict=True):
+        for i, (chain, pts) in enumerate(sorted(curves[domain].items())):
+            model = chain.split("_")[0]
+            style = {"marker": "o", "linestyle": "none"} if "kept" in chain else \
+                {"linestyle": ("-", "--", ":")[i % 3], "marker": "."}
+            for ax, x in zip(row, (0, 1), strict=True):
+                ax.plot([p[x] for p in pts], [100 * (1 - p[2]) for p in pts],
+                        color=colours.get(model, "C3"), label=chain, **style)
+        for ax, xlabel in zip(row, ("epochs (stage 2 after epoch 4)", "wall hours (logged)"),
+                              strict=True):
+            ax.set_yscale("log")
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel("validation error %")
+            ax.set_title(f"{domain}: validation error against "
+                         f"{xlabel.split(' (')[0]}", fontsize=10)
+            ax.grid(True, which="both", alpha=0.3)
+        row[0].axvline(4, color="grey", linewidth=0.8)
+        row[0].legend(fontsize=7)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
 def chain_epochs(info: dict) -> list[float]:
     """The epochs of each training stage of a checkpoint record, first stage first (a
     stage started with ``--init`` keeps its parent's record under ``init``)."""
@@ -299,7 +379,17 @@ def main(argv: list[str] | None = None) -> int:
                     help="only rewrite the README's final race table from DIR (a ROW/ folder "
                     "per checkpoint: checkpoint.json + planners.evaluate JSONs, "
                     "scripts/race_eval.sh)")
+    ap.add_argument("--race-curves", metavar="PNG",
+                    help="with --race: also draw validation error against epochs and wall "
+                    "time (docs/race_curves.png)")
+    ap.add_argument("--race-records", nargs="*", default=[], metavar="JSON",
+                    help="with --race-curves: checkpoint records drawn as points (runs whose "
+                    "logs were not kept, e.g. checkpoints/spt_nav15.json)")
     args = ap.parse_args(argv)
+    if args.race and args.race_curves:
+        plot_race_curves(race_curves(Path(args.race), tuple(map(Path, args.race_records))),
+                         Path(args.race_curves))
+        print(f"wrote {args.race_curves}")
     for folder, build, marker in ((args.race, race_table, "race"),
                                   (args.race_final, race_final_table, "race_final"),
                                   (args.k_rule, k_rule_table, "k_rule")):

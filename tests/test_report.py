@@ -100,6 +100,31 @@ def test_race_table_from_logs_and_checkpoint_records(tmp_path, capsys):
     assert "no NAME_log.csv" in capsys.readouterr().err
 
 
+def test_race_curves_chain_the_stages_on_epochs_and_wall_time(tmp_path):
+    head = "step,epoch,lr,train_loss,val_loss,val_accuracy,seconds"
+    (tmp_path / "gppn_nav15_k10h64_s1_log.csv").write_text(
+        f"{head}\n100,1.0,0,1,0.1,0.5,3600\n150,1.5,0,1,,,5400\n200,2.0,0,1,0.1,0.8,7200\n")
+    (tmp_path / "gppn_nav15_k10h64_s2_log.csv").write_text(f"{head}\n100,1.0,0,1,0.1,0.9,1800\n")
+    (tmp_path / "vin_manip18_k30_s2_log.csv").write_text(f"{head}\n100,1.0,0,1,0.1,0.9,60\n")
+    (tmp_path / "notes_log.csv").write_text(f"{head}\n")  # not a race run: ignored
+    stage1 = {"validation": {"epoch": 4.0, "seconds": 7200, "val_accuracy": 0.9},
+              "train_meta": {"domain": "nav", "size": 15}}
+    record = tmp_path / "spt_nav15.json"
+    record.write_text(json.dumps({"validation": {"epoch": 3.0, "seconds": 3600,
+                                                 "val_accuracy": 0.95},
+                                  "train_meta": {"domain": "nav", "size": 15}, "init": stage1}))
+    curves = report.race_curves(tmp_path, (record,))
+    # stage 2 after stage 1's last logged row (epoch 2, 2 h); a stage 2 alone has no place
+    assert curves == {"nav15": {"gppn_nav15_k10h64": [(1.0, 1.0, 0.5), (2.0, 2.0, 0.8),
+                                                      (3.0, 2.5, 0.9)],
+                                "spt_nav15 (kept steps)": [(4.0, 2.0, 0.9), (7.0, 3.0, 0.95)]}}
+    out = tmp_path / "docs" / "race.png"
+    report.plot_race_curves(curves, out)
+    assert out.stat().st_size > 1000
+    with pytest.raises(FileNotFoundError, match="no race logs"):
+        report.plot_race_curves({}, out)
+
+
 def test_race_final_table_from_evaluations_and_checkpoint_chains(tmp_path, capsys):
     stage1 = {"training": {"epochs": 4}, "init": None}
     for row, model, acc in (("gppn_nav15_k10h64_s2", "gppn", 0.99), ("spt_nav15", "spt", 0.98)):
