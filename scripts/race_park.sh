@@ -42,5 +42,5 @@ for name in "$@"; do
     mkdir -p checkpoints/race/parked
     rm -rf "$dst"
     mv "$tmp" "$dst"
-    echo "parked $name ($(grep -o '"step": [0-9]*' "$dst/resume.json")) in $dst"
+    echo "parked $name ($(grep -o '"step": [0-9]*' "$dst/resume.json" | head -1)) in $dst"
 done
