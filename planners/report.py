@@ -170,14 +170,11 @@ def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[
             (epoch0 + float(r["epoch"]), hours0 + float(r["seconds"]) / 3600,
              float(r["val_accuracy"])) for r in rows if r["val_accuracy"])
     for path in records:
-        info, stages = json.loads(path.read_text()), []
-        while info:
-            stages.append(info)
-            info = info.get("init")
-        meta = stages[0]["train_meta"]
+        stages = record_stages(json.loads(path.read_text()))
+        meta = stages[-1]["train_meta"]
         domain = f"{meta['domain']}{meta['size']}"
         points, epoch0, hours0 = [], 0.0, 0.0
-        for st in stages[::-1]:
+        for st in stages:
             v = st["validation"]
             points.append((epoch0 + v["epoch"], hours0 + v["seconds"] / 3600, v["val_accuracy"]))
             epoch0, hours0 = points[-1][0], points[-1][1]
@@ -222,14 +219,19 @@ def plot_race_curves(curves: dict[str, dict[str, list]], out: Path) -> None:
     plt.close(fig)
 
 
-def chain_epochs(info: dict) -> list[float]:
-    """The epochs of each training stage of a checkpoint record, first stage first (a
+def record_stages(info: dict) -> list[dict]:
+    """The records of each training stage of a checkpoint record, first stage first (a
     stage started with ``--init`` keeps its parent's record under ``init``)."""
     stages = []
     while info:
-        stages.append(float(info["training"]["epochs"]))
+        stages.append(info)
         info = info.get("init")
     return stages[::-1]
+
+
+def chain_epochs(info: dict) -> list[float]:
+    """The epochs of each training stage of a checkpoint record, first stage first."""
+    return [float(st["training"]["epochs"]) for st in record_stages(info)]
 
 
 def race_final_table(folder: Path) -> str:
