@@ -25,7 +25,8 @@ Manipulation: one step is ``--batch-size`` maps of an epoch's permutation of the
 ``--max-train-maps`` maps (all if 0).
 
 Logs (CSV, TensorBoard) and the resume state go to ``--run-dir`` (default ``runs/NAME``);
-rerun the same command after a kill to resume. ``--out`` gets the checkpoint best on
+SIGTERM or Ctrl-C saves the step it is on and exits 143 / 130; rerun the same command after
+that, or after a kill, to resume. ``--out`` gets the checkpoint best on
 ``--select`` at validation; a finished run also writes its final weights as ``NAME_last``
 (a second candidate for selection). ``torchrun --nproc_per_node N -m e2e.train``
 trains data-parallel: each process takes its own group, gradients are averaged.
@@ -76,6 +77,8 @@ from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha25
 from planners.precision import use_bf16
 from planners.train import (
     Logs,
+    RunInterrupted,
+    Stopper,
     add_config_flags,
     close_run,
     epoch_batch,
@@ -85,7 +88,6 @@ from planners.train import (
     optimizer_state,
     pick_symmetry,
     restore_optimizer,
-    time_is_up,
     warmup_cosine,
 )
 
@@ -489,7 +491,8 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
 def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Module,
                 opt: torch.optim.Optimizer) -> dict:
     """Restore weights and optimiser from a run's resume state; its step, best, seconds."""
-    state = {"step": 0, "best": {}, "last": {}, "seconds": 0.0}
+    state = {"step": 0, "best": {}, "last": {}, "seconds": 0.0,
+             "running": [0.0, 0, 0, 0]}  # loss sum, steps, crops, images since the last log
     if not resume.with_suffix(".json").exists():
         return state
     tensors, info = read_pair(resume)
@@ -498,7 +501,15 @@ def load_resume(resume: Path, cfg: E2EConfig, mapper: NavMapper, planner: nn.Mod
                          f"on {info['config']['data']}); use another --run-dir")
     load_e2e_tensors(mapper, planner, tensors)
     restore_optimizer(opt, tensors, info["optimizer"])
-    return {k: info.get(k, v) for k, v in state.items()}  # "last" is newer than some runs
+    return {k: info.get(k, v) for k, v in state.items()}  # "last", "running": newer keys
+
+
+def log_training(state: dict, row: dict, logs: Logs, bar) -> None:
+    """A training row (mean loss, crops and images since the last one); the sums start over."""
+    loss, steps, crops, images = state["running"]
+    logs.write({**row, "train_loss": loss / steps, "crops": crops, "images": images})
+    bar.set_postfix(loss=f"{loss / steps:.3f}")
+    state["running"] = [0.0, 0, 0, 0]
 
 
 def log_validation(metrics: dict, row: dict, logs: Logs, bar) -> None:
@@ -584,46 +595,44 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
                desc=f"e2e {cfg.planner} {out.name}",
                mininterval=0.1 if sys.stderr.isatty() else 60)
     t_start = time.perf_counter() - state["seconds"]
-    running = [0.0, 0, 0, 0]  # loss sum, steps, crops, images with gradient
-    while state["step"] < total:
-        step = state["step"]
-        lr = cfg.lr * warmup_cosine(step, total, cfg.warmup_steps)
-        loss, crops, images = optimise(task, mapper, planner, opt, trainable, step, lr, cfg,
-                                       rank, world, device)
-        state["step"] = step = step + 1
-        state["seconds"] = time.perf_counter() - t_start
-        running = [running[0] + loss, running[1] + 1, running[2] + crops,
-                   running[3] + images]
-        bar.update(1)
-        row = {"step": step, "epoch": step / steps_per_epoch, "lr": lr,
-               "seconds": state["seconds"]}
-        if rank == 0 and step % cfg.log_every == 0:
-            logs.write({**row, "train_loss": running[0] / running[1], "crops": running[2],
-                        "images": running[3]})
-            bar.set_postfix(loss=f"{running[0] / running[1]:.3f}")
-            running = [0.0, 0, 0, 0]
-        if step % val_every == 0 or step == total:
-            if rank == 0:
-                metrics = task.validate(mapper, planner)
-                mapper.train()
-                planner.train(not cfg.freeze)
-                log_validation(metrics, row, logs, bar)
-                state["last"] = dict(metrics) | {"step": step, "epoch": row["epoch"],
-                                                 "seconds": row["seconds"]}
-                if keep_best(metrics, row, state, cfg.select):
-                    save_e2e(out, mapper, planner, {**common, "validation": state["best"]})
-            if world > 1:
-                dist.barrier()
-        stop = time_is_up(cfg.max_minutes, state["seconds"], world, device)
-        if step % cfg.save_every == 0 or step == total or stop:
-            save_resume()
-        if stop:
-            bar.write(f"stopping after {state['seconds'] / 60:.1f} min at step {step}; rerun "
-                      "the same command to resume")
-            break
+    with Stopper(cfg.max_minutes, world, device) as stopper:
+        while state["step"] < total:
+            step = state["step"]
+            lr = cfg.lr * warmup_cosine(step, total, cfg.warmup_steps)
+            loss, crops, images = optimise(task, mapper, planner, opt, trainable, step, lr, cfg,
+                                           rank, world, device)
+            state["step"] = step = step + 1
+            state["seconds"] = time.perf_counter() - t_start
+            sums = state["running"]
+            state["running"] = [sums[0] + loss, sums[1] + 1, sums[2] + crops, sums[3] + images]
+            bar.update(1)
+            row = {"step": step, "epoch": step / steps_per_epoch, "lr": lr,
+                   "seconds": state["seconds"]}
+            if rank == 0 and step % cfg.log_every == 0:
+                log_training(state, row, logs, bar)
+            if step % val_every == 0 or step == total:
+                if rank == 0:
+                    metrics = task.validate(mapper, planner)
+                    mapper.train()
+                    planner.train(not cfg.freeze)
+                    log_validation(metrics, row, logs, bar)
+                    state["last"] = dict(metrics) | {"step": step, "epoch": row["epoch"],
+                                                     "seconds": row["seconds"]}
+                    if keep_best(metrics, row, state, cfg.select):
+                        save_e2e(out, mapper, planner, {**common, "validation": state["best"]})
+                if world > 1:
+                    dist.barrier()
+            stop = stopper(state["seconds"])
+            if step % cfg.save_every == 0 or step == total or stop:
+                save_resume()
+            if stop:
+                bar.write(f"stopping after {state['seconds'] / 60:.1f} min at step {step}; "
+                          "rerun the same command to resume")
+                break
     if rank == 0 and state["step"] >= total:
         save_last(out, mapper, planner, {**common, "validation": state["last"]})
     close_run(bar, logs, world)
+    stopper.raise_if_signalled(state["step"])
     return state["best"]
 
 
@@ -656,6 +665,9 @@ def main(argv: list[str] | None = None) -> int:
     except (RenderedDataError, CheckpointError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except RunInterrupted as e:
+        print(e, file=sys.stderr)
+        return 128 + e.signum  # the shell's code for a signal: not finished
     if best:
         print(f"best validation plan accuracy {best['plan_accuracy']:.4f} (map accuracy "
               f"{best['map_accuracy']:.4f}) at step {best['step']}; checkpoint "

@@ -5,8 +5,9 @@
 Defaults are the paper's (SGD, lr 1.0, x0.9 per epoch, 40 epochs, batch 20, MSE against
 targets with -1 on obstacles and unreachable cells); every setting is a flag. The best
 validation checkpoint goes to ``NAME.safetensors`` + ``NAME.json``; logs (CSV,
-TensorBoard) and the resume state go to ``--run-dir`` (default ``runs/NAME``). Rerun the
-same command after a kill and it resumes from the last saved step.
+TensorBoard) and the resume state go to ``--run-dir`` (default ``runs/NAME``). SIGTERM or
+Ctrl-C saves the step it is on and exits 143 / 130; rerun the same command after that, or
+after a kill (which loses the steps since the last ``--save-every``), and it resumes.
 ``torchrun --nproc_per_node N -m planners.train ...`` trains data-parallel (gloo on CPU,
 nccl on GPU); ``--batch-size`` is then the global batch.
 """
@@ -20,8 +21,10 @@ import json
 import math
 import os
 import platform
+import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -296,6 +299,7 @@ class Run:
     step: int = 0
     best: dict = field(default_factory=dict)
     seconds: float = 0.0
+    running: list = field(default_factory=lambda: [0.0, 0])  # train loss sum, steps since a log
 
 
 def setup_run(cfg: TrainConfig) -> Run:
@@ -362,6 +366,7 @@ def resume_run(run: Run, opt: torch.optim.Optimizer) -> None:
     run.model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
     restore_optimizer(opt, tensors, info["optimizer"])
     run.step, run.best, run.seconds = info["step"], info["best"], info["seconds"]
+    run.running = info.get("running", [0.0, 0])  # saved since signal stops: mid-log steps
 
 
 def save_resume(run: Run, opt: torch.optim.Optimizer) -> None:
@@ -371,7 +376,7 @@ def save_resume(run: Run, opt: torch.optim.Optimizer) -> None:
     tensors = {f"model.{k}": v for k, v in run.model.state_dict().items()} | opt_tensors
     write_pair(run.run_dir / "resume", tensors,
                {"config": asdict(run.cfg), "optimizer": opt_info, "step": run.step,
-                "best": run.best, "seconds": run.seconds})
+                "best": run.best, "seconds": run.seconds, "running": run.running})
 
 
 def epoch_batch(seed: int, step: int, steps_per_epoch: int, n: int, batch_size: int,
@@ -420,6 +425,20 @@ def validate_and_keep(run: Run, row: dict, logs: Logs, bar) -> None:
         dist.barrier()
 
 
+def train_step(run: Run, opt: torch.optim.Optimizer, ddp: nn.Module, lr: float) -> float:
+    """One optimiser step on the batch of ``run.step`` at rate ``lr``; returns its loss."""
+    for group in opt.param_groups:
+        group["lr"] = lr
+    bm, bg, bd = batch_at(run, run.step)
+    loss = ((ddp(bm, bg) - bd) ** 2).mean()
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    if run.cfg.grad_clip:
+        nn.utils.clip_grad_norm_(run.model.parameters(), run.cfg.grad_clip)
+    opt.step()
+    return loss.item()
+
+
 def train(cfg: TrainConfig, progress: bool = True) -> dict:
     """Run (or resume) a training run; returns the best validation metrics."""
     from tqdm import tqdm
@@ -438,52 +457,85 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     bar = tqdm(total=total, initial=run.step, unit="step", disable=not progress or run.rank,
                desc=f"{cfg.model} {Path(cfg.out).name}",
                mininterval=0.1 if sys.stderr.isatty() else 60)
-    t_start, running, seen = time.perf_counter() - run.seconds, 0.0, 0
-    while run.step < total:
-        lr = cfg.lr * lr_factor(cfg, run.step, run.steps_per_epoch)
-        for group in opt.param_groups:
-            group["lr"] = lr
-        bm, bg, bd = batch_at(run, run.step)
-        loss = ((ddp(bm, bg) - bd) ** 2).mean()
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        if cfg.grad_clip:
-            nn.utils.clip_grad_norm_(run.model.parameters(), cfg.grad_clip)
-        opt.step()
-        run.step += 1
-        running, seen = running + loss.item(), seen + 1
-        run.seconds = time.perf_counter() - t_start
-        bar.update(1)
-        row = {"step": run.step, "epoch": run.step / run.steps_per_epoch, "lr": lr,
-               "seconds": run.seconds}
-        if run.rank == 0 and run.step % cfg.log_every == 0:
-            row["train_loss"] = running / seen
-            bar.set_postfix(loss=f"{running / seen:.3f}")
-            logs.write(row)
-            running, seen = 0.0, 0
-        if run.step % val_every == 0 or run.step == total:
-            validate_and_keep(run, row, logs, bar)
-        stop = time_is_up(cfg.max_minutes, run.seconds, run.world, run.device)
-        if run.step % cfg.save_every == 0 or run.step == total or stop:
-            save_resume(run, opt)
-        if stop:
-            if run.rank == 0:
-                bar.write(f"stopping after {run.seconds / 60:.1f} min at step {run.step}; "
-                          "rerun the same command to resume")
-            break
+    t_start = time.perf_counter() - run.seconds
+    with Stopper(cfg.max_minutes, run.world, run.device) as stopper:
+        while run.step < total:
+            lr = cfg.lr * lr_factor(cfg, run.step, run.steps_per_epoch)
+            loss = train_step(run, opt, ddp, lr)
+            run.step += 1
+            run.running = [run.running[0] + loss, run.running[1] + 1]
+            run.seconds = time.perf_counter() - t_start
+            bar.update(1)
+            row = {"step": run.step, "epoch": run.step / run.steps_per_epoch, "lr": lr,
+                   "seconds": run.seconds}
+            if run.rank == 0 and run.step % cfg.log_every == 0:
+                row["train_loss"] = run.running[0] / run.running[1]
+                bar.set_postfix(loss=f"{row['train_loss']:.3f}")
+                logs.write(row)
+                run.running = [0.0, 0]
+            if run.step % val_every == 0 or run.step == total:
+                validate_and_keep(run, row, logs, bar)
+            stop = stopper(run.seconds)
+            if run.step % cfg.save_every == 0 or run.step == total or stop:
+                save_resume(run, opt)
+            if stop:
+                if run.rank == 0:
+                    bar.write(f"stopping after {run.seconds / 60:.1f} min at step {run.step}; "
+                              "rerun the same command to resume")
+                break
     close_run(bar, logs, run.world)
+    stopper.raise_if_signalled(run.step)
     return run.best
 
 
-def time_is_up(max_minutes: float, elapsed: float, world: int,
-               device: torch.device | str = "cpu") -> bool:
-    """Whether a ``--max-minutes`` run should stop now (rank 0's clock decides for all; the
-    flag travels on the run's device, as NCCL wants)."""
-    stop = torch.tensor([float(bool(max_minutes) and elapsed > 60 * max_minutes)],
-                        device=device)
-    if world > 1:
-        dist.broadcast(stop, 0)
-    return bool(stop[0].item())
+class RunInterrupted(Exception):
+    """A run stopped by a signal after saving its resume state; rerun the command to go on."""
+
+    def __init__(self, signum: int, step: int) -> None:
+        super().__init__(f"stopped by {signal.Signals(signum).name} at step {step}, resume "
+                         "state saved; rerun the same command to resume")
+        self.signum, self.step = signum, step
+
+
+class Stopper:
+    """When a run stops early: past ``max_minutes`` of training (0: never), or at SIGTERM /
+    SIGINT (a cluster's pre-emption, Ctrl-C), which finish the step, save and stop instead of
+    killing the run. A second signal acts as it would have. With several processes every rank
+    stops at the same step (the flag is agreed on the run's device, as NCCL wants)."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+    def __init__(self, max_minutes: float, world: int, device: torch.device | str = "cpu"
+                 ) -> None:
+        self.max_minutes, self.world, self.device = max_minutes, world, device
+        self.signum = 0
+        self._old: dict = {}
+
+    def _caught(self, signum: int, frame) -> None:
+        self.signum = signum
+        signal.signal(signum, self._old.get(signum, signal.SIG_DFL))  # the next one kills
+
+    def __enter__(self) -> Stopper:
+        if threading.current_thread() is threading.main_thread():
+            self._old = {s: signal.signal(s, self._caught) for s in self.SIGNALS}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, handler in self._old.items():
+            signal.signal(s, handler)
+
+    def __call__(self, elapsed: float) -> bool:
+        """Whether to stop after this step, ``elapsed`` seconds into the run."""
+        over = bool(self.max_minutes) and elapsed > 60 * self.max_minutes
+        stop = torch.tensor([float(over or bool(self.signum))], device=self.device)
+        if self.world > 1:
+            dist.all_reduce(stop, op=dist.ReduceOp.MAX)
+        return bool(stop[0].item())
+
+    def raise_if_signalled(self, step: int) -> None:
+        """After the run's resume state is saved and its logs closed."""
+        if self.signum:
+            raise RunInterrupted(self.signum, step)
 
 
 def close_run(bar, logs: Logs | None, world: int) -> None:
@@ -538,6 +590,9 @@ def main(argv: list[str] | None = None) -> int:
     except (DatasetError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except RunInterrupted as e:
+        print(e, file=sys.stderr)
+        return 128 + e.signum  # the shell's code for a signal: not finished
     if best:
         print(f"best validation accuracy {best['val_accuracy']:.4f} at step {best['step']}; "
               f"checkpoint {cfg.out}.safetensors")

@@ -47,6 +47,22 @@ def assert_same_resume(a: Path, b: Path) -> None:
         assert torch.equal(ta[k], tb[k]), k
 
 
+def signal_at(monkeypatch, module, name: str, step: int, step_of, signum: int = 15) -> None:
+    """Make the training step ``module.name`` send this process ``signum`` (SIGTERM) while it
+    runs step ``step`` (1-based); ``step_of(*args)`` is the 0-based step its arguments name."""
+    import os
+
+    real = getattr(module, name)
+    sent = []
+
+    def stepping(*args, **kw):
+        if step_of(*args) + 1 == step and not sent:
+            sent.append(os.kill(os.getpid(), signum))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(module, name, stepping)
+
+
 @pytest.fixture
 def shared_maps() -> Path:
     if not MAPS.is_dir():

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 import torch
-from conftest import REPO, SHARED, assert_same_resume, is_commit, run_torchrun
+from conftest import REPO, SHARED, assert_same_resume, is_commit, run_torchrun, signal_at
 from test_rendering import write_room
 
 from e2e import render_dataset
@@ -20,6 +20,7 @@ from e2e.model import evaluate_scenes, load_e2e, load_planner
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients, train
 from planners.checkpoints import CheckpointError
 from planners.grid import ACTIONS
+from planners.train import RunInterrupted
 
 torch.set_num_threads(1)
 MESHES = SHARED / "data" / "meshes"
@@ -247,13 +248,21 @@ def test_true_maps_never_reach_the_loss(rendered, tmp_path, estimator):
         assert any(not torch.equal(end[f"mapper.{k}"], v.detach()) for k, v in start.items())
 
 
-def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path):
+def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path, monkeypatch):
+    import e2e.train as train_module
+
     train(config(rendered, tmp_path / "a", epochs=1), progress=False)
     train(config(rendered, tmp_path / "b", epochs=1, max_minutes=1e-9), progress=False)
     assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 1
     # a step logged after the last resume state is not logged twice
     log = tmp_path / "b" / "run" / "log.csv"
     log.write_text(log.read_text() + "2,0,0,123456.5,,,,,,0\n")
+    # SIGTERM during step 3 (between the saves at 2 and 4): saved at step 3
+    signal_at(monkeypatch, train_module, "optimise", 3, lambda *a: a[5])
+    with pytest.raises(RunInterrupted, match="SIGTERM at step 3"):
+        train(config(rendered, tmp_path / "b", epochs=1), progress=False)
+    assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 3
+    monkeypatch.undo()
     train(config(rendered, tmp_path / "b", epochs=1), progress=False)
     assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
     steps = [line.split(",")[0] for line in log.read_text().splitlines()[1:]]

@@ -5,8 +5,9 @@ import json
 
 import pytest
 import torch
-from conftest import assert_same_resume, is_commit, run_torchrun
+from conftest import assert_same_resume, is_commit, run_torchrun, signal_at
 
+import planners.train as train_module
 from planners.datasets import DatasetSpec, generate, load_dataset, save_dataset
 from planners.evaluate import evaluate, model_planner
 from planners.models import SPT
@@ -63,6 +64,40 @@ def test_killed_run_resumes_to_the_same_weights(tiny_sets, tmp_path):
     assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
 
 
+def test_sigterm_saves_the_step_it_is_on_and_the_same_command_finishes_it(
+        tiny_sets, tmp_path, monkeypatch):
+    """SIGTERM (a cluster's pre-emption; scripts/race_stop.sh) or Ctrl-C mid-run: the step
+    finishes, the resume state is saved at it (nothing lost, however far the last
+    --save-every is), the command exits 143 / 130, and rerun it ends with the uninterrupted
+    run's weights and log, the loss mean across the cut included."""
+    import signal
+
+    kw = dict(save_every=1000, log_every=4)  # the only saves: the signal's and the last
+    train(config(tiny_sets, tmp_path / "a", **kw), progress=False)
+    cfg = config(tiny_sets, tmp_path / "b", **kw)
+    args = ["--model", "spt", "--data", cfg.data, "--val", cfg.val, "--out", cfg.out,
+            "--run-dir", cfg.run_dir, "--epochs", "3", "--batch-size", "10", "--optimizer",
+            "adamw", "--lr", "1e-3", "--save-every", "1000", "--log-every", "4", "--threads",
+            "1", "--seed", "3", *[f"--model-arg={k}={v}" for k, v in TINY_SPT.items()]]
+    before = signal.getsignal(signal.SIGTERM)
+    signal_at(monkeypatch, train_module, "train_step", 5, lambda run, *_: run.step)
+    assert main(args) == 128 + signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is before  # the run's handler is gone with it
+    resume = json.loads((tmp_path / "b" / "run" / "resume.json").read_text())
+    assert resume["step"] == 5 and resume["running"][1] == 1  # step 5: one past the log at 4
+    signal_at(monkeypatch, train_module, "train_step", 9, lambda run, *_: run.step,
+              signal.SIGINT)
+    assert main(args) == 128 + signal.SIGINT
+    assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 9
+    monkeypatch.undo()
+    assert main(args) == 0
+    assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
+    logs = [[{k: v for k, v in r.items() if k != "seconds"}
+             for r in csv.DictReader((tmp_path / x / "run" / "log.csv").open())]
+            for x in ("a", "b")]
+    assert logs[0] == logs[1] and [r["step"] for r in logs[1]][:3] == ["4", "6", "8"]
+
+
 def test_a_parked_run_resumes_on_another_machine_to_the_same_weights(tiny_sets, tmp_path):
     """scripts/race_park.sh keeps a cut run in the tracked tree; restored where runs/ is gone
     (another machine), the same command finishes it with the uninterrupted run's weights."""
@@ -105,6 +140,46 @@ def test_a_parked_run_resumes_on_another_machine_to_the_same_weights(tiny_sets, 
     before = (run / "resume.json").read_text()
     subprocess.run(park + ["--restore", "x"], check=True, capture_output=True)
     assert (run / "resume.json").read_text() == before
+
+
+def test_race_stop_signals_the_trainer_and_parks_the_step_it_was_on(tiny_sets, tmp_path):
+    """scripts/race_stop.sh NAME: the run's trainer gets SIGTERM, saves the step it is on (no
+    --save-every save came before it), exits 143, and that state is parked."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    repo = Path(__file__).parents[1]
+    root = tmp_path / "repo"
+    (root / "scripts").mkdir(parents=True)
+    for script in ("race_stop.sh", "race_park.sh"):
+        shutil.copy(repo / "scripts" / script, root / "scripts")
+    stop = ["bash", str(root / "scripts" / "race_stop.sh")]
+    run = root / "runs" / "race" / "x"
+    cmd = [sys.executable, "-m", "planners.train", "--model", "vin", "--model-arg", "k=4",
+           "--model-arg", "hidden=8", "--data", str(tiny_sets / "train.npz"), "--val",
+           str(tiny_sets / "val.npz"), "--out", str(tmp_path / "ck"), "--epochs", "5000",
+           "--batch-size", "10", "--val-every", "100000", "--save-every", "100000",
+           "--log-every", "1", "--threads", "1", "--run-dir", "runs/race/x"]
+    trainer = subprocess.Popen(cmd, cwd=root, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "PYTHONPATH": str(repo)})
+    try:
+        while not (run / "log.csv").exists() or len((run / "log.csv").read_text().split()) < 4:
+            assert trainer.poll() is None, trainer.stderr.read()[-2000:]
+            time.sleep(0.05)
+        done = subprocess.run(stop + ["x"], capture_output=True, text=True, timeout=120)
+    finally:
+        trainer.kill()  # a no-op when the script stopped it
+    assert trainer.wait() == 143 and "SIGTERM" in trainer.stderr.read()
+    assert done.returncode == 0, done.stderr
+    last = (run / "log.csv").read_text().split()[-1].split(",")[0]
+    parked = json.loads((root / "checkpoints/race/parked/x/resume.json").read_text())
+    assert parked["step"] == int(last) > 2 and f"x: stopped at step {last}" in done.stdout
+    again = subprocess.run(stop + ["x"], capture_output=True, text=True, timeout=60)
+    assert again.returncode == 0 and "x: no trainer running" in again.stderr
 
 
 def test_paper_defaults_and_schedules():
