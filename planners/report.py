@@ -238,12 +238,24 @@ def race_final_table(folder: Path) -> str:
     """Markdown: the race's final rows (``scripts/race_eval.sh``), one per ``folder/ROW/``
     holding the checkpoint's record (``checkpoint.json``) and a ``planners.evaluate`` JSON
     per test set (``<set stem>.json``): settings, epochs per stage, validation and test
-    accuracy, ms per map on the first test set."""
+    accuracy, ms per map on the first test set. One table per domain (the sets' prefix,
+    nav15 or manip18), navigation first."""
     rows = sorted(d for d in folder.iterdir() if (d / "checkpoint.json").exists()) \
         if folder.is_dir() else []
     if not rows:
         raise FileNotFoundError(f"{folder}: no ROW/checkpoint.json folders")
-    sets = [s for s in SETS if any((d / f"{s[0]}.json").exists() for d in rows)]
+    domains = {}
+    for d in rows:
+        found = [s for s in SETS if (d / f"{s[0]}.json").exists()]
+        domains.setdefault(found[0][0].split("_")[0] if found else "", []).append(d)
+    order = [s[0].split("_")[0] for s in SETS] + [""]
+    return "\n\n".join(race_domain_table(domains[k], [s for s in SETS if s[0].startswith(k)])
+                       for k in sorted(domains, key=order.index))
+
+
+def race_domain_table(rows: list[Path], sets: list[tuple]) -> str:
+    """The rows of :func:`race_final_table` of one domain, with that domain's test sets."""
+    sets = [s for s in sets if any((d / f"{s[0]}.json").exists() for d in rows)]
     lines = ["| model | checkpoint | epochs (stages) | validation % | "
              + " | ".join(f"{title} %" for _, title, _ in sets) + " | ms / map |",
              "|---" * (5 + len(sets)) + "|"]

@@ -13,6 +13,8 @@
 # candidates, in runs/race/cand/, were lost with a move to another machine. Resume states stay
 # in runs/race/NAME/; `bash scripts/race_park.sh NAME` copies a cut run's into the tracked
 # checkpoints/race/parked/NAME/, from which this script resumes on a machine without them.
+# A finished run leaves its log and candidate record in results/race/ (tracked), so this
+# script does nothing for it on another machine (scripts/race_queue.sh reruns whole lanes).
 # Measured here, two runs at once on one thread each (validation included): GPPN nav K=20 /
 # 32 channels 0.42 s / step (4 epochs in 87 min), VIN nav K=30 0.04 s (4 epochs in 8-9 min).
 set -euo pipefail
@@ -43,6 +45,12 @@ common=(--model "$model" "${args[@]}" --data "data/${domain}_train.npz"
         --schedule cosine --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250
         --log-every 100 --threads "$threads")
 bash scripts/race_park.sh --restore "$name"  # a cut run kept across machines
+kept=results/race/$name.json log=results/race/${name}_log.csv
+if [[ ! -f runs/race/$name/resume.json && -f $log ]] && cmp -s "$kept" "checkpoints/race/$name.json" \
+    && [[ $(tail -n 1 "$log" | cut -d, -f2) == 4.0 ]]; then  # finished on another machine
+    echo "$name: finished (its 4 epochs logged in $log, its candidate $kept)" >&2
+    exit 0
+fi
 if [[ $stage == 1 ]]; then
     $PY -m planners.train "${common[@]}" --lr $lr1 --warmup-steps 500 --seed 0 \
         --out "checkpoints/race/$name" --run-dir "runs/race/$name"
@@ -51,4 +59,7 @@ else
         --augment $aug --init "checkpoints/race/${name%_s2}_s1" \
         --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 fi
-rm -rf "checkpoints/race/parked/$name"  # finished: a parked state would only restart it
+mkdir -p results/race  # finished: its log and candidate's record say so on any machine
+cp "runs/race/$name/log.csv" "$log.tmp" && mv "$log.tmp" "$log"
+cp "checkpoints/race/$name.json" "$kept.tmp" && mv "$kept.tmp" "$kept"
+rm -rf "checkpoints/race/parked/$name"  # a parked state would only restart it

@@ -145,6 +145,17 @@ def test_race_final_table_from_evaluations_and_checkpoint_chains(tmp_path, capsy
     assert lines[3] == ("| gppn k=10 | `gppn_nav15_k10h64_s2` | 8 (4 + 4) | 99.00 | 98.00 | - "
                         "| 2.50 |")
     assert lines[4] == "| spt k=10 | `spt_nav15` | 8 (4 + 4) | 98.00 | 97.00 | 50.00 | 2.50 |"
+    # a manipulation row: its own table after navigation's, with its own sets' columns
+    d = tmp_path / "a_spt_manip18_base_s2"  # sorts before the navigation rows
+    d.mkdir()
+    (d / "checkpoint.json").write_text((tmp_path / "spt_nav15" / "checkpoint.json").read_text())
+    (d / "manip18_more.json").write_text(json.dumps({"accuracy": 0.97, "ms_per_map": 3.0}))
+    assert report.main(["--race-final", str(tmp_path), "--readme", str(readme)]) == 0
+    lines = readme.read_text().splitlines()
+    assert lines[3:7] == [lines[3], lines[4], "", lines[6]] and lines[4].endswith("| 2.50 |")
+    assert lines[6].endswith("| validation % | Manip M=18 More Obstacles % | ms / map |")
+    assert lines[8] == ("| spt k=10 | `a_spt_manip18_base_s2` | 8 (4 + 4) | 98.00 | 97.00 "
+                        "| 3.00 |")
     assert report.main(["--race-final", str(tmp_path / "none")]) == 2
     assert "no ROW/checkpoint.json" in capsys.readouterr().err
 

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Issue 13: the race's remaining runs in order, in two lanes that can share a machine (one
+# thread each by default): `bash scripts/race_queue.sh gppn` and `bash scripts/race_queue.sh
+# spt`. Each lane runs scripts/race.sh for its runs one after the other; a finished run takes
+# seconds (its resume state says so), a cut one resumes (from checkpoints/race/parked/ on a
+# new machine), so rerunning a lane's line after a stop goes on where it was. The GPPN lane
+# runs both manipulation widths' stage 1, then the stage 2 of the one scripts/race_winner.sh
+# picks on validation. Stop lanes with `bash scripts/race_stop.sh NAME...` (their race.sh
+# stops with the trainer); then score with scripts/race_eval.sh on an idle machine.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+lane=${1:?usage: bash scripts/race_queue.sh gppn|spt [THREADS]}
+threads=${2:-1}
+case $lane in
+    gppn) runs=(gppn_nav15_k10h64_s2 gppn_manip18_k10h64_s1 gppn_manip18_k20h32_s1) ;;
+    spt) runs=(spt_manip18_base_s1 spt_manip18_base_s2) ;;
+    *) echo "unknown lane $lane (gppn or spt)" >&2; exit 2 ;;
+esac
+for name in "${runs[@]}"; do
+    echo "== $name" >&2
+    bash scripts/race.sh "$name" "$threads"
+done
+if [[ $lane == gppn ]]; then
+    name=gppn_manip18_$(bash scripts/race_winner.sh manip18)_s2
+    echo "== $name" >&2
+    bash scripts/race.sh "$name" "$threads"
+fi
