@@ -68,3 +68,46 @@ def test_a_finished_run_is_not_trained_again_and_an_unfinished_one_is(root):
     (root / "checkpoints/race" / f"{name}.json").write_text('{"validation": {}}')
     again = script(root, "race.sh", name, "1", python="false")
     assert again.returncode != 0 and "finished" not in again.stderr
+
+
+def test_gpu_large_trains_resumably_across_calls_with_its_state_kept_in_the_tree(tmp_path):
+    """scripts/gpu_large.sh, here on the CPU with tiny sets and a tiny SPT: a call cut after
+    its first step (its minutes spent) hands back the resume state, --keep puts it in the
+    tracked tree, and the next call on a bare machine (no runs/) resumes and finishes it,
+    scoring the best checkpoint; the state travels in checkpoints/gpu/parked/."""
+    from planners.datasets import DatasetSpec, generate, save_dataset
+
+    root = tmp_path / "repo"
+    (root / "scripts").mkdir(parents=True)
+    for name in ("gpu_large.sh", "datasets.sh"):
+        shutil.copy(SCRIPTS / name, root / "scripts")
+    for split, seed, count in (("train", 1, 70), ("val", 2, 10)):
+        save_dataset(root / "data" / f"nav30_{split}.npz",
+                     generate(DatasetSpec("nav", 5, count, seed=seed), progress=False))
+    env = {**os.environ, "PY": sys.executable, "PYTHONPATH": str(SCRIPTS.parent),
+           "DEVICE": "cpu", "EPOCHS": "2", "MODEL_ARGS": "d=8 layers=1 heads=2 d_fc=16"}
+
+    def call(*args: str, out: Path) -> subprocess.CompletedProcess:
+        proc = subprocess.run(["bash", str(root / "scripts" / "gpu_large.sh"), *args],
+                              capture_output=True, text=True, env={**env, "OUT": str(out)},
+                              timeout=300)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        return proc
+
+    first = call("spt_nav30", "1e-9", out=tmp_path / "out1")
+    assert "at step 1\n" in first.stdout and not (tmp_path / "out1" / "spt_nav30.json").exists()
+    call("--keep", "spt_nav30", str(tmp_path / "out1"), out=tmp_path / "unused")
+    shutil.rmtree(root / "runs")  # the next call is on a bare machine
+    second = call("spt_nav30", "5", out=tmp_path / "out2")
+    assert "resuming spt_nav30 from checkpoints/gpu/parked/spt_nav30" in second.stdout
+    assert "| 1/4 [" in second.stderr  # the trainer started at step 1 of 4 (2 epochs of 2)
+    assert "at step 4\n" in second.stdout
+    score = json.loads((tmp_path / "out2" / "val.json").read_text())
+    assert score["maps"] == 10 and score["device"] == "cpu"
+    rows = (tmp_path / "out2" / "log.csv").read_text().splitlines()
+    assert rows[0].startswith("step,") and rows[-1].startswith("4,")
+    assert call("--keep", "spt_nav30", str(tmp_path / "out2"), out=tmp_path / "unused")
+    assert (root / "checkpoints/gpu/spt_nav30.safetensors").exists()
+    bad = subprocess.run(["bash", str(root / "scripts" / "gpu_large.sh"), "spt_nav99"],
+                         capture_output=True, text=True, env=env)
+    assert bad.returncode == 2 and "unknown run spt_nav99" in bad.stderr
