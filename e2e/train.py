@@ -632,7 +632,8 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     if rank == 0 and state["step"] >= total:
         save_last(out, mapper, planner, {**common, "validation": state["last"]})
     close_run(bar, logs, world)
-    stopper.raise_if_signalled(state["step"])
+    if state["step"] < total:  # a signal after the last step changes nothing
+        stopper.raise_if_signalled(state["step"])
     return state["best"]
 
 

@@ -484,7 +484,8 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
                               "rerun the same command to resume")
                 break
     close_run(bar, logs, run.world)
-    stopper.raise_if_signalled(run.step)
+    if run.step < total:  # a signal after the last step changes nothing
+        stopper.raise_if_signalled(run.step)
     return run.best
 
 
