@@ -94,8 +94,27 @@ def score(pred: np.ndarray, data: dict) -> dict:
         "mse": mse(pred, data["dist"]),
         "mse_reachable": mse(pred[reach], data["dist"][reach]),
         "mse_by_distance": {str(k): v for k, v in mse_by_distance(pred, data["dist"]).items()},
+        "by_region_size": by_region_size(pred, data, torus),
         **({"by_source": by_source(pred, data, torus)} if "source_index" in data else {}),
     }
+
+
+#: Buckets of the goal's reachable region (cells, the goal included) for by_region_size
+REGION_SIZES = ((1, 20), (21, 50), (51, 100), (101, 10**9))
+
+
+def by_region_size(pred: np.ndarray, data: dict, torus: bool) -> list[dict]:
+    """Accuracy by the size of the region the goal can be reached from: small regions are
+    rare in the 0-5 obstacle training sets and most maps of the More Obstacles ones."""
+    size = (data["dist"] >= 0).sum(axis=(1, 2))
+    rows = []
+    for lo, hi in REGION_SIZES:
+        pick = (size >= lo) & (size <= hi)
+        acc, cells = action_accuracy(pred[pick], data["dist"][pick], data["maps"][pick],
+                                     torus=torus) if pick.any() else (float("nan"), 0)
+        rows.append({"region_cells": f"{lo}-{hi}" if hi < 10**9 else f"{lo}+",
+                     "maps": int(pick.sum()), "accuracy": acc, "cells": cells})
+    return rows
 
 
 def by_source(pred: np.ndarray, data: dict, torus: bool) -> list[dict]:
@@ -175,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{name} on {args.data}: accuracy {result['accuracy']:.4f} over "
           f"{result['cells']} cells of {result['maps']} maps, mse {result['mse']:.4f}, "
           f"{result['ms_per_map']:.4f} ms/map")
+    print("  by the goal's region: " + ", ".join(
+        f"{r['region_cells']} cells {r['accuracy']:.4f} ({r['maps']} maps)"
+        for r in result["by_region_size"] if r["maps"]))
     if args.json:
         atomic_write(args.json, lambda t: Path(t).write_text(json.dumps(result, indent=2) + "\n"))
     return 0

@@ -21,6 +21,7 @@ dataset_args() {  # DATASET_ARGS := the make_dataset flags of dataset $1
     manip18_val) DATASET_ARGS=(--domain manip --size 18 --count 5000 --seed 201) ;;
     manip18_test) DATASET_ARGS=(--domain manip --size 18 --count 5000 --seed 202) ;;
     manip18_more) DATASET_ARGS=(--domain manip --size 18 --count 5000 --seed 203 --obstacles 15 20) ;;
+    manip18_more_val) DATASET_ARGS=(--domain manip --size 18 --count 2000 --seed 205 --obstacles 15 20) ;;
     # the paper's larger maps (scripts/gpu_large.sh)
     nav30_train) DATASET_ARGS=(--domain nav --size 30 --count 100000 --seed 130 --workers "$WORKERS") ;;
     nav30_val) DATASET_ARGS=(--domain nav --size 30 --count 5000 --seed 131) ;;

@@ -26,6 +26,26 @@ def test_make_dataset_then_evaluate(tmp_path, capsys):
     assert "accuracy 1.0000" in capsys.readouterr().out
 
 
+def test_accuracy_by_the_goals_region_size(tmp_path):
+    """by_region_size: the maps split by how many cells reach the goal; a planner wrong on
+    the small regions only is wrong in their rows only, and the counts add up."""
+    from planners.datasets import DatasetSpec, generate
+
+    data = generate(DatasetSpec("manip", 18, 300, seed=9, obstacles=(10, 20)), progress=False)
+    data["meta"] = json.loads(str(data["meta"]))
+    exact = evaluate.score(data["dist"].astype("float32"), data)
+    rows = exact["by_region_size"]
+    assert [r["region_cells"] for r in rows] == ["1-20", "21-50", "51-100", "101+"]
+    assert sum(r["maps"] for r in rows) == 300 and sum(r["cells"] for r in rows) == exact["cells"]
+    assert all(r["accuracy"] == 1.0 for r in rows if r["cells"])
+    size = (data["dist"] >= 0).sum(axis=(1, 2))
+    pred = data["dist"].astype("float32").copy()
+    pred[size <= 20] = -pred[size <= 20]  # uphill everywhere in small regions
+    rows = evaluate.score(pred, data)["by_region_size"]
+    assert rows[0]["maps"] > 0 and rows[0]["accuracy"] < 0.5
+    assert all(r["accuracy"] == 1.0 for r in rows[1:] if r["cells"])
+
+
 def test_real_world_set_scores_one(tmp_path, shared_maps):
     out = tmp_path / "real.npz"
     sources = [str(shared_maps / "s3dis_area_3"), str(shared_maps / "movingai" / "den520d.map")]
