@@ -275,6 +275,38 @@ def race_domain_table(rows: list[Path], sets: list[tuple]) -> str:
     return "\n".join(lines)
 
 
+def best_checkpoints_table(folder: Path) -> str:
+    """Markdown: per model and validation set, the planner checkpoint of ``folder`` (the
+    shipped ones) and ``folder/race`` (the equal-budget runs) with the highest recorded
+    validation accuracy, its epochs per stage, and the others it was compared with. Only
+    records scored on the same validation maps (file and count) are compared."""
+    groups: dict[tuple, list] = {}
+    for path in sorted(folder.glob("*.json")) + sorted((folder / "race").glob("*.json")):
+        info = json.loads(path.read_text())
+        training, validation = info.get("training", {}), info.get("validation", {})
+        if "val" not in training or "val_accuracy" not in validation or "model" not in info:
+            continue  # not a planner checkpoint (a mapper, a depth network)
+        key = (info["model"], training["val"], training.get("val_maps", 0))
+        name = path.relative_to(folder).with_suffix("").as_posix()
+        groups.setdefault(key, []).append((validation["val_accuracy"], name, info))
+    if not groups:
+        raise FileNotFoundError(f"{folder}: no planner checkpoint records")
+    lines = ["| model | validation set (maps) | best checkpoint | validation % | epochs (stages) "
+             "| kept at epoch (of its stage's) | compared with |", "|---" * 7 + "|"]
+    order = ["spt", "gppn", "vin"] + sorted(REGISTRY)
+    for model, val, maps in sorted(groups, key=lambda k: (
+            k[1].endswith("fmm_val.npz"), not k[1].startswith("data/nav"), k[1],
+            order.index(k[0]), -k[2])):  # action distances first, navigation first
+        ranked = sorted(groups[model, val, maps], key=lambda r: -r[0])
+        acc, name, info = ranked[0]
+        epochs = chain_epochs(info)
+        others = ", ".join(f"`{n}` {100 * a:.2f}" for a, n, _ in ranked[1:]) or "-"
+        lines.append(f"| {model} | `{val}` ({maps or 'all'}) | `checkpoints/{name}` | "
+                     f"{100 * acc:.2f} | {sum(epochs):g} ({' + '.join(f'{e:g}' for e in epochs)})"
+                     f" | {info['validation']['epoch']:.2f} ({epochs[-1]:g}) | {others} |")
+    return "\n".join(lines)
+
+
 def csv_rows(path: Path) -> list[dict]:
     import csv
 
@@ -393,6 +425,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="only rewrite the README's final race table from DIR (a ROW/ folder "
                     "per checkpoint: checkpoint.json + planners.evaluate JSONs, "
                     "scripts/race_eval.sh)")
+    ap.add_argument("--best", metavar="DIR",
+                    help="only rewrite the README's best-checkpoint table from DIR's planner "
+                    "checkpoints and DIR/race's (checkpoints)")
     ap.add_argument("--race-curves", metavar="PNG",
                     help="with --race: also draw validation error against epochs and wall "
                     "time (docs/race_curves.png)")
@@ -406,7 +441,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {args.race_curves}")
     for folder, build, marker in ((args.race, race_table, "race"),
                                   (args.race_final, race_final_table, "race_final"),
-                                  (args.k_rule, k_rule_table, "k_rule")):
+                                  (args.k_rule, k_rule_table, "k_rule"),
+                                  (args.best, best_checkpoints_table, "best")):
         if folder:
             return write_table(build, Path(folder), Path(args.readme), marker)
     found = load_results(Path(args.results))

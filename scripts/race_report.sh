@@ -4,7 +4,8 @@
 # (validation error against epochs and wall time; the shipped SPTs, whose logs were not kept,
 # as points from their records). Rerun any time: runs that are still going show how far they
 # got, but a log in results/race/ that reached further (a run whose weights were lost and which
-# is being run again) is kept, with its record, until the new run passes it.
+# is being run again) is kept, with its record, until the new run passes it. Last, the
+# README's best-checkpoint table (planners.report --best) is rewritten from checkpoints/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -24,3 +25,4 @@ for dir in runs/race/*/; do
 done
 $PY -m planners.report --race results/race --race-curves docs/race_curves.png \
     --race-records checkpoints/spt_nav15.json checkpoints/spt_manip18.json
+$PY -m planners.report --best checkpoints  # which checkpoint of each model to use
