@@ -251,19 +251,19 @@ def test_true_maps_never_reach_the_loss(rendered, tmp_path, estimator):
 def test_killed_run_resumes_to_the_same_weights(rendered, tmp_path, monkeypatch):
     import e2e.train as train_module
 
-    train(config(rendered, tmp_path / "a", epochs=1), progress=False)
-    train(config(rendered, tmp_path / "b", epochs=1, max_minutes=1e-9), progress=False)
+    train(config(rendered, tmp_path / "a", epochs=2), progress=False)
+    train(config(rendered, tmp_path / "b", epochs=2, max_minutes=1e-9), progress=False)
     assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 1
     # a step logged after the last resume state is not logged twice
     log = tmp_path / "b" / "run" / "log.csv"
     log.write_text(log.read_text() + "2,0,0,123456.5,,,,,,0\n")
-    # SIGTERM during step 3 (between the saves at 2 and 4): saved at step 3
+    # SIGTERM during step 3 of 6 (between the saves at 2 and 4): saved at step 3
     signal_at(monkeypatch, train_module, "optimise", 3, lambda *a: a[5])
     with pytest.raises(RunInterrupted, match="SIGTERM at step 3"):
-        train(config(rendered, tmp_path / "b", epochs=1), progress=False)
+        train(config(rendered, tmp_path / "b", epochs=2), progress=False)
     assert json.loads((tmp_path / "b" / "run" / "resume.json").read_text())["step"] == 3
     monkeypatch.undo()
-    train(config(rendered, tmp_path / "b", epochs=1), progress=False)
+    train(config(rendered, tmp_path / "b", epochs=2), progress=False)
     assert_same_resume(tmp_path / "a" / "run", tmp_path / "b" / "run")
     steps = [line.split(",")[0] for line in log.read_text().splitlines()[1:]]
     assert "123456.5" not in log.read_text() and steps == sorted(steps, key=int)
