@@ -109,11 +109,8 @@ def by_region_size(pred: np.ndarray, data: dict, torus: bool) -> list[dict]:
     size = (data["dist"] >= 0).sum(axis=(1, 2))
     rows = []
     for lo, hi in REGION_SIZES:
-        pick = (size >= lo) & (size <= hi)
-        acc, cells = action_accuracy(pred[pick], data["dist"][pick], data["maps"][pick],
-                                     torus=torus) if pick.any() else (float("nan"), 0)
         rows.append({"region_cells": f"{lo}-{hi}" if hi < 10**9 else f"{lo}+",
-                     "maps": int(pick.sum()), "accuracy": acc, "cells": cells})
+                     **picked_accuracy(pred, data, (size >= lo) & (size <= hi), torus)})
     return rows
 
 
@@ -122,12 +119,16 @@ def by_source(pred: np.ndarray, data: dict, torus: bool) -> list[dict]:
     paths = [source["path"] for source in data["meta"].get("sources", [])]
     rows = []
     for s in np.unique(data["source_index"]):
-        pick = data["source_index"] == s
-        acc, cells = action_accuracy(pred[pick], data["dist"][pick], data["maps"][pick],
-                                     torus=torus)
         rows.append({"source": paths[s] if s < len(paths) else str(s),
-                     "maps": int(pick.sum()), "accuracy": acc, "cells": cells})
+                     **picked_accuracy(pred, data, data["source_index"] == s, torus)})
     return rows
+
+
+def picked_accuracy(pred: np.ndarray, data: dict, pick: np.ndarray, torus: bool) -> dict:
+    """``maps``, ``accuracy`` and ``cells`` of the maps ``pick`` selects (NaN when none)."""
+    acc, cells = action_accuracy(pred[pick], data["dist"][pick], data["maps"][pick],
+                                 torus=torus) if pick.any() else (float("nan"), 0)
+    return {"maps": int(pick.sum()), "accuracy": acc, "cells": cells}
 
 
 def evaluate(planner: Planner, data: dict, warmup: bool = True) -> dict:

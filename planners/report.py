@@ -234,6 +234,11 @@ def chain_epochs(info: dict) -> list[float]:
     return [float(st["training"]["epochs"]) for st in record_stages(info)]
 
 
+def epochs_text(epochs: list[float]) -> str:
+    """``8 (4 + 4)``: a chain's epochs in all, then per stage."""
+    return f"{sum(epochs):g} ({' + '.join(f'{e:g}' for e in epochs)})"
+
+
 def race_final_table(folder: Path) -> str:
     """Markdown: the race's final rows (``scripts/race_eval.sh``), one per ``folder/ROW/``
     holding the checkpoint's record (``checkpoint.json``) and a ``planners.evaluate`` JSON
@@ -268,8 +273,7 @@ def race_domain_table(rows: list[Path], sets: list[tuple]) -> str:
         accs = [f"{100 * found[s]['accuracy']:.2f}" if s in found else "-" for s, _, _ in sets]
         first = next(iter(found.values()), {})
         ms = f"{first['ms_per_map']:.2f}" if first else "-"
-        lines.append(f"| {info['model']} {settings} | `{d.name}` | {sum(epochs):g} "
-                     f"({' + '.join(f'{e:g}' for e in epochs)}) | "
+        lines.append(f"| {info['model']} {settings} | `{d.name}` | {epochs_text(epochs)} | "
                      f"{100 * info['validation']['val_accuracy']:.2f} | "
                      + " | ".join(accs) + f" | {ms} |")
     return "\n".join(lines)
@@ -302,8 +306,8 @@ def best_checkpoints_table(folder: Path) -> str:
         epochs = chain_epochs(info)
         others = ", ".join(f"`{n}` {100 * a:.2f}" for a, n, _ in ranked[1:]) or "-"
         lines.append(f"| {model} | `{val}` ({maps or 'all'}) | `checkpoints/{name}` | "
-                     f"{100 * acc:.2f} | {sum(epochs):g} ({' + '.join(f'{e:g}' for e in epochs)})"
-                     f" | {info['validation']['epoch']:.2f} ({epochs[-1]:g}) | {others} |")
+                     f"{100 * acc:.2f} | {epochs_text(epochs)} | "
+                     f"{info['validation']['epoch']:.2f} ({epochs[-1]:g}) | {others} |")
     return "\n".join(lines)
 
 
