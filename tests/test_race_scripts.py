@@ -111,3 +111,51 @@ def test_gpu_large_trains_resumably_across_calls_with_its_state_kept_in_the_tree
     bad = subprocess.run(["bash", str(root / "scripts" / "gpu_large.sh"), "spt_nav99"],
                          capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and "unknown run spt_nav99" in bad.stderr
+
+
+FAKE_OLD_TRAINER = '''
+"""A trainer from before planners.train caught SIGTERM: it saves a resume state (weights,
+then JSON, each by rename) every 0.3 s and dies at once on SIGTERM."""
+import json, os, sys, time
+run = sys.argv[sys.argv.index("--run-dir") + 1]
+os.makedirs(run, exist_ok=True)
+for f in ("log.csv", "config.json"):
+    open(os.path.join(run, f), "w").write("x\\n")
+step = 0
+while True:
+    step += 1
+    for f, text in (("resume.safetensors", f"w{step}"), ("resume.json", json.dumps({"step": step}))):
+        open(os.path.join(run, f + ".tmp"), "w").write(text)
+        os.replace(os.path.join(run, f + ".tmp"), os.path.join(run, f))
+    time.sleep(0.3)
+'''
+
+
+def test_race_stop_waits_for_the_next_save_of_a_trainer_that_does_not_catch_sigterm(tmp_path):
+    """The fallback of scripts/race_stop.sh: a trainer without a SIGTERM handler would lose
+    the steps since its last save, so the script waits until the saved step moves on, then
+    kills it and parks that newer state (weights and JSON of the same step)."""
+    import time
+
+    (tmp_path / "scripts").mkdir()
+    for name in ("race_stop.sh", "race_park.sh"):
+        shutil.copy(SCRIPTS / name, tmp_path / "scripts")
+    (tmp_path / "planners").mkdir()
+    (tmp_path / "planners" / "__init__.py").touch()
+    (tmp_path / "planners" / "train.py").write_text(FAKE_OLD_TRAINER)
+    run = tmp_path / "runs/race/old"
+    trainer = subprocess.Popen([sys.executable, "-m", "planners.train", "--run-dir",
+                                "runs/race/old"], cwd=tmp_path)
+    try:
+        while not (run / "resume.json").exists():
+            time.sleep(0.05)
+        before = json.loads((run / "resume.json").read_text())["step"]
+        done = script(tmp_path, "race_stop.sh", "old")
+    finally:
+        trainer.kill()
+    assert trainer.wait() == -15, "killed by the script's SIGTERM, not by the test"
+    assert done.returncode == 0, done.stderr
+    parked = tmp_path / "checkpoints/race/parked/old"
+    step = json.loads((parked / "resume.json").read_text())["step"]
+    assert step > before and (parked / "resume.safetensors").read_text() == f"w{step}"
+    assert f"old: stopped at step {step}" in done.stdout
