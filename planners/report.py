@@ -14,6 +14,7 @@ import json
 import re
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -146,7 +147,15 @@ RACE_RUN = re.compile(r"^(?P<chain>(?P<model>[a-z]+)_(?P<domain>nav15|manip18)_[
                       r"_s(?P<stage>[12])$")
 
 
-def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[str, list]]:
+class Curve(NamedTuple):
+    """One chain's validation points ``(epochs, wall hours, accuracy)``; ``logged``: from its
+    training logs (a line), or only the kept steps of a checkpoint record (points)."""
+
+    points: list[tuple[float, float, float]]
+    logged: bool = True
+
+
+def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[str, Curve]]:
     """The race's validation curves for a figure: per domain (``nav15``, ``manip18``), per
     chain (``gppn_nav15_k10h64``: a run's stages) the points ``(epochs, wall hours,
     accuracy)`` from ``folder``'s ``NAME_log.csv`` files, a stage 2 placed after the end
@@ -166,7 +175,7 @@ def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[
             if not first:
                 continue  # a stage 2 without its stage 1's log has no place on the axis
             epoch0, hours0 = float(first[-1]["epoch"]), float(first[-1]["seconds"]) / 3600
-        curves.setdefault(domain, {}).setdefault(chain, []).extend(
+        curves.setdefault(domain, {}).setdefault(chain, Curve([])).points.extend(
             (epoch0 + float(r["epoch"]), hours0 + float(r["seconds"]) / 3600,
              float(r["val_accuracy"])) for r in rows if r["val_accuracy"])
     for path in records:
@@ -178,11 +187,11 @@ def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[
             v = st["validation"]
             points.append((epoch0 + v["epoch"], hours0 + v["seconds"] / 3600, v["val_accuracy"]))
             epoch0, hours0 = points[-1][0], points[-1][1]
-        curves.setdefault(domain, {})[f"{path.stem} (kept steps)"] = points
+        curves.setdefault(domain, {})[f"{path.stem} (kept steps)"] = Curve(points, False)
     return curves
 
 
-def plot_race_curves(curves: dict[str, dict[str, list]], out: Path) -> None:
+def plot_race_curves(curves: dict[str, dict[str, Curve]], out: Path) -> None:
     """Validation error (log scale) against epochs and against wall hours, a row per domain:
     the race's comparison at equal epochs and at equal CPU time in one picture."""
     import matplotlib
@@ -196,12 +205,12 @@ def plot_race_curves(curves: dict[str, dict[str, list]], out: Path) -> None:
     fig, axes = plt.subplots(len(domains), 2, figsize=(11, 3.6 * len(domains)), squeeze=False)
     colours = {"spt": "C0", "gppn": "C1", "vin": "C2"}
     for row, domain in zip(axes, domains, strict=True):
-        for i, (chain, pts) in enumerate(sorted(curves[domain].items())):
+        for i, (chain, curve) in enumerate(sorted(curves[domain].items())):
             model = chain.split("_")[0]
-            style = {"marker": "o", "linestyle": "none"} if "kept" in chain else \
-                {"linestyle": ("-", "--", ":")[i % 3], "marker": "."}
+            style = {"linestyle": ("-", "--", ":")[i % 3], "marker": "."} if curve.logged \
+                else {"marker": "o", "linestyle": "none"}
             for ax, x in zip(row, (0, 1), strict=True):
-                ax.plot([p[x] for p in pts], [100 * (1 - p[2]) for p in pts],
+                ax.plot([p[x] for p in curve.points], [100 * (1 - p[2]) for p in curve.points],
                         color=colours.get(model, "C3"), label=chain, **style)
         for ax, xlabel in zip(row, ("epochs (stage 2 after epoch 4)", "wall hours (logged)"),
                               strict=True):

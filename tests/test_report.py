@@ -115,9 +115,9 @@ def test_race_curves_chain_the_stages_on_epochs_and_wall_time(tmp_path):
                                   "train_meta": {"domain": "nav", "size": 15}, "init": stage1}))
     curves = report.race_curves(tmp_path, (record,))
     # stage 2 after stage 1's last logged row (epoch 2, 2 h); a stage 2 alone has no place
-    assert curves == {"nav15": {"gppn_nav15_k10h64": [(1.0, 1.0, 0.5), (2.0, 2.0, 0.8),
-                                                      (3.0, 2.5, 0.9)],
-                                "spt_nav15 (kept steps)": [(4.0, 2.0, 0.9), (7.0, 3.0, 0.95)]}}
+    assert curves == {"nav15": {
+        "gppn_nav15_k10h64": report.Curve([(1.0, 1.0, 0.5), (2.0, 2.0, 0.8), (3.0, 2.5, 0.9)]),
+        "spt_nav15 (kept steps)": report.Curve([(4.0, 2.0, 0.9), (7.0, 3.0, 0.95)], False)}}
     out = tmp_path / "docs" / "race.png"
     report.plot_race_curves(curves, out)
     assert out.stat().st_size > 1000
