@@ -124,7 +124,8 @@ for f in ("log.csv", "config.json"):
 step = 0
 while True:
     step += 1
-    for f, text in (("resume.safetensors", f"w{step}"), ("resume.json", json.dumps({"step": step}))):
+    saves = (("resume.safetensors", f"w{step}"), ("resume.json", json.dumps({"step": step})))
+    for f, text in saves:
         open(os.path.join(run, f + ".tmp"), "w").write(text)
         os.replace(os.path.join(run, f + ".tmp"), os.path.join(run, f))
     time.sleep(0.3)
