@@ -38,6 +38,7 @@ class DatasetSpec:
     obstacles: tuple[int, int] = (0, 5)
     seed: int = 0
     workspace_size: int = 90  # manip: P, pixels per side of the workspace image
+    arm_angles: str = "relative"  # manip: theta2 relative to link 1, or "absolute"
     cell: float = 0.25  # real: metres per cell
     free_range: tuple[float, float] = (0.25, 0.95)  # real: free fraction of a crop
     sources: list[str] = field(default_factory=list)  # real: map files

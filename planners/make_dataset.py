@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from planners.datasets import DOMAINS, TARGETS, DatasetError, DatasetSpec, generate, save_dataset
+from planners.domains.manip import ARM_ANGLES
 from planners.maps_io import MapFileError
 from planners.plots import preview
 
@@ -51,6 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workspace-size", type=int, default=DatasetSpec.workspace_size,
                     help="manip: pixels P of the workspace image (default "
                     f"{DatasetSpec.workspace_size})")
+    ap.add_argument("--arm-angles", choices=ARM_ANGLES, default=DatasetSpec.arm_angles,
+                    help="manip: theta2 relative to link 1 (default) or link 2's orientation "
+                    "in the workspace (absolute): the two readings of the paper's Appendix B")
     ap.add_argument("--target", choices=TARGETS, default=DatasetSpec.target,
                     help="dist: action distances (default) or Fast Marching distances in "
                     "cells (bounded maps only; the anytime agent's planners)")
@@ -60,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         spec = DatasetSpec(domain=args.domain, size=args.size, count=args.count,
                            obstacles=tuple(args.obstacles), seed=args.seed,
-                           workspace_size=args.workspace_size, cell=args.cell,
+                           workspace_size=args.workspace_size, arm_angles=args.arm_angles,
+                           cell=args.cell,
                            free_range=tuple(args.free_range), target=args.target,
                            sources=expand_sources(args.source))
         t0 = time.perf_counter()

@@ -26,8 +26,10 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -36,6 +38,8 @@ from torch import nn
 
 from planners.checkpoints import read_pair, save_model, write_pair
 from planners.datasets import DatasetError, is_torus, load_dataset
+from planners.domains.manip import shear_theta2
+from planners.exact import action_distances
 from planners.metrics import action_accuracy
 from planners.models import MODELS, GridPlanner
 
@@ -65,7 +69,9 @@ class TrainConfig:
     log_every: int = 50
     max_minutes: float = 0.0  # stop (resumably) after this much wall time; 0 = no limit
     # none | dihedral (a random flip / transpose of each batch) | arm (a random turn / mirror of
-    # the arm's workspace: the configuration-space symmetries, wrap-around data only)
+    # the arm's workspace: the configuration-space symmetries, wrap-around data only) | torus
+    # (every symmetry of the wrap-around grid: other generators' axes, zeros and directions) |
+    # conventions (half the batches arm, half torus with relative or absolute theta2)
     augment: str = "none"
     init: str = ""  # start from this checkpoint's weights (same model); fresh optimiser
     seed: int = 0
@@ -236,8 +242,71 @@ def arm_symmetry(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
     return maps.contiguous(), goals.contiguous(), dists.contiguous()
 
 
-#: --augment: the symmetry group of a batch (from M) and how one element acts on it
-AUGMENT = {"dihedral": (lambda m: DIHEDRAL, dihedral), "arm": (arm_symmetries, arm_symmetry)}
+def torus_symmetries(m: int) -> list[tuple[int, int, tuple[bool, bool, bool]]]:
+    """The 8 m^2 symmetries of the wrap-around grid's planning problem: (di, dj, dihedral) =
+    one of DIHEDRAL, then both axes rolled by (di, dj). Each is another generator's
+    convention for the same arm (which axis is theta1, each angle's zero and direction); the
+    arm's own 2m symmetries (:func:`arm_symmetries`) are among them."""
+    return [(di, dj, which) for which in DIHEDRAL for di in range(m) for dj in range(m)]
+
+
+def torus_symmetry(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
+                   which: tuple[int, int, tuple[bool, bool, bool]]
+                   ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Apply one of :func:`torus_symmetries` to (B,M,M) wrap-around maps / distances and
+    (B,2) goals."""
+    di, dj, square = which
+    maps, goals, dists = dihedral(maps, goals, dists, square)
+    m = maps.shape[-1]
+    maps, dists = maps.roll((di, dj), (1, 2)), dists.roll((di, dj), (1, 2))
+    goals = (goals + torch.tensor([di, dj], device=goals.device)) % m
+    return maps.contiguous(), goals.contiguous(), dists.contiguous()
+
+
+def arm_as_torus(k: int, mirror: bool, m: int) -> tuple[int, int, tuple[bool, bool, bool]]:
+    """The torus symmetry that is the arm symmetry (k, mirror): -i mod m is the flip m-1-i
+    rolled by 1."""
+    return ((k + 1) % m, 1, (False, True, True)) if mirror else (k % m, 0, (False,) * 3)
+
+
+def conventions(m: int) -> list[tuple[bool, int, int, tuple[bool, bool, bool]]]:
+    """(absolute, *torus symmetry), half of them the arm's own symmetries of relative-angle
+    maps (the training distribution; each of its 2m listed 8m times) and half every other
+    generator's convention: both readings of theta2 times :func:`torus_symmetries`."""
+    own = [(False, *arm_as_torus(k, mirror, m)) for k, mirror in arm_symmetries(m)]
+    return own * (8 * m) + [(a, *t) for a in (False, True) for t in torus_symmetries(m)]
+
+
+def convention(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
+               which: tuple[bool, int, int, tuple[bool, bool, bool]]
+               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Apply one of :func:`conventions` to relative-angle arm maps: when ``absolute``, the
+    batch as the absolute-angle configuration spaces of the same workspaces
+    (``planners.domains.manip.shear_theta2``; not a symmetry, so the distances are searched
+    again exactly), then the torus symmetry."""
+    absolute, *square = which
+    if absolute:
+        sheared, moved = shear_theta2(maps.cpu().numpy(), goals.cpu().numpy())
+        exact = action_distances(sheared, moved, torus=True)
+        maps = torch.from_numpy(sheared).to(maps.device)
+        goals = torch.from_numpy(moved).to(goals.device)
+        dists = torch.from_numpy(exact).to(dists.device, dists.dtype)
+    return torus_symmetry(maps, goals, dists, tuple(square))
+
+
+class Augmentation(NamedTuple):
+    """One --augment: its elements for maps of side M, how one acts on a batch, and whether
+    it needs wrap-around maps."""
+
+    group: Callable[[int], list]
+    apply: Callable[..., tuple[torch.Tensor, torch.Tensor, torch.Tensor]]
+    torus: bool
+
+
+AUGMENT = {"dihedral": Augmentation(lambda m: DIHEDRAL, dihedral, False),
+           "arm": Augmentation(arm_symmetries, arm_symmetry, True),
+           "torus": Augmentation(torus_symmetries, torus_symmetry, True),
+           "conventions": Augmentation(conventions, convention, True)}
 
 
 def init_distributed(device: str, threads: int = 0) -> tuple[int, int, str]:
@@ -315,9 +384,9 @@ def setup_run(cfg: TrainConfig) -> Run:
                          f"{' or '.join(AUGMENT)})")
     train_data, val_data = load_dataset(cfg.data), load_dataset(cfg.val)
     torus = is_torus(train_data["meta"])
-    if cfg.augment == "arm" and not torus:
-        raise DatasetError(f"{cfg.data}: --augment arm rolls theta1 around, which needs "
-                           "wrap-around (manipulation) maps")
+    if cfg.augment != "none" and AUGMENT[cfg.augment].torus and not torus:
+        raise DatasetError(f"{cfg.data}: --augment {cfg.augment} rolls the axes around, which "
+                           "needs wrap-around (manipulation) maps")
     if is_torus(val_data["meta"]) != torus:
         raise DatasetError(f"{cfg.val}: wrap-around differs from the training set {cfg.data}")
     model_args = dict(cfg.model_args)
@@ -404,9 +473,9 @@ def batch_at(run: Run, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Ten
                       run.rank, run.world).to(run.device)
     bm, bg, bd = maps[idx], goals[idx], dists[idx]
     if cfg.augment != "none":
-        group, apply = AUGMENT[cfg.augment]
-        elements = group(maps.shape[-1])
-        bm, bg, bd = apply(bm, bg, bd, elements[pick_symmetry(cfg.seed, step, len(elements))])
+        aug = AUGMENT[cfg.augment]
+        elements = aug.group(maps.shape[-1])
+        bm, bg, bd = aug.apply(bm, bg, bd, elements[pick_symmetry(cfg.seed, step, len(elements))])
     return bm, bg, bd
 
 

@@ -2,8 +2,10 @@
 # Issue 13: the planner race at equal budgets. Every model gets the shipped spt_nav15's recipe:
 # stage 1 = 4 epochs of the 100k training maps (batch 32, AdamW, cosine, 500 warm-up steps,
 # clipping 1.0), stage 2 = 4 more epochs from stage 1 with the domain's augmentation
-# (dihedral for navigation, arm for manipulation) and a second cosine from 4/7 of stage 1's
-# rate (SPT: 7e-4 then 4e-4); each model keeps its own stage-1 learning rate (GPPN 1e-3,
+# (dihedral for navigation; conventions for manipulation: half the batches the arm's own
+# symmetries, half any torus symmetry with theta2 relative or absolute, since planners trained
+# on one generator's axes and angles fail on another's, README) and a second cosine from 4/7
+# of stage 1's rate (SPT: 7e-4 then 4e-4); each model keeps its own stage-1 learning rate (GPPN 1e-3,
 # VIN 3e-3, SPT 7e-4, as shipped). GPPN's K comes from the like-for-like K rule
 # (scripts/k_rule.sh, README "Choosing K"): 32 hidden channels K = 20, or 64 channels K = 10;
 # the two are compared on validation after stage 1 and the better one goes on to stage 2.
@@ -38,8 +40,8 @@ case $variant in  # the model's settings
     *) echo "unknown variant $variant" >&2; exit 2 ;;
 esac
 case $model in spt) lr1=7e-4 lr2=4e-4 ;; gppn) lr1=1e-3 lr2=5.7e-4 ;; vin) lr1=3e-3 lr2=1.7e-3 ;; esac
-aug=dihedral
-[[ $domain == manip18 ]] && aug=arm
+aug=dihedral  # manipulation: half the arm's symmetries, half other generators' conventions
+[[ $domain == manip18 ]] && aug=conventions
 common=(--model "$model" "${args[@]}" --data "data/${domain}_train.npz"
         --val "data/${domain}_val.npz" --epochs 4 --batch-size 32 --optimizer adamw
         --schedule cosine --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250

@@ -13,7 +13,7 @@ lane=${1:?usage: bash scripts/race_queue.sh gppn|spt [THREADS]}
 threads=${2:-1}
 case $lane in
     gppn) runs=(gppn_nav15_k10h64_s2 gppn_manip18_k10h64_s1 gppn_manip18_k20h32_s1) ;;
-    spt) runs=(spt_manip18_base_s1 spt_manip18_base_s2) ;;
+    spt) runs=(spt_manip18_base_s1 vin_manip18_k30_s2 spt_manip18_base_s2) ;;
     *) echo "unknown lane $lane (gppn or spt)" >&2; exit 2 ;;
 esac
 for name in "${runs[@]}"; do

@@ -304,6 +304,78 @@ def test_arm_symmetries_are_symmetries_of_the_workspace_and_the_planner(tmp_path
     assert "val_accuracy" in train(TrainConfig(**arm), progress=False)
 
 
+def test_absolute_arm_angles_are_a_shear_and_conventions_keep_exact_distances(tmp_path):
+    """The other reading of theta2 (link 2's orientation, not its angle from link 1) is the
+    builder's relative space sheared, cell (i, j) from (i, j - i), in the builder, in
+    make_dataset and in --augment conventions (which searches its distances again); every
+    torus symmetry keeps the exact distances, and the arm's are among them."""
+    import numpy as np
+
+    from planners.domains.manip import configuration_space, random_circles, shear_theta2
+    from planners.exact import action_distances
+    from planners.train import (
+        AUGMENT,
+        arm_as_torus,
+        arm_symmetries,
+        arm_symmetry,
+        convention,
+        conventions,
+        torus_symmetries,
+        torus_symmetry,
+    )
+
+    for m in (18, 12):
+        circles = random_circles(np.random.default_rng(m), 60, 1, 5)
+        rel, absolute = configuration_space(circles, m), configuration_space(circles, m, "absolute")
+        assert (absolute == shear_theta2(rel)).all() and (absolute != rel).any()
+    spec = dict(domain="manip", size=9, count=8, seed=4)
+    a, b = (generate(DatasetSpec(**spec, arm_angles=x), progress=False)
+            for x in ("relative", "absolute"))
+    assert np.array_equal(a["circles"], b["circles"], equal_nan=True)
+    assert (b["maps"] == shear_theta2(a["maps"])).all()
+    assert "orientation" in json.loads(str(b["meta"]))["arm"]["theta"]
+    with pytest.raises(ValueError, match="arm angles"):
+        generate(DatasetSpec(**{**spec, "arm_angles": "polar"}), progress=False)
+
+    m = 6
+    data = generate(DatasetSpec("manip", m, 5, seed=5), progress=False)
+    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"]).long()
+    dists = torch.from_numpy(data["dist"].astype("float32"))
+    group, seen = torus_symmetries(m), set()
+    assert len(group) == 8 * m * m
+    for which in group:
+        mm, g, d = torus_symmetry(maps, goals, dists, which)
+        assert (mm[torch.arange(len(mm)), g[:, 0], g[:, 1]] == 0).all()  # goal still free
+        assert (action_distances(mm.numpy(), g.numpy(), torus=True) == d.numpy()).all(), which
+        seen.add(mm.numpy().tobytes())
+    assert len(seen) == len(group)
+    for k, mirror in arm_symmetries(m):
+        arm = arm_symmetry(maps, goals, dists, (k, mirror))
+        same = torus_symmetry(maps, goals, dists, arm_as_torus(k, mirror, m))
+        assert all((x == y).all() for x, y in zip(arm, same, strict=True)), (k, mirror)
+    both = conventions(m)  # half the arm's own, half all others (relative or absolute)
+    assert len(both) == 4 * len(group) and AUGMENT["conventions"].torus
+    own = {(False, *arm_as_torus(k, r, m)) for k, r in arm_symmetries(m)}
+    assert sum(e in own for e in both) == 2 * len(group) + len(own)
+    assert sum(e[0] for e in both) == len(group)
+    sheared, moved = shear_theta2(data["maps"], data["goals"])
+    for which in (both[0], both[2 * len(group)], both[-1]):
+        mm, g, d = convention(maps, goals, dists, which)
+        assert d.dtype == dists.dtype
+        assert (action_distances(mm.numpy(), g.numpy(), torus=True) == d.numpy()).all(), which
+    mm, g, _ = convention(maps, goals, dists, both[3 * len(group)])  # absolute, identity
+    assert (mm.numpy() == sheared).all() and (g.numpy() == moved).all()
+    # a short run with it
+    for name, seed in (("train", 1), ("val", 2)):
+        save_dataset(tmp_path / f"{name}.npz",
+                     generate(DatasetSpec("manip", 6, 20, seed=seed), progress=False))
+    run = dict(model="spt", data=str(tmp_path / "train.npz"), val=str(tmp_path / "val.npz"),
+               out=str(tmp_path / "ck" / "a"), run_dir=str(tmp_path / "run"),
+               model_args=TINY_SPT, epochs=1, batch_size=10, threads=1, seed=3,
+               augment="conventions")
+    assert "val_accuracy" in train(TrainConfig(**run), progress=False)
+
+
 def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
     first = config(tiny_sets, tmp_path / "a", epochs=2)
     train(first, progress=False)
@@ -323,5 +395,6 @@ def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
         train(other, progress=False)
     with pytest.raises(ValueError, match="augment"):
         train(config(tiny_sets, tmp_path / "f", augment="rotate"), progress=False)
-    with pytest.raises(ValueError, match="wrap-around"):
-        train(config(tiny_sets, tmp_path / "g", augment="arm"), progress=False)
+    for augment in ("arm", "torus", "conventions"):
+        with pytest.raises(ValueError, match="wrap-around"):
+            train(config(tiny_sets, tmp_path / "g", augment=augment), progress=False)

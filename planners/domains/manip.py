@@ -1,26 +1,50 @@
 """Manipulation (paper Appendix B): the configuration space of a 2-link planar arm among
-0-5 circles in the unit workspace; both axes (the two joint angles) wrap around."""
+0-5 circles in the unit workspace; both axes (the two joint angles) wrap around.
+
+Appendix B calls theta1 and theta2 "the orientation of two links", which reads two ways:
+theta2 relative to link 1 (the joint angle, our default) or link 2's own orientation in the
+workspace ("absolute"). The two configuration spaces of one workspace are a shear of each
+other (:func:`shear_theta2`), not a symmetry of the grid: a planner trained on one reading
+need not plan on the other (README, "Other generators' conventions")."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from planners.domains.base import Domain
+from planners.domains.base import DatasetError, Domain
 
 # 2-link arm of Appendix B, in the unit workspace
 ARM_BASE = (0.5, 0.5)
 ARM_LINK = 0.25
+#: what theta2 (the columns) measures: link 2's angle from link 1, or from the workspace's x axis
+ARM_ANGLES = ("relative", "absolute")
 
 
-def arm_joints(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def arm_joints(m: int, angles: str = "relative") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Base, elbow and tip positions (m,m,2) of the arm for cell (i, j):
-    theta1 = 2*pi*i/m, theta2 = 2*pi*j/m relative to link 1."""
+    theta1 = 2*pi*i/m, theta2 = 2*pi*j/m relative to link 1 (or, ``angles="absolute"``, link
+    2's orientation in the workspace)."""
+    if angles not in ARM_ANGLES:
+        raise ValueError(f"unknown arm angles {angles!r} (expected one of {ARM_ANGLES})")
     t = 2 * np.pi * np.arange(m) / m
     t1, t2 = np.meshgrid(t, t, indexing="ij")
     base = np.broadcast_to(np.array(ARM_BASE), (m, m, 2))
     elbow = base + ARM_LINK * np.stack([np.cos(t1), np.sin(t1)], -1)
-    tip = elbow + ARM_LINK * np.stack([np.cos(t1 + t2), np.sin(t1 + t2)], -1)
+    a2 = t1 + t2 if angles == "relative" else t2
+    tip = elbow + ARM_LINK * np.stack([np.cos(a2), np.sin(a2)], -1)
     return base, elbow, tip
+
+
+def shear_theta2(a: np.ndarray, goals: np.ndarray | None = None):
+    """A relative-angle configuration space (..., m, m) (or any array over its cells) as the
+    absolute-angle one of the same workspace: cell (i, j) of the result is cell (i, j - i mod
+    m). With ``goals`` (n, 2) as (i, j), also returns them moved along, (i, j + i mod m)."""
+    m = a.shape[-1]
+    idx = (np.arange(m)[None, :] - np.arange(m)[:, None]) % m
+    out = np.take_along_axis(a, np.broadcast_to(idx, a.shape), -1)
+    if goals is None:
+        return out
+    return out, np.stack([goals[:, 0], (goals[:, 1] + goals[:, 0]) % m], 1)
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -43,9 +67,9 @@ def random_circles(rng: np.random.Generator, n: int, lo: int, hi: int) -> np.nda
     return c
 
 
-def configuration_space(circles: np.ndarray, m: int) -> np.ndarray:
+def configuration_space(circles: np.ndarray, m: int, angles: str = "relative") -> np.ndarray:
     """(n,m,m) uint8: 1 where a link comes within a circle (centre-to-segment <= r)."""
-    base, elbow, tip = arm_joints(m)
+    base, elbow, tip = arm_joints(m, angles)
     hit = np.zeros((len(circles), m, m), bool)
     for c in circles.astype(np.float64).transpose(1, 0, 2)[:, :, None, None, :]:  # (n,1,1,3)
         centre, r = c[..., :2], c[..., 2]
@@ -108,14 +132,22 @@ class Manipulation(Domain):
     name = "manip"
     torus = True
 
+    def check(self, spec):
+        if spec.arm_angles not in ARM_ANGLES:
+            raise DatasetError(f"unknown arm angles '{spec.arm_angles}' (expected one of "
+                               f"{ARM_ANGLES})")
+
     def maps(self, spec, rng, n, context):
         lo, hi = spec.obstacles
         circles = random_circles(rng, n, lo, hi)
-        return {"maps": configuration_space(circles, spec.size), "circles": circles}
+        return {"maps": configuration_space(circles, spec.size, spec.arm_angles),
+                "circles": circles}
 
     def finish(self, spec, out):
         out["workspace"] = workspace_image(out["circles"], spec.workspace_size)
 
     def meta(self, spec):
         return {"arm": {"base": ARM_BASE, "link": ARM_LINK, "workspace": "unit square",
-                        "theta": "theta1 = 2*pi*i/M, theta2 = 2*pi*j/M relative to link 1"}}
+                        "theta": "theta1 = 2*pi*i/M, theta2 = 2*pi*j/M " + (
+                    "relative to link 1" if spec.arm_angles == "relative"
+                    else "link 2's orientation in the workspace")}}
