@@ -59,18 +59,26 @@ def _bfs_batch(obstacle, goals, torus, out):
         _bfs_into(obstacle[b], goals[b, 0], goals[b, 1], torus, out[b], queue)
 
 
-def action_distances(maps: np.ndarray, goals: np.ndarray, torus: bool = False) -> np.ndarray:
+@numba.njit(cache=True, nogil=True)
+def _bfs_serial(obstacle, goals, torus, out):
+    queue = np.empty(obstacle.shape[1] * obstacle.shape[2], np.int64)
+    for b in range(obstacle.shape[0]):
+        _bfs_into(obstacle[b], goals[b, 0], goals[b, 1], torus, out[b], queue)
+
+
+def action_distances(maps: np.ndarray, goals: np.ndarray, torus: bool = False,
+                     parallel: bool = True) -> np.ndarray:
     """4-connected action distance from every cell to the goal.
 
     ``maps`` (H,W) or (B,H,W), nonzero = obstacle; ``goals`` (2,) or (B,2) as (row, col).
     Returns int32 of the maps' shape: distances, -1 on obstacles and unreachable cells.
-    ``torus=True`` wraps both axes (the arm's configuration space).
+    ``torus=True`` wraps both axes (the arm's configuration space). ``parallel=False`` keeps
+    to the calling thread (numba's pool would spin beside a training loop's own threads).
     """
     obstacle, goals, single = as_batch(maps, goals)
     out = np.empty(obstacle.shape, np.int32)
-    if len(obstacle) == 1:  # skip the thread pool for one map
-        _bfs_into(obstacle[0], goals[0, 0], goals[0, 1], torus, out[0],
-                  np.empty(obstacle[0].size, np.int64))
+    if len(obstacle) == 1 or not parallel:  # no thread pool
+        _bfs_serial(np.ascontiguousarray(obstacle), goals, torus, out)
     else:
         _bfs_batch(np.ascontiguousarray(obstacle), goals, torus, out)
     return out[0] if single else out

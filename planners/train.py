@@ -287,7 +287,7 @@ def convention(maps: torch.Tensor, goals: torch.Tensor, dists: torch.Tensor,
     absolute, *square = which
     if absolute:
         sheared, moved = shear_theta2(maps.cpu().numpy(), goals.cpu().numpy())
-        exact = action_distances(sheared, moved, torus=True)
+        exact = action_distances(sheared, moved, torus=True, parallel=False)
         maps = torch.from_numpy(sheared).to(maps.device)
         goals = torch.from_numpy(moved).to(goals.device)
         dists = torch.from_numpy(exact).to(dists.device, dists.dtype)

@@ -41,6 +41,7 @@ def test_batched_equals_one_by_one():
     goals = np.array([np.argwhere(m == 0)[0] for m in maps])
     for torus in (False, True):
         batch = action_distances(maps, goals, torus=torus)
+        np.testing.assert_array_equal(action_distances(maps, goals, torus, parallel=False), batch)
         for m, g, d in zip(maps, goals, batch, strict=True):
             np.testing.assert_array_equal(action_distances(m, g, torus=torus), d)
 

@@ -69,7 +69,7 @@ def test_race_checkpoint_records_its_budget(name):
     s2, s1 = info["training"], info["init"]["training"]
     assert (s1["epochs"], s2["epochs"]) == (4, 4)
     assert s2["init"] == f"checkpoints/race/{name.removesuffix('_s2')}_s1"
-    augment = "arm" if name.split("_")[1] == "manip18" else "dihedral"
+    augment = "conventions" if name.split("_")[1] == "manip18" else "dihedral"
     assert (s1["augment"], s2["augment"]) == ("none", augment)
     assert info["selected_on"]["data"] == s2["val"] and "test" not in s2["val"]
     assert acc >= info["validation"]["val_accuracy"] - 0.02, (name, acc)

@@ -311,6 +311,7 @@ def test_absolute_arm_angles_are_a_shear_and_conventions_keep_exact_distances(tm
     torus symmetry keeps the exact distances, and the arm's are among them."""
     import numpy as np
 
+    from planners.checkpoints import load_model
     from planners.domains.manip import configuration_space, random_circles, shear_theta2
     from planners.exact import action_distances
     from planners.train import (
@@ -374,6 +375,28 @@ def test_absolute_arm_angles_are_a_shear_and_conventions_keep_exact_distances(tm
                model_args=TINY_SPT, epochs=1, batch_size=10, threads=1, seed=3,
                augment="conventions")
     assert "val_accuracy" in train(TrainConfig(**run), progress=False)
+    # scripts/arm_conventions.py scores it in each convention; as generated = planners.evaluate
+    import importlib.util
+
+    from conftest import REPO
+
+    spec_ = importlib.util.spec_from_file_location("conv", REPO / "scripts/arm_conventions.py")
+    conv = importlib.util.module_from_spec(spec_)
+    spec_.loader.exec_module(conv)
+    out = tmp_path / "conv.json"
+    assert conv.main(["--checkpoints", run["out"], "--data", run["val"], "--maps", "12",
+                      "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["convention"] for r in rows] == list(conv.CONVENTIONS)
+    val = load_dataset(run["val"])
+    first = {k: val[k][:12] for k in ("maps", "goals", "dist")} | {"meta": val["meta"]}
+    planner = model_planner(load_model(run["out"])[0], "cpu")
+    assert rows[0]["a"] == pytest.approx(100 * evaluate(planner, first)["accuracy"])
+    assert len({r["a"] for r in rows}) > 1  # the conventions are other maps
+    save_dataset(tmp_path / "nav.npz", generate(DatasetSpec("nav", 6, 5), progress=False))
+    with pytest.raises(SystemExit):  # bounded maps are refused
+        conv.main(["--checkpoints", run["out"], "--data", str(tmp_path / "nav.npz"),
+                   "--json", str(out)])
 
 
 def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
