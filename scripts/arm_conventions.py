@@ -55,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", required=True, help="results, rewritten after each row")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
+    names = [str(Path(c)).removeprefix("checkpoints/") for c in args.checkpoints]
+    if len(set(names)) < len(names):
+        ap.error(f"a checkpoint is named twice: {names}")
     out: dict = {"maps": args.maps, "rows": []}
     for path in args.data:
         data = load_dataset(path)
@@ -62,16 +65,16 @@ def main(argv: list[str] | None = None) -> int:
             ap.error(f"{path}: not a wrap-around (manipulation) dataset")
         if "test" in Path(path).stem:
             ap.error(f"{path}: a test set; choose and compare on validation sets")
-        planners = {c: checkpoint_planner(c, data["meta"])[0] for c in args.checkpoints}
+        planners = {n: checkpoint_planner(c, data["meta"])[0]
+                    for n, c in zip(names, args.checkpoints, strict=True)}
         for name, which in CONVENTIONS.items():
             view = transformed(data, which, args.maps)
             row = {"data": path, "convention": name}
-            for c, planner in planners.items():
-                row[Path(c).name] = 100 * evaluate(planner, view)["accuracy"]
+            for n, planner in planners.items():
+                row[n] = 100 * evaluate(planner, view)["accuracy"]
             out["rows"].append(row)
             print(json.dumps(row), flush=True)
             atomic_write(Path(args.json), lambda t: Path(t).write_text(json.dumps(out, indent=1)))
-    names = [Path(c).name for c in args.checkpoints]
     print("| set | convention | " + " | ".join(f"`{n}`" for n in names) + " |")
     print("|---|---|" + "---|" * len(names))
     for row in out["rows"]:

@@ -391,8 +391,12 @@ def test_absolute_arm_angles_are_a_shear_and_conventions_keep_exact_distances(tm
     val = load_dataset(run["val"])
     first = {k: val[k][:12] for k in ("maps", "goals", "dist")} | {"meta": val["meta"]}
     planner = model_planner(load_model(run["out"])[0], "cpu")
-    assert rows[0]["a"] == pytest.approx(100 * evaluate(planner, first)["accuracy"])
-    assert len({r["a"] for r in rows}) > 1  # the conventions are other maps
+    key = run["out"].removeprefix("checkpoints/")
+    assert rows[0][key] == pytest.approx(100 * evaluate(planner, first)["accuracy"])
+    assert len({r[key] for r in rows}) > 1  # the conventions are other maps
+    with pytest.raises(SystemExit):  # one checkpoint twice would be one column
+        conv.main(["--checkpoints", run["out"], run["out"], "--data", run["val"],
+                   "--json", str(out)])
     save_dataset(tmp_path / "nav.npz", generate(DatasetSpec("nav", 6, 5), progress=False))
     with pytest.raises(SystemExit):  # bounded maps are refused
         conv.main(["--checkpoints", run["out"], "--data", str(tmp_path / "nav.npz"),
