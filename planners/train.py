@@ -387,6 +387,9 @@ def setup_run(cfg: TrainConfig) -> Run:
     if cfg.augment != "none" and AUGMENT[cfg.augment].torus and not torus:
         raise DatasetError(f"{cfg.data}: --augment {cfg.augment} rolls the axes around, which "
                            "needs wrap-around (manipulation) maps")
+    if cfg.augment == "conventions" and train_data["meta"].get("arm_angles") == "absolute":
+        raise DatasetError(f"{cfg.data}: --augment conventions shears relative-angle maps "
+                           "into absolute ones; these are absolute already (use torus)")
     if is_torus(val_data["meta"]) != torus:
         raise DatasetError(f"{cfg.val}: wrap-around differs from the training set {cfg.data}")
     model_args = dict(cfg.model_args)

@@ -375,6 +375,10 @@ def test_absolute_arm_angles_are_a_shear_and_conventions_keep_exact_distances(tm
                model_args=TINY_SPT, epochs=1, batch_size=10, threads=1, seed=3,
                augment="conventions")
     assert "val_accuracy" in train(TrainConfig(**run), progress=False)
+    save_dataset(tmp_path / "abs.npz", generate(DatasetSpec("manip", 6, 20, seed=1,
+                                                            arm_angles="absolute"), progress=False))
+    with pytest.raises(ValueError, match="absolute already"):
+        train(TrainConfig(**{**run, "data": str(tmp_path / "abs.npz")}), progress=False)
     # scripts/arm_conventions.py scores it in each convention; as generated = planners.evaluate
     import importlib.util
 
