@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import inspect
 import json
 import math
@@ -309,6 +310,13 @@ AUGMENT = {"dihedral": Augmentation(lambda m: DIHEDRAL, dihedral, False),
            "conventions": Augmentation(conventions, convention, True)}
 
 
+@functools.cache
+def group_elements(augment: str, m: int) -> tuple:
+    """The elements of ``AUGMENT[augment]`` for maps of side m, built once (batch_at picks
+    one per step; conventions has 32 m^2)."""
+    return tuple(AUGMENT[augment].group(m))
+
+
 def init_distributed(device: str, threads: int = 0) -> tuple[int, int, str]:
     """(world size, rank, device) of this process; under torchrun, joins the process group
     (gloo on CPU, nccl on GPU, each process on the GPU of its LOCAL_RANK, made current so
@@ -477,7 +485,7 @@ def batch_at(run: Run, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Ten
     bm, bg, bd = maps[idx], goals[idx], dists[idx]
     if cfg.augment != "none":
         aug = AUGMENT[cfg.augment]
-        elements = aug.group(maps.shape[-1])
+        elements = group_elements(cfg.augment, maps.shape[-1])
         bm, bg, bd = aug.apply(bm, bg, bd, elements[pick_symmetry(cfg.seed, step, len(elements))])
     return bm, bg, bd
 
