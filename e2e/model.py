@@ -10,6 +10,7 @@ rendered data's view settings, training settings, seed, metrics and git commit.
 
 from __future__ import annotations
 
+import json
 import time
 from collections import Counter
 from pathlib import Path
@@ -20,7 +21,9 @@ import torch
 from e2e.arm import ArmMapper
 from e2e.dataset import RenderedScenes
 from e2e.mapper import NavMapper, crop_maps, faced_cells, planner_input, unseen_value
+from fileio import atomic_write
 from planners.checkpoints import (
+    SHIPPED,
     CheckpointError,
     load_domain_planner,
     read_pair,
@@ -33,6 +36,7 @@ from planners.models import MODELS, GridPlanner
 
 #: The checkpoint kinds: the mapper class each one holds.
 KINDS = {"e2e_nav": NavMapper, "e2e_manip": ArmMapper}
+REPO = SHIPPED.parent
 
 
 def load_planner(name: str, checkpoint: str | Path | None, torus: bool = False
@@ -40,8 +44,46 @@ def load_planner(name: str, checkpoint: str | Path | None, torus: bool = False
     """A shipped (or given) planner checkpoint, with its provenance for the e2e JSON:
     ``checkpoints/NAME_nav15`` by default, ``NAME_manip18`` with ``torus``."""
     planner, _, path = load_domain_planner(name, checkpoint, torus)
-    return planner, {"model": name, "config": planner.config, "checkpoint": str(path),
+    return planner, {"model": name, "config": planner.config, "checkpoint": in_repo(path),
                      "sha256": weights_sha256(path)}
+
+
+def in_repo(path: Path) -> str:
+    """``path`` relative to the repository when inside it (so a record holds on any clone),
+    else as given."""
+    try:
+        return Path(path).resolve().relative_to(REPO).as_posix()
+    except ValueError:
+        return str(path)
+
+
+def recorded_planner(info: dict) -> tuple[GridPlanner, dict]:
+    """The planner file a mapper's record names (a relative path is the repository's), checked
+    to be the one it was trained through (its SHA-256)."""
+    rec = info["planner"]
+    path = Path(rec["checkpoint"])
+    planner, pinfo = load_planner(rec["model"], path if path.is_absolute() else REPO / path,
+                                  torus=KINDS[info["kind"]] is ArmMapper)
+    if pinfo["sha256"] != rec["sha256"]:
+        raise CheckpointError(f"{rec['checkpoint']}: not the planner this mapper was trained "
+                              f"through (SHA-256 {pinfo['sha256'][:12]}, recorded "
+                              f"{rec['sha256'][:12]})")
+    return planner, pinfo
+
+
+def repoint_planner(moved: str | Path, folder: str | Path) -> list[Path]:
+    """Point every mapper record in ``folder`` that planned through the planner now at
+    ``moved`` (same SHA-256) at its new place; returns the records rewritten."""
+    sha, where, changed = weights_sha256(moved), in_repo(stem(moved)), []
+    for path in sorted(Path(folder).glob("*.json")):
+        info = json.loads(path.read_text())
+        rec = info.get("planner")
+        if isinstance(rec, dict) and rec.get("sha256") == sha and rec["checkpoint"] != where:
+            rec["checkpoint"] = where
+            text = json.dumps(info, indent=2)
+            atomic_write(path, lambda t, text=text: Path(t).write_text(text))
+            changed.append(path)
+    return changed
 
 
 Mapper = NavMapper | ArmMapper

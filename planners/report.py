@@ -290,20 +290,32 @@ def race_domain_table(rows: list[Path], sets: list[tuple]) -> str:
 
 def best_checkpoints_table(folder: Path) -> str:
     """Markdown: per model and validation set, the planner checkpoint of ``folder`` (the
-    shipped ones) and ``folder/race`` (the equal-budget runs) with the highest recorded
-    validation accuracy, its epochs per stage, and the others it was compared with. Only
-    records scored on the same validation maps (file and count) are compared."""
+    shipped ones), ``folder/race`` (the equal-budget runs) and ``folder/v1`` (the first
+    release's) with the highest recorded validation accuracy, its epochs per stage, and the
+    others it was compared with. Only records scored on the same validation maps (file and
+    count) are compared; a shipped file that is a copy of a race run's is one row, both named."""
     groups: dict[tuple, list] = {}
-    for path in sorted(folder.glob("*.json")) + sorted((folder / "race").glob("*.json")):
-        info = json.loads(path.read_text())
+    copies: dict[str, list[str]] = {}  # record text -> its names, the shipped one first
+    paths = [p for d in (folder, folder / "race", folder / "v1") for p in sorted(d.glob("*.json"))]
+    for path in paths:
+        text = path.read_text()
+        info = json.loads(text)
         training, validation = info.get("training", {}), info.get("validation", {})
         if "val" not in training or "val_accuracy" not in validation or "model" not in info:
             continue  # not a planner checkpoint (a mapper, a depth network)
-        key = (info["model"], training["val"], training.get("val_maps", 0))
         name = path.relative_to(folder).with_suffix("").as_posix()
-        groups.setdefault(key, []).append((validation["val_accuracy"], name, info))
+        if text in copies:
+            copies[text].append(name)
+            continue
+        copies[text] = [name]
+        key = (info["model"], training["val"], training.get("val_maps", 0))
+        groups.setdefault(key, []).append((validation["val_accuracy"], copies[text], info))
     if not groups:
         raise FileNotFoundError(f"{folder}: no planner checkpoint records")
+
+    def named(names: list[str], prefix: str = "checkpoints/") -> str:
+        return f"`{prefix}{names[0]}`" + "".join(f" (= `{n}`)" for n in names[1:])
+
     lines = ["| model | validation set (maps) | best checkpoint | validation % | epochs (stages) "
              "| kept at epoch (of its stage's) | compared with |", "|---" * 7 + "|"]
     order = ["spt", "gppn", "vin"] + sorted(REGISTRY)
@@ -311,10 +323,10 @@ def best_checkpoints_table(folder: Path) -> str:
             k[1].endswith("fmm_val.npz"), not k[1].startswith("data/nav"), k[1],
             order.index(k[0]), -k[2])):  # action distances first, navigation first
         ranked = sorted(groups[model, val, maps], key=lambda r: -r[0])
-        acc, name, info = ranked[0]
+        acc, names, info = ranked[0]
         epochs = chain_epochs(info)
-        others = ", ".join(f"`{n}` {100 * a:.2f}" for a, n, _ in ranked[1:]) or "-"
-        lines.append(f"| {model} | `{val}` ({maps or 'all'}) | `checkpoints/{name}` | "
+        others = ", ".join(f"{named(n, '')} {100 * a:.2f}" for a, n, _ in ranked[1:]) or "-"
+        lines.append(f"| {model} | `{val}` ({maps or 'all'}) | {named(names)} | "
                      f"{100 * acc:.2f} | {epochs_text(epochs)} | "
                      f"{info['validation']['epoch']:.2f} ({epochs[-1]:g}) | {others} |")
     return "\n".join(lines)

@@ -10,22 +10,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 source scripts/datasets.sh
-domain=${1:?domain (nav15 or manip18)}
-[[ $domain =~ ^(nav15|manip18)$ ]] || { echo "unknown domain $domain (nav15 or manip18)" >&2; exit 2; }
-gppn=gppn_${domain}_$(bash scripts/race_winner.sh "$domain")_s2  # the width better on validation
-case $domain in
-    # SPT navigation: the shipped two-stage checkpoint, the recipe the race copies
-    nav15) sets=(nav15_test nav15_more nav15_real)
-           rows=(spt_nav15=checkpoints/spt_nav15 "$gppn=checkpoints/race/$gppn"
-                 vin_nav15_k30_s2=checkpoints/race/vin_nav15_k30_s2) ;;
-    # SPT manipulation: the race's two stages (the shipped spt_manip18 had one, no symmetries)
-    manip18) sets=(manip18_test manip18_more)
-             rows=(spt_manip18_base_s2=checkpoints/race/spt_manip18_base_s2
-                   "$gppn=checkpoints/race/$gppn"
-                   vin_manip18_k30_s2=checkpoints/race/vin_manip18_k30_s2) ;;
-esac
-need "${sets[@]}"
-for pair in "${rows[@]}"; do
+source scripts/race_rows.sh
+race_rows "${1:?domain (nav15 or manip18)}"
+need "${SETS[@]}"
+for pair in "${ROWS[@]}"; do
     row=${pair%%=*} ck=${pair#*=}
     out=results/race/final/$row
     if [[ ! -f $ck.json ]]; then  # weights lost (runs/race/, before checkpoints/race/)
@@ -38,7 +26,7 @@ for pair in "${rows[@]}"; do
         rm -f "$out"/*.json
         cp "$ck.json" "$out/checkpoint.json"
     fi
-    for s in "${sets[@]}"; do
+    for s in "${SETS[@]}"; do
         [[ -f $out/$s.json ]] && continue
         $PY -m planners.evaluate --checkpoint "$ck" --data "data/$s.npz" \
             --threads "${THREADS:-2}" --json "$out/$s.json"

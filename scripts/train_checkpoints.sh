@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The exact commands behind the shipped checkpoints (CPU, this project's 2-core machine).
-# Each run resumes where it stopped if killed: rerun the same line.
+# Each run resumes where it stopped if killed: rerun the same line. The navigation GPPN and
+# VIN shipped now are the equal-budget race's (scripts/race.sh, then scripts/race_ship.sh
+# nav15); the first release's, trained here, are kept in checkpoints/v1/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
@@ -42,7 +44,7 @@ vin_nav15|all)
     # K = 30, the better on validation of K = 30 / 60 after the same 2 epochs
     # (scripts/vin_k_search.sh; the shipped file is that search's K = 30 run).
     $PY -m planners.train --model vin --model-arg k=30 --data data/nav15_train.npz \
-        --val data/nav15_val.npz --out checkpoints/vin_nav15 --run-dir runs/vin_nav15 \
+        --val data/nav15_val.npz --out checkpoints/v1/vin_nav15 --run-dir runs/vin_nav15 \
         --epochs 2 --batch-size 32 --optimizer adamw --lr 3e-3 --schedule cosine \
         --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 --threads 1 --seed 0
     ;;&
@@ -50,7 +52,7 @@ gppn_nav15|all)
     # 150 hidden channels (the paper) fit no K under the 1.1x-SPT time rule on this CPU;
     # 32 channels allow K = 40 (runs/choose_k_nav15.json, README "Choosing K").
     $PY -m planners.train --model gppn --model-arg k=40 --model-arg hidden=32 \
-        --data data/nav15_train.npz --val data/nav15_val.npz --out checkpoints/gppn_nav15 \
+        --data data/nav15_train.npz --val data/nav15_val.npz --out checkpoints/v1/gppn_nav15 \
         --run-dir runs/gppn_nav15 --epochs 2 --batch-size 32 --optimizer adamw --lr 1e-3 \
         --schedule cosine --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 \
         --save-every 250 --threads 1 --seed 0

@@ -127,8 +127,10 @@ case ${1:?name} in
         # 125) to 94.8-95.4 as the loss kept falling, i.e. false obstacles that close paths.
         # The shipped recipe; _vin / _gppn: the same through the frozen shipped VIN / GPPN
         # (the paper's e2e baselines)
-        p=${1#e2e_}; p=${p%%_*}
-        $PY -m e2e.train --planner $p --freeze "${common[@]}" "${frozen[@]}" \
+        # (GPPN's and VIN's: the first release's, checkpoints/v1/, since the race's were shipped)
+        p=${1#e2e_}; p=${p%%_*} through=()
+        [[ $p != spt ]] && through=(--planner-checkpoint checkpoints/v1/${p}_nav15)
+        $PY -m e2e.train --planner $p --freeze "${common[@]}" "${frozen[@]}" "${through[@]}" \
             --flip-pos-weight 0.5 --select plan_accuracy \
             --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
     e2e_spt_nav15_64m)  # _64k again (the same seed, steps and weights), kept on validation

@@ -16,7 +16,7 @@ from test_rendering import write_room
 from e2e import render_dataset
 from e2e.dataset import RenderedDataError, RenderedDataset, RenderedScenes
 from e2e.mapper import NavMapper, crop_maps, planner_input
-from e2e.model import evaluate_scenes, load_e2e, load_planner
+from e2e.model import evaluate_scenes, load_e2e, load_planner, recorded_planner
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients, train
 from planners.checkpoints import CheckpointError
 from planners.grid import ACTIONS
@@ -192,6 +192,7 @@ def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_p
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
     assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    assert info["planner"]["checkpoint"] == "checkpoints/spt_nav15"  # in the repo: relative
     assert info["init_trunk"] is None and "init_trunk" not in info["planner"]
     assert info["view_settings"]["image_size"] == 16 and info["seed"] == 5
     assert info["data"]["maps"] == 12 and is_commit(info["git_commit"])
@@ -396,8 +397,8 @@ def test_shipped_navigation_mappers_were_chosen_on_validation_through_the_shippe
     inside, bit-identical), on no held-out scene, by the same recipe, chosen on validation
     above the trivial map by the same rule."""
     mapper, planner, info = load_e2e(REPO / "checkpoints" / f"e2e_{name}_nav15")
-    shipped, pinfo = load_planner(name, None)
-    assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    shipped, pinfo = recorded_planner(info)  # the file it names, its SHA-256 checked
+    assert info["planner"]["frozen"] and pinfo["model"] == name
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
     assert mapper.cfg.norm == "frozen" and mapper.cfg.binary and mapper.cfg.image_size in (64, 128)

@@ -70,6 +70,58 @@ def test_a_finished_run_is_not_trained_again_and_an_unfinished_one_is(root):
     assert again.returncode != 0 and "finished" not in again.stderr
 
 
+def test_ship_moves_the_first_release_aside_and_repoints_its_mappers_only_when_finished(root):
+    """scripts/race_ship.sh nav15: once every row's 4 epochs are logged, the race's GPPN and VIN
+    become checkpoints/<model>_nav15, the first release's files move to checkpoints/v1/ and the
+    mapper record that planned through one points at it (SHA-256 unchanged); until then
+    nothing moves, and a rerun changes nothing."""
+    for script_name in ("race_ship.sh", "race_rows.sh"):
+        shutil.copy(SCRIPTS / script_name, root / "scripts")
+    ck = root / "checkpoints"
+    for name, acc in (("gppn_nav15_k20h32_s1", 0.9935), ("gppn_nav15_k10h64_s1", 0.9950),
+                      ("gppn_nav15_k10h64_s2", 0.9957), ("vin_nav15_k30_s2", 0.80)):
+        record(root, "checkpoints/race", name, acc, 4.0)
+        shutil.copy(ck / "race" / f"{name}.json", root / "results/race")
+        (ck / "race" / f"{name}.safetensors").write_bytes(f"race {name}".encode())
+    for model in ("spt", "gppn", "vin"):
+        (ck / f"{model}_nav15.safetensors").write_bytes(f"first {model}".encode())
+        (ck / f"{model}_nav15.json").write_text(json.dumps({"first": model}))
+    from planners.checkpoints import weights_sha256
+
+    first_gppn = weights_sha256(ck / "gppn_nav15")
+    mapper = {"kind": "e2e_nav", "planner": {
+        "model": "gppn", "checkpoint": "checkpoints/gppn_nav15", "sha256": first_gppn}}
+    (ck / "e2e_gppn_nav15.json").write_text(json.dumps(mapper, indent=2))
+    env_python = {"PYTHONPATH": str(SCRIPTS.parent)}
+
+    def ship():
+        return subprocess.run(["bash", str(root / "scripts" / "race_ship.sh"), "nav15"],
+                              capture_output=True, text=True, timeout=120,
+                              env={**os.environ, "PY": sys.executable, **env_python})
+
+    record(root, "results/race", "vin_nav15_k30_s2", 0.80, 2.5)  # VIN's stage 2 still going
+    cut = ship()
+    assert cut.returncode == 1 and "vin_nav15_k30_s2: not finished" in cut.stderr
+    assert not (ck / "v1").exists()
+    assert (ck / "gppn_nav15.safetensors").read_bytes() == b"first gppn"
+    record(root, "results/race", "vin_nav15_k30_s2", 0.80, 4.0)
+    for run in range(2):  # the rerun: the same files
+        done = ship()
+        assert done.returncode == 0, done.stderr
+        for model, row in (("gppn", "gppn_nav15_k10h64_s2"), ("vin", "vin_nav15_k30_s2")):
+            shipped, first = ck / f"{model}_nav15", ck / "v1" / f"{model}_nav15"
+            assert shipped.with_suffix(".safetensors").read_bytes() == f"race {row}".encode()
+            assert (shipped.with_suffix(".json").read_text()
+                    == (ck / "race" / f"{row}.json").read_text())
+            assert first.with_suffix(".safetensors").read_bytes() == f"first {model}".encode()
+        moved = json.loads((ck / "e2e_gppn_nav15.json").read_text())["planner"]
+        assert moved == {**mapper["planner"], "checkpoint": "checkpoints/v1/gppn_nav15"}
+        assert ("planner now at" in done.stdout) == (run == 0)
+    # the shipped SPT is the race's row (its recipe): kept where it is
+    assert (ck / "spt_nav15.safetensors").read_bytes() == b"first spt"
+    assert not (ck / "v1" / "spt_nav15.json").exists()
+
+
 def test_gpu_large_trains_resumably_across_calls_with_its_state_kept_in_the_tree(tmp_path):
     """scripts/gpu_large.sh, here on the CPU with tiny sets and a tiny SPT: a call cut after
     its first step (its minutes spent) hands back the resume state, --keep puts it in the

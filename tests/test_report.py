@@ -162,7 +162,8 @@ def test_race_final_table_from_evaluations_and_checkpoint_chains(tmp_path, capsy
 
 def test_best_checkpoint_per_model_among_shipped_and_race_records(tmp_path, capsys):
     """--best: the highest validation per model and validation set (same file and maps),
-    shipped and race records alike, with its stages; mappers and other sets not mixed in."""
+    shipped, race and first-release (v1/) records alike, with its stages; a shipped copy of a
+    race run one row; mappers and other sets not mixed in."""
     def record(path, model, acc, val="data/nav15_val.npz", maps=2000, init=None):
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps({
@@ -170,21 +171,27 @@ def test_best_checkpoint_per_model_among_shipped_and_race_records(tmp_path, caps
             "init": init, "validation": {"val_accuracy": acc, "epoch": 3.5}}))
 
     stage1 = {"training": {"epochs": 4}, "init": None}
-    record(tmp_path / "gppn_nav15.json", "gppn", 0.985)
+    record(tmp_path / "v1" / "gppn_nav15.json", "gppn", 0.985)
     record(tmp_path / "race" / "gppn_nav15_k10h64_s2.json", "gppn", 0.9955, init=stage1)
+    (tmp_path / "gppn_nav15.json").write_text(  # shipped: the race's stage 2
+        (tmp_path / "race" / "gppn_nav15_k10h64_s2.json").read_text())
     record(tmp_path / "race" / "gppn_nav15_k10h64_s1.json", "gppn", 0.995)
     record(tmp_path / "gppn_nav15_fewer.json", "gppn", 0.999, maps=100)  # other maps
     record(tmp_path / "spt_nav15.json", "spt", 0.992)
+    record(tmp_path / "race" / "spt_nav15_base_s2.json", "spt", 0.991)
+    (tmp_path / "spt_nav15_old.json").write_text(  # a copy of a race run, not the best
+        (tmp_path / "race" / "spt_nav15_base_s2.json").read_text())
     (tmp_path / "e2e_spt_nav15.json").write_text(json.dumps({"planner": {}, "validation": {}}))
     readme = tmp_path / "README.md"
     readme.write_text("<!-- best:start -->\n<!-- best:end -->\n")
     assert report.main(["--best", str(tmp_path), "--readme", str(readme)]) == 0
     lines = readme.read_text().splitlines()[3:-1]
     assert lines[0] == "| spt | `data/nav15_val.npz` (2000) | `checkpoints/spt_nav15` | 99.20 | " \
-        "4 (4) | 3.50 (4) | - |"
+        "4 (4) | 3.50 (4) | `spt_nav15_old` (= `race/spt_nav15_base_s2`) 99.10 |"
     assert lines[1] == ("| gppn | `data/nav15_val.npz` (2000) | "
-                        "`checkpoints/race/gppn_nav15_k10h64_s2` | 99.55 | 8 (4 + 4) | 3.50 (4) "
-                        "| `race/gppn_nav15_k10h64_s1` 99.50, `gppn_nav15` 98.50 |")
+                        "`checkpoints/gppn_nav15` (= `race/gppn_nav15_k10h64_s2`) | 99.55 | "
+                        "8 (4 + 4) | 3.50 (4) | `race/gppn_nav15_k10h64_s1` 99.50, "
+                        "`v1/gppn_nav15` 98.50 |")
     assert lines[2] == ("| gppn | `data/nav15_val.npz` (100) | `checkpoints/gppn_nav15_fewer` "
                         "| 99.90 | 4 (4) | 3.50 (4) | - |")
     assert len(lines) == 3

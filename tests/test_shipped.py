@@ -75,16 +75,30 @@ def test_race_checkpoint_records_its_budget(name):
     assert acc >= info["validation"]["val_accuracy"] - 0.02, (name, acc)
 
 
+@pytest.mark.parametrize("domain", ["nav15", "manip18"])
+def test_shipped_baselines_had_spts_epochs(domain):
+    """Issue 13: once a domain's race is shipped (scripts/race_ship.sh; the first release's
+    files in checkpoints/v1/), the shipped GPPN and VIN record the shipped SPT's epochs, in as
+    many stages."""
+    from planners.report import chain_epochs
+
+    if not (CHECKPOINTS / "v1" / f"gppn_{domain}.json").exists():
+        pytest.skip(f"the {domain} race is not shipped yet")
+    spt, *baselines = (chain_epochs(json.loads((CHECKPOINTS / f"{m}_{domain}.json").read_text()))
+                       for m in ("spt", "gppn", "vin"))
+    assert spt == [4, 4] and all(b == spt for b in baselines), (spt, baselines)
+
+
 def test_shipped_e2e_mapper():
     """The shipped navigation mapper loads, holds the shipped SPT unchanged (frozen), and
     records the view settings it was trained on."""
     if not (CHECKPOINTS / "e2e_spt_nav15.json").exists():
         pytest.skip("checkpoints/e2e_spt_nav15 is not shipped yet")
-    from e2e.model import load_e2e, load_planner
+    from e2e.model import load_e2e, recorded_planner
 
     mapper, planner, info = load_e2e(CHECKPOINTS / "e2e_spt_nav15")
-    shipped, pinfo = load_planner("spt", None)
-    assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+    shipped, pinfo = recorded_planner(info)  # the file it names, its SHA-256 checked
+    assert info["planner"]["frozen"] and info["planner"]["checkpoint"] == "checkpoints/spt_nav15"
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
     views = info["view_settings"]
@@ -127,7 +141,7 @@ def fresh_arm_maps(tmp_path_factory):
 def arm_scores(fresh_arm_maps):
     """(mapper, all-free baseline, recorded validation) scores of each shipped arm mapper."""
     from e2e.arm import evaluate_arm
-    from e2e.model import load_e2e, load_planner
+    from e2e.model import load_e2e, recorded_planner
 
     scores, free = {}, {}  # free: the all-free map through each planner, scored once
     for planner_name, supervision, encoder in ARM_SHIPPED:
@@ -137,8 +151,8 @@ def arm_scores(fresh_arm_maps):
         mapper, planner, info = load_e2e(path, kind="e2e_manip")
         assert mapper.cfg.encoder == encoder
         assert info["training"]["supervision"] == supervision
-        shipped, pinfo = load_planner(planner_name, None, torus=True)
-        assert info["planner"]["frozen"] and info["planner"]["sha256"] == pinfo["sha256"]
+        shipped, pinfo = recorded_planner(info)  # the file it names, its SHA-256 checked
+        assert info["planner"]["frozen"] and pinfo["model"] == planner_name
         for k, v in shipped.state_dict().items():
             assert torch.equal(planner.state_dict()[k], v), k
         # the test-time views with soft or thresholded, or that alone, chosen on validation

@@ -1,0 +1,20 @@
+# Issue 13: each model's last race stage for a domain, in one place (sourced by
+# scripts/race_eval.sh, which scores them on the test sets, and scripts/race_ship.sh, which
+# ships them as checkpoints/<model>_<domain>). `race_rows nav15|manip18` sets ROWS
+# (row=checkpoint: spt, gppn, vin) and SETS (the domain's test sets).
+race_rows() {
+    local gppn
+    [[ $1 =~ ^(nav15|manip18)$ ]] || { echo "unknown domain $1 (nav15 or manip18)" >&2; return 2; }
+    gppn=gppn_${1}_$(bash scripts/race_winner.sh "$1")_s2 || return 1  # the width better on validation
+    case $1 in
+        # SPT navigation: the shipped two-stage checkpoint, the recipe the race copies
+        nav15) SETS=(nav15_test nav15_more nav15_real)
+               ROWS=(spt_nav15=checkpoints/spt_nav15 "$gppn=checkpoints/race/$gppn"
+                     vin_nav15_k30_s2=checkpoints/race/vin_nav15_k30_s2) ;;
+        # SPT manipulation: the race's two stages (the first shipped spt_manip18 had one)
+        manip18) SETS=(manip18_test manip18_more)
+                 ROWS=(spt_manip18_base_s2=checkpoints/race/spt_manip18_base_s2
+                       "$gppn=checkpoints/race/$gppn"
+                       vin_manip18_k30_s2=checkpoints/race/vin_manip18_k30_s2) ;;
+    esac
+}
