@@ -21,6 +21,7 @@ for pair in "${ROWS[@]}"; do
         echo "$ck.json is gone: keeping the row scored from it in $out" >&2
         continue
     fi
+    race_finished "$row" "$ck" || { echo "run scripts/race.sh $row to its end first" >&2; exit 1; }
     mkdir -p "$out"
     if ! cmp -s "$ck.json" "$out/checkpoint.json"; then  # retrained: score it again
         rm -f "$out"/*.json

@@ -1,7 +1,9 @@
 # Issue 13: each model's last race stage for a domain, in one place (sourced by
 # scripts/race_eval.sh, which scores them on the test sets, and scripts/race_ship.sh, which
 # ships them as checkpoints/<model>_<domain>). `race_rows nav15|manip18` sets ROWS
-# (row=checkpoint: spt, gppn, vin) and SETS (the domain's test sets).
+# (row=checkpoint: spt, gppn, vin) and SETS (the domain's test sets); `race_finished ROW CK`
+# fails, saying why, unless a race run's 4 epochs are logged in results/race/ and CK's
+# record is the logged run's (a row that is a shipped file, not a race run, passes).
 race_rows() {
     local gppn
     [[ $1 =~ ^(nav15|manip18)$ ]] || { echo "unknown domain $1 (nav15 or manip18)" >&2; return 2; }
@@ -17,4 +19,14 @@ race_rows() {
                        "$gppn=checkpoints/race/$gppn"
                        vin_manip18_k30_s2=checkpoints/race/vin_manip18_k30_s2) ;;
     esac
+}
+
+race_finished() {
+    local log=results/race/${1}_log.csv
+    [[ $2 == checkpoints/race/* ]] || return 0
+    if [[ ! -f $log || $(tail -n 1 "$log" | cut -d, -f2) != 4.0 ]] \
+        || ! cmp -s "$2.json" "results/race/$1.json"; then
+        echo "$1: not finished (its 4 epochs in $log, its candidate $2.json)" >&2
+        return 1
+    fi
 }

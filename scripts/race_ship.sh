@@ -16,12 +16,7 @@ ship=() moved=()
 for pair in "${ROWS[@]}"; do  # all finished, or none shipped
     row=${pair%%=*} ck=${pair#*=}
     [[ $ck == checkpoints/${row%%_*}_$domain ]] && continue  # already shipped (spt_nav15)
-    log=results/race/${row}_log.csv
-    if [[ ! -f $log || $(tail -n 1 "$log" | cut -d, -f2) != 4.0 ]] \
-        || ! cmp -s "$ck.json" "results/race/$row.json"; then
-        echo "$row: not finished (its 4 epochs in $log, its candidate $ck.json); nothing shipped" >&2
-        exit 1
-    fi
+    race_finished "$row" "$ck" || { echo "nothing shipped" >&2; exit 1; }
     ship+=("$pair")
 done
 for pair in "${ship[@]}"; do

@@ -122,6 +122,22 @@ def test_ship_moves_the_first_release_aside_and_repoints_its_mappers_only_when_f
     assert not (ck / "v1" / "spt_nav15.json").exists()
 
 
+def test_the_final_table_scores_no_unfinished_run(root):
+    """scripts/race_eval.sh refuses a domain while a row's stage 2 has not logged its 4
+    epochs (the candidate so far would be scored as final)."""
+    for script_name in ("race_eval.sh", "race_rows.sh"):
+        shutil.copy(SCRIPTS / script_name, root / "scripts")
+    for name in ("manip18_test", "manip18_more"):
+        (root / "data" / f"{name}.npz").touch()
+    for name in ("gppn_manip18_k20h32_s1", "gppn_manip18_k10h64_s1", "spt_manip18_base_s2"):
+        record(root, "checkpoints/race", name, 0.99, 4.0)
+        shutil.copy(root / "checkpoints/race" / f"{name}.json", root / "results/race")
+    record(root, "results/race", "spt_manip18_base_s2", 0.99, 1.5)  # still going
+    cut = script(root, "race_eval.sh", "manip18")
+    assert cut.returncode == 1 and "spt_manip18_base_s2: not finished" in cut.stderr
+    assert not (root / "results/race/final").exists()
+
+
 def test_gpu_large_trains_resumably_across_calls_with_its_state_kept_in_the_tree(tmp_path):
     """scripts/gpu_large.sh, here on the CPU with tiny sets and a tiny SPT: a call cut after
     its first step (its minutes spent) hands back the resume state, --keep puts it in the
