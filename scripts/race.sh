@@ -48,8 +48,9 @@ common=(--model "$model" "${args[@]}" --data "data/${domain}_train.npz"
         --log-every 100 --threads "$threads")
 bash scripts/race_park.sh --restore "$name"  # a cut run kept across machines
 kept=results/race/$name.json log=results/race/${name}_log.csv
-if [[ ! -f runs/race/$name/resume.json && -f $log ]] && cmp -s "$kept" "checkpoints/race/$name.json" \
-    && [[ $(tail -n 1 "$log" | cut -d, -f2) == 4.0 ]]; then  # finished on another machine
+source scripts/race_rows.sh  # race_finished: its 4 epochs logged, its candidate the logged one
+if [[ ! -f runs/race/$name/resume.json ]] && race_finished "$name" "checkpoints/race/$name" 2>/dev/null
+then  # finished on another machine
     echo "$name: finished (its 4 epochs logged in $log, its candidate $kept)" >&2
     exit 0
 fi

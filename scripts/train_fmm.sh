@@ -3,8 +3,9 @@
 # synthetic rectangle maps only, each fine-tuned from the action-distance checkpoint of the
 # same model shipped at the time (--init; GPPN's and VIN's are the first release's, in
 # checkpoints/v1/ since the race's equal-budget ones were shipped). Rerun a line to resume
-# it. Usage: bash scripts/train_fmm.sh [spt|gppn|vin|all|eval] (THREADS=1 by default: it runs beside the e2e mapper). eval scores
-# the FMM and the action-distance checkpoints on a fresh FMM test set (results/fmm/).
+# it. Usage: bash scripts/train_fmm.sh [spt|gppn|vin|all|eval] (THREADS=1 by default: it
+# runs beside the e2e mapper). eval scores the FMM and the action-distance checkpoints on a
+# fresh FMM test set (results/fmm/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}

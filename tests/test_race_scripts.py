@@ -21,7 +21,7 @@ def root(tmp_path) -> Path:
     """A checkout with the race scripts, the four race datasets (empty files: present, so
     ``need`` makes none) and a Python that fails if anything tries to train."""
     (tmp_path / "scripts").mkdir()
-    for script in ("race.sh", "race_park.sh", "race_winner.sh", "datasets.sh"):
+    for script in ("race.sh", "race_park.sh", "race_winner.sh", "race_rows.sh", "datasets.sh"):
         shutil.copy(SCRIPTS / script, tmp_path / "scripts")
     (tmp_path / "data").mkdir()
     for name in ("nav15_train", "nav15_val", "manip18_train", "manip18_val"):
