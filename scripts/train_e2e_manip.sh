@@ -19,6 +19,9 @@ common=(--data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32
 # gradient no longer points at the obstacles (README). The bound (weight 10, |logit| <= 1.4,
 # widening to 4 over the run) keeps the map where it does.
 bound=(--logit-penalty 10 --logit-margin 1.4 --logit-margin-final 4)
+# The arm mappers plan through the first release's <planner>_manip18 (its SHA-256 is in each
+# mapper's record): checkpoints/v1/ once scripts/race_ship.sh has shipped the race's ones.
+first_release() { local f=checkpoints/v1/$1; [[ -f $f.json ]] || f=checkpoints/$1; echo "$f"; }
 name=${1:?name}
 # NAME = e2e_<planner>_manip18[_<supervision>]: planner spt | gppn | vin (the shipped
 # <planner>_manip18, frozen; the same mapper for all three), supervision dense (no suffix) |
@@ -32,6 +35,7 @@ stage2() {  # stage2 INIT EPOCHS [extra flags]
     local init=$1 epochs=$2
     shift 2
     $PY -m e2e.train --planner spt --freeze "${common[@]}" --seed 1 --lr 3e-4 \
+        --planner-checkpoint "$(first_release spt_manip18)" \
         --warmup-steps 100 --logit-penalty 10 --logit-margin 4 --logit-margin-final 6 \
         --epochs "$epochs" --init "$init" "$@" --out "runs/cand/$name" --run-dir "runs/$name"
 }
@@ -86,4 +90,5 @@ else
     exit 2
 fi
 $PY -m e2e.train --planner "$planner" --freeze "${common[@]}" "${bound[@]}" --epochs 0.8 \
+    --planner-checkpoint "$(first_release "${planner}_manip18")" \
     --supervision "${sup/_/-}" "${extra[@]}" --out "runs/cand/$name" --run-dir "runs/$name"
