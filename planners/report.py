@@ -118,7 +118,7 @@ def race_table(folder: Path) -> str:
     records, ``NAME_log.csv`` + ``NAME.json`` in ``folder``: per run its settings, how far it
     got (epochs, wall minutes and threads), the validation accuracy at 1, 2 and 4 epochs of
     its stage (the last validation at or before) and its best."""
-    lines = ["| run (_s1, _s2: stage) | settings | epochs run (this stage) | wall min (threads) | "
+    lines = ["| run (_sN: stage N) | settings | epochs run (this stage) | wall min (threads) | "
              "validation % at 1 / 2 / 4 "
              "epochs | best validation % (epoch) |", "|---|---|---|---|---|---|"]
     logs = sorted(folder.glob("*_log.csv"))
@@ -144,7 +144,7 @@ def race_table(folder: Path) -> str:
 
 
 RACE_RUN = re.compile(r"^(?P<chain>(?P<model>[a-z]+)_(?P<domain>nav15|manip18)_[a-z0-9]+)"
-                      r"_s(?P<stage>[12])$")
+                      r"_s(?P<stage>[123])$")
 
 
 class Curve(NamedTuple):
@@ -158,8 +158,9 @@ class Curve(NamedTuple):
 def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[str, Curve]]:
     """The race's validation curves for a figure: per domain (``nav15``, ``manip18``), per
     chain (``gppn_nav15_k10h64``: a run's stages) the points ``(epochs, wall hours,
-    accuracy)`` from ``folder``'s ``NAME_log.csv`` files, a stage 2 placed after the end
-    of its stage 1 (its last logged epoch and second). ``records``: checkpoint JSONs whose
+    accuracy)`` from ``folder``'s ``NAME_log.csv`` files, each stage placed after the end
+    of the one before (its last logged epoch and second), or, where that one left no log,
+    after its record's earlier stages (``init_offset``). ``records``: checkpoint JSONs whose
     logs were not kept (the shipped SPTs), each one point per stage (its kept step; stage 2
     after stage 1's kept step), named by the file."""
     runs = {}
@@ -168,13 +169,19 @@ def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[
         if m:
             runs[(m["domain"], m["chain"], int(m["stage"]))] = csv_rows(log)
     curves: dict[str, dict[str, list]] = {}
+    ends: dict[tuple[str, str], tuple[int, float, float]] = {}  # a chain's last placed stage
     for (domain, chain, stage), rows in sorted(runs.items()):
         epoch0 = hours0 = 0.0
-        if stage == 2:
-            first = runs.get((domain, chain, 1))
-            if not first:
-                continue  # a stage 2 without its stage 1's log has no place on the axis
-            epoch0, hours0 = float(first[-1]["epoch"]), float(first[-1]["seconds"]) / 3600
+        if stage > 1:
+            last = ends.get((domain, chain))
+            if last and last[0] == stage - 1:
+                _, epoch0, hours0 = last
+            elif (start := init_offset(folder / f"{chain}_s{stage}.json")) is not None:
+                epoch0, hours0 = start
+            else:
+                continue  # neither its last stage's log nor its record: no place on the axis
+        ends[(domain, chain)] = (stage, epoch0 + float(rows[-1]["epoch"]),
+                                 hours0 + float(rows[-1]["seconds"]) / 3600)
         curves.setdefault(domain, {}).setdefault(chain, Curve([])).points.extend(
             (epoch0 + float(r["epoch"]), hours0 + float(r["seconds"]) / 3600,
              float(r["val_accuracy"])) for r in rows if r["val_accuracy"])
@@ -189,6 +196,19 @@ def race_curves(folder: Path, records: tuple[Path, ...] = ()) -> dict[str, dict[
             epoch0, hours0 = points[-1][0], points[-1][1]
         curves.setdefault(domain, {})[f"{path.stem} (kept steps)"] = Curve(points, False)
     return curves
+
+
+def init_offset(record: Path) -> tuple[float, float] | None:
+    """Where a stage whose earlier stages left no log starts on the race figure's axes: its
+    record's earlier stages' epochs in all and their seconds at their kept steps (the shipped
+    SPT's, whose logs were not kept), in hours; None without a record or earlier stages."""
+    if not record.exists():
+        return None
+    earlier = record_stages(json.loads(record.read_text()))[:-1]
+    if not earlier:
+        return None
+    return (sum(float(st["training"]["epochs"]) for st in earlier),
+            sum(st["validation"]["seconds"] for st in earlier) / 3600)
 
 
 def plot_race_curves(curves: dict[str, dict[str, Curve]], out: Path) -> None:
@@ -212,15 +232,17 @@ def plot_race_curves(curves: dict[str, dict[str, Curve]], out: Path) -> None:
             for ax, x in zip(row, (0, 1), strict=True):
                 ax.plot([p[x] for p in curve.points], [100 * (1 - p[2]) for p in curve.points],
                         color=colours.get(model, "C3"), label=chain, **style)
-        for ax, xlabel in zip(row, ("epochs (stage 2 after epoch 4)", "wall hours (logged)"),
-                              strict=True):
+        for ax, xlabel in zip(row, ("epochs (each stage after the last)",
+                                    "wall hours (logged)"), strict=True):
             ax.set_yscale("log")
             ax.set_xlabel(xlabel)
             ax.set_ylabel("validation error %")
             ax.set_title(f"{domain}: validation error against "
                          f"{xlabel.split(' (')[0]}", fontsize=10)
             ax.grid(True, which="both", alpha=0.3)
-        row[0].axvline(4, color="grey", linewidth=0.8)
+        reach = max(p[0] for curve in curves[domain].values() for p in curve.points)
+        for stage_end in range(4, int(reach), 4):  # the race's stages are 4 epochs each
+            row[0].axvline(stage_end, color="grey", linewidth=0.8)
         row[0].legend(fontsize=7)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)

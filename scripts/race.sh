@@ -5,11 +5,13 @@
 # (dihedral for navigation; conventions for manipulation: half the batches the arm's own
 # symmetries, half any torus symmetry with theta2 relative or absolute, since planners trained
 # on one generator's axes and angles fail on another's, README) and a second cosine from 4/7
-# of stage 1's rate (SPT: 7e-4 then 4e-4); each model keeps its own stage-1 learning rate (GPPN 1e-3,
-# VIN 3e-3, SPT 7e-4, as shipped). GPPN's K comes from the like-for-like K rule
+# of stage 1's rate (SPT: 7e-4 then 4e-4); each model keeps its own stage-1 learning rate
+# (GPPN 1e-3, VIN 3e-3, SPT 7e-4, as shipped). Stage 3 (navigation so far) = stage 2's recipe
+# once more from stage 2, another seed (SPT's from the shipped spt_nav15, the race's SPT
+# navigation stage 2). GPPN's K comes from the like-for-like K rule
 # (scripts/k_rule.sh, README "Choosing K"): 32 hidden channels K = 20, or 64 channels K = 10;
 # the two are compared on validation after stage 1 and the better one goes on to stage 2.
-# Usage: bash scripts/race.sh NAME [THREADS], NAME = <model>_<nav15|manip18>_<variant>_s<1|2>,
+# Usage: bash scripts/race.sh NAME [THREADS], NAME = <model>_<nav15|manip18>_<variant>_s<1|2|3>,
 # e.g. gppn_nav15_k20h32_s1. Rerun the same line to resume. Candidates (the best step on
 # validation so far) go to checkpoints/race/, tracked, so a commit keeps them: the first race's
 # candidates, in runs/race/cand/, were lost with a move to another machine. Resume states stay
@@ -26,8 +28,8 @@ source scripts/datasets.sh
 need nav15_train nav15_val manip18_train manip18_val
 name=${1:?name}
 threads=${2:-1}
-if [[ ! $name =~ ^(spt|gppn|vin)_(nav15|manip18)_([a-z0-9]+)_s([12])$ ]]; then
-    echo "unknown run $name (<spt|gppn|vin>_<nav15|manip18>_<variant>_s<1|2>)" >&2
+if [[ ! $name =~ ^(spt|gppn|vin)_(nav15|manip18)_([a-z0-9]+)_s([123])$ ]]; then
+    echo "unknown run $name (<spt|gppn|vin>_<nav15|manip18>_<variant>_s<1|2|3>)" >&2
     exit 2
 fi
 model=${BASH_REMATCH[1]} domain=${BASH_REMATCH[2]} variant=${BASH_REMATCH[3]}
@@ -49,8 +51,8 @@ common=(--model "$model" "${args[@]}" --data "data/${domain}_train.npz"
 bash scripts/race_park.sh --restore "$name"  # a cut run kept across machines
 kept=results/race/$name.json log=results/race/${name}_log.csv
 source scripts/race_rows.sh  # race_finished: its 4 epochs logged, its candidate the logged one
-if [[ ! -f runs/race/$name/resume.json ]] && race_finished "$name" "checkpoints/race/$name" 2>/dev/null
-then  # finished on another machine
+if [[ ! -f runs/race/$name/resume.json ]] \
+    && race_finished "$name" "checkpoints/race/$name" 2>/dev/null; then  # on another machine
     echo "$name: finished (its 4 epochs logged in $log, its candidate $kept)" >&2
     exit 0
 fi
@@ -58,9 +60,10 @@ if [[ $stage == 1 ]]; then
     $PY -m planners.train "${common[@]}" --lr $lr1 --warmup-steps 500 --seed 0 \
         --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 else
-    $PY -m planners.train "${common[@]}" --lr $lr2 --warmup-steps 200 --seed 1 \
-        --augment $aug --init "checkpoints/race/${name%_s2}_s1" \
-        --out "checkpoints/race/$name" --run-dir "runs/race/$name"
+    init=checkpoints/race/${name%_s[23]}_s$((stage - 1))
+    [[ $name == spt_nav15_base_s3 ]] && init=checkpoints/spt_nav15  # the race's SPT nav stage 2
+    $PY -m planners.train "${common[@]}" --lr $lr2 --warmup-steps 200 --seed $((stage - 1)) \
+        --augment $aug --init "$init" --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 fi
 mkdir -p results/race  # finished: its log and candidate's record say so on any machine
 cp "runs/race/$name/log.csv" "$log.tmp" && mv "$log.tmp" "$log"

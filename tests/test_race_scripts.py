@@ -228,3 +228,18 @@ def test_race_stop_waits_for_the_next_save_of_a_trainer_that_does_not_catch_sigt
     step = json.loads((parked / "resume.json").read_text())["step"]
     assert step > before and (parked / "resume.safetensors").read_text() == f"w{step}"
     assert f"old: stopped at step {step}" in done.stdout
+
+
+def test_stage_3_goes_on_from_stage_2_and_spt_navigation_from_the_shipped_one(root):
+    """scripts/race.sh NAME_s3: stage 2's recipe from the run's stage 2 (another seed); SPT
+    navigation's stage 2 is the shipped checkpoints/spt_nav15."""
+    for name, init in (("gppn_nav15_k10h64_s3", "checkpoints/race/gppn_nav15_k10h64_s2"),
+                       ("spt_nav15_base_s3", "checkpoints/spt_nav15")):
+        run = script(root, "race.sh", name, "1", python="echo")  # prints the trainer's line
+        args = run.stdout.split()
+        assert args[:2] == ["-m", "planners.train"], run.stderr
+        assert args[args.index("--init") + 1] == init
+        assert args[args.index("--seed") + 1] == "2" and "--augment" in args
+        assert args[args.index("--out") + 1] == f"checkpoints/race/{name}"
+    bad = script(root, "race.sh", "spt_nav15_base_s4", "1", python="echo")
+    assert bad.returncode == 2 and "unknown run" in bad.stderr

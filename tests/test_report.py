@@ -113,11 +113,20 @@ def test_race_curves_chain_the_stages_on_epochs_and_wall_time(tmp_path):
     record.write_text(json.dumps({"validation": {"epoch": 3.0, "seconds": 3600,
                                                  "val_accuracy": 0.95},
                                   "train_meta": {"domain": "nav", "size": 15}, "init": stage1}))
+    (tmp_path / "gppn_nav15_k10h64_s3_log.csv").write_text(f"{head}\n100,1.0,0,1,0.1,0.95,900\n")
+    # a stage 3 from the shipped SPT (whose stages left no log): after its record's stages
+    stage2 = {"training": {"epochs": 4}, "validation": {"epoch": 3.0, "seconds": 3600},
+              "init": {**stage1, "training": {"epochs": 4}}}
+    (tmp_path / "spt_nav15_base_s3_log.csv").write_text(f"{head}\n100,2.0,0,1,0.1,0.97,3600\n")
+    (tmp_path / "spt_nav15_base_s3.json").write_text(json.dumps({"init": stage2}))
     curves = report.race_curves(tmp_path, (record,))
-    # stage 2 after stage 1's last logged row (epoch 2, 2 h); a stage 2 alone has no place
+    # stage 2 after stage 1's last logged row (epoch 2, 2 h), stage 3 after stage 2's (3, 2.5);
+    # a stage 2 alone has no place
     assert curves == {"nav15": {
-        "gppn_nav15_k10h64": report.Curve([(1.0, 1.0, 0.5), (2.0, 2.0, 0.8), (3.0, 2.5, 0.9)]),
-        "spt_nav15 (kept steps)": report.Curve([(4.0, 2.0, 0.9), (7.0, 3.0, 0.95)], False)}}
+        "gppn_nav15_k10h64": report.Curve([(1.0, 1.0, 0.5), (2.0, 2.0, 0.8), (3.0, 2.5, 0.9),
+                                           (4.0, 2.75, 0.95)]),
+        "spt_nav15 (kept steps)": report.Curve([(4.0, 2.0, 0.9), (7.0, 3.0, 0.95)], False),
+        "spt_nav15_base": report.Curve([(10.0, 4.0, 0.97)])}}
     out = tmp_path / "docs" / "race.png"
     report.plot_race_curves(curves, out)
     assert out.stat().st_size > 1000
