@@ -241,7 +241,7 @@ def plot_race_curves(curves: dict[str, dict[str, Curve]], out: Path) -> None:
                          f"{xlabel.split(' (')[0]}", fontsize=10)
             ax.grid(True, which="both", alpha=0.3)
         reach = max(p[0] for curve in curves[domain].values() for p in curve.points)
-        for stage_end in range(4, int(reach), 4):  # the race's stages are 4 epochs each
+        for stage_end in range(4, int(np.ceil(reach)), 4):  # the race's stages: 4 epochs each
             row[0].axvline(stage_end, color="grey", linewidth=0.8)
         row[0].legend(fontsize=7)
     fig.tight_layout()
