@@ -23,9 +23,7 @@ for dir in runs/race/*/; do
     cp "$dir/log.csv" "$kept"
     cp "checkpoints/race/$name.json" "results/race/$name.json"
 done
-# the first release's one-stage SPT manipulation (no log kept), checkpoints/v1/ once shipped
-manip=checkpoints/v1/spt_manip18.json
-[[ -f $manip ]] || manip=checkpoints/spt_manip18.json
+source scripts/race_rows.sh  # the first release's one-stage SPT manipulation (no log kept)
 $PY -m planners.report --race results/race --race-curves docs/race_curves.png \
-    --race-records checkpoints/spt_nav15.json "$manip"
+    --race-records checkpoints/spt_nav15.json "$(first_release spt_manip18).json"
 $PY -m planners.report --best checkpoints  # which checkpoint of each model to use

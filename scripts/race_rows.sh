@@ -4,6 +4,8 @@
 # (row=checkpoint: spt, gppn, vin) and SETS (the domain's test sets); `race_finished ROW CK`
 # fails, saying why, unless a race run's 4 epochs are logged in results/race/ and CK's
 # record is the logged run's (a row that is a shipped file, not a race run, passes).
+# `first_release NAME` prints where the first release's checkpoints/NAME is: checkpoints/v1/
+# once scripts/race_ship.sh has shipped the race's file in its place.
 race_rows() {
     local gppn
     [[ $1 =~ ^(nav15|manip18)$ ]] || { echo "unknown domain $1 (nav15 or manip18)" >&2; return 2; }
@@ -29,4 +31,10 @@ race_finished() {
         echo "$1: not finished (its 4 epochs in $log, its candidate $2.json)" >&2
         return 1
     fi
+}
+
+first_release() {
+    local f=checkpoints/v1/$1
+    [[ -f $f.json ]] || f=checkpoints/$1
+    echo "$f"
 }

@@ -20,8 +20,8 @@ common=(--data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32
 # widening to 4 over the run) keeps the map where it does.
 bound=(--logit-penalty 10 --logit-margin 1.4 --logit-margin-final 4)
 # The arm mappers plan through the first release's <planner>_manip18 (its SHA-256 is in each
-# mapper's record): checkpoints/v1/ once scripts/race_ship.sh has shipped the race's ones.
-first_release() { local f=checkpoints/v1/$1; [[ -f $f.json ]] || f=checkpoints/$1; echo "$f"; }
+# mapper's record; race_rows.sh's first_release says where it is)
+source scripts/race_rows.sh
 name=${1:?name}
 # NAME = e2e_<planner>_manip18[_<supervision>]: planner spt | gppn | vin (the shipped
 # <planner>_manip18, frozen; the same mapper for all three), supervision dense (no suffix) |
