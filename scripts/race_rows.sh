@@ -5,16 +5,20 @@
 # fails, saying why, unless a race run's 4 epochs are logged in results/race/ and CK's
 # record is the logged run's (a row that is a shipped file, not a race run, passes).
 # `first_release NAME` prints where the first release's checkpoints/NAME is: checkpoints/v1/
-# once scripts/race_ship.sh has shipped the race's file in its place.
+# once scripts/race_ship.sh has shipped the race's file in its place. `race_previous ROW`
+# prints the checkpoint a stage 2 or 3 starts from (scripts/race.sh) and that a stage 3 is
+# weighed against before shipping (scripts/race_ship.sh): the row's stage before it.
 race_rows() {
     local gppn
     [[ $1 =~ ^(nav15|manip18)$ ]] || { echo "unknown domain $1 (nav15 or manip18)" >&2; return 2; }
     gppn=gppn_${1}_$(bash scripts/race_winner.sh "$1")_s2 || return 1  # the width better on validation
     case $1 in
-        # SPT navigation: the shipped two-stage checkpoint, the recipe the race copies
+        # navigation: every model's stage 3, 12 epochs each (README: set before any result)
         nav15) SETS=(nav15_test nav15_more nav15_real)
-               ROWS=(spt_nav15=checkpoints/spt_nav15 "$gppn=checkpoints/race/$gppn"
-                     vin_nav15_k30_s2=checkpoints/race/vin_nav15_k30_s2) ;;
+               gppn=${gppn%_s2}_s3
+               ROWS=(spt_nav15_base_s3=checkpoints/race/spt_nav15_base_s3
+                     "$gppn=checkpoints/race/$gppn"
+                     vin_nav15_k30_s3=checkpoints/race/vin_nav15_k30_s3) ;;
         # SPT manipulation: the race's two stages (the first shipped spt_manip18 had one)
         manip18) SETS=(manip18_test manip18_more)
                  ROWS=(spt_manip18_base_s2=checkpoints/race/spt_manip18_base_s2
@@ -30,6 +34,15 @@ race_finished() {
         || ! cmp -s "$2.json" "results/race/$1.json"; then
         echo "$1: not finished (its 4 epochs in $log, its candidate $2.json)" >&2
         return 1
+    fi
+}
+
+race_previous() {
+    [[ $1 =~ _s([23])$ ]] || { echo "$1: no stage before it" >&2; return 2; }
+    if [[ $1 == spt_nav15_base_s3 ]]; then  # SPT's navigation stage 2: the first spt_nav15
+        first_release spt_nav15
+    else
+        echo "checkpoints/race/${1%_s[23]}_s$((BASH_REMATCH[1] - 1))"
     fi
 }
 

@@ -33,7 +33,8 @@ def root(tmp_path) -> Path:
 
 def record(root: Path, where: str, name: str, acc: float, epochs_logged: float) -> None:
     """A stage's candidate record in ``where`` and its log in results/race/."""
-    info = {"training": {"epochs": 4}, "validation": {"val_accuracy": acc, "step": 9000}}
+    info = {"training": {"epochs": 4, "val": "data/nav15_val.npz", "val_maps": 2000},
+            "validation": {"val_accuracy": acc, "step": 9000}}
     (root / where / f"{name}.json").write_text(json.dumps(info))
     (root / "results/race" / f"{name}_log.csv").write_text(
         HEAD + f"9000,{epochs_logged},0.1,1.0,1.0,{acc},100\n")
@@ -70,28 +71,31 @@ def test_a_finished_run_is_not_trained_again_and_an_unfinished_one_is(root):
     assert again.returncode != 0 and "finished" not in again.stderr
 
 
-def test_ship_moves_the_first_release_aside_and_repoints_its_mappers_only_when_finished(root):
-    """scripts/race_ship.sh nav15: once every row's 4 epochs are logged, the race's GPPN and VIN
-    become checkpoints/<model>_nav15, the first release's files move to checkpoints/v1/ and the
-    mapper record that planned through one points at it (SHA-256 unchanged); until then
-    nothing moves, and a rerun changes nothing."""
+def test_ship_moves_the_first_release_aside_and_ships_a_stage_3_only_where_it_is_better(root):
+    """scripts/race_ship.sh nav15: once every row's stage 3 has logged its 4 epochs, each model
+    ships the better of its stages 2 and 3 on validation (GPPN's and SPT's stage 3 here, VIN's
+    stage 2), the first release's files move to checkpoints/v1/ and the mapper record that
+    planned through one points at it (SHA-256 unchanged); until then nothing moves, a rerun
+    changes nothing, and stages validated on different maps are refused."""
     for script_name in ("race_ship.sh", "race_rows.sh"):
         shutil.copy(SCRIPTS / script_name, root / "scripts")
     ck = root / "checkpoints"
     for name, acc in (("gppn_nav15_k20h32_s1", 0.9935), ("gppn_nav15_k10h64_s1", 0.9950),
-                      ("gppn_nav15_k10h64_s2", 0.9957), ("vin_nav15_k30_s2", 0.80)):
+                      ("gppn_nav15_k10h64_s2", 0.9957), ("gppn_nav15_k10h64_s3", 0.9961),
+                      ("vin_nav15_k30_s2", 0.80), ("vin_nav15_k30_s3", 0.79),
+                      ("spt_nav15_base_s3", 0.9925)):
         record(root, "checkpoints/race", name, acc, 4.0)
         shutil.copy(ck / "race" / f"{name}.json", root / "results/race")
         (ck / "race" / f"{name}.safetensors").write_bytes(f"race {name}".encode())
-    for model in ("spt", "gppn", "vin"):
+    for model, acc in (("spt", 0.9920), ("gppn", 0.9950), ("vin", 0.80)):
         (ck / f"{model}_nav15.safetensors").write_bytes(f"first {model}".encode())
-        (ck / f"{model}_nav15.json").write_text(json.dumps({"first": model}))
+        record(root, "checkpoints", f"{model}_nav15", acc, 4.0)
     from planners.checkpoints import weights_sha256
 
-    first_gppn = weights_sha256(ck / "gppn_nav15")
+    first_spt = weights_sha256(ck / "spt_nav15")
     mapper = {"kind": "e2e_nav", "planner": {
-        "model": "gppn", "checkpoint": "checkpoints/gppn_nav15", "sha256": first_gppn}}
-    (ck / "e2e_gppn_nav15.json").write_text(json.dumps(mapper, indent=2))
+        "model": "spt", "checkpoint": "checkpoints/spt_nav15", "sha256": first_spt}}
+    (ck / "e2e_spt_nav15.json").write_text(json.dumps(mapper, indent=2))
     env_python = {"PYTHONPATH": str(SCRIPTS.parent)}
 
     def ship():
@@ -99,27 +103,35 @@ def test_ship_moves_the_first_release_aside_and_repoints_its_mappers_only_when_f
                               capture_output=True, text=True, timeout=120,
                               env={**os.environ, "PY": sys.executable, **env_python})
 
-    record(root, "results/race", "vin_nav15_k30_s2", 0.80, 2.5)  # VIN's stage 2 still going
+    record(root, "results/race", "vin_nav15_k30_s3", 0.79, 2.5)  # VIN's stage 3 still going
     cut = ship()
-    assert cut.returncode == 1 and "vin_nav15_k30_s2: not finished" in cut.stderr
+    assert cut.returncode == 1 and "vin_nav15_k30_s3: not finished" in cut.stderr
     assert not (ck / "v1").exists()
     assert (ck / "gppn_nav15.safetensors").read_bytes() == b"first gppn"
-    record(root, "results/race", "vin_nav15_k30_s2", 0.80, 4.0)
+    record(root, "results/race", "vin_nav15_k30_s3", 0.79, 4.0)
     for run in range(2):  # the rerun: the same files
         done = ship()
         assert done.returncode == 0, done.stderr
-        for model, row in (("gppn", "gppn_nav15_k10h64_s2"), ("vin", "vin_nav15_k30_s2")):
+        for model, row in (("gppn", "race/gppn_nav15_k10h64_s3"), ("spt", "race/spt_nav15_base_s3"),
+                           ("vin", "race/vin_nav15_k30_s2")):
             shipped, first = ck / f"{model}_nav15", ck / "v1" / f"{model}_nav15"
-            assert shipped.with_suffix(".safetensors").read_bytes() == f"race {row}".encode()
+            assert (shipped.with_suffix(".safetensors").read_bytes()
+                    == (ck / row).with_suffix(".safetensors").read_bytes()), model
             assert (shipped.with_suffix(".json").read_text()
-                    == (ck / "race" / f"{row}.json").read_text())
+                    == (ck / row).with_suffix(".json").read_text())
             assert first.with_suffix(".safetensors").read_bytes() == f"first {model}".encode()
-        moved = json.loads((ck / "e2e_gppn_nav15.json").read_text())["planner"]
-        assert moved == {**mapper["planner"], "checkpoint": "checkpoints/v1/gppn_nav15"}
+        moved = json.loads((ck / "e2e_spt_nav15.json").read_text())["planner"]
+        assert moved == {**mapper["planner"], "checkpoint": "checkpoints/v1/spt_nav15"}
         assert ("planner now at" in done.stdout) == (run == 0)
-    # the shipped SPT is the race's row (its recipe): kept where it is
-    assert (ck / "spt_nav15.safetensors").read_bytes() == b"first spt"
-    assert not (ck / "v1" / "spt_nav15.json").exists()
+        assert "99.25% validation for checkpoints/race/spt_nav15_base_s3" in done.stderr
+    # a stage 3 validated on other maps than its stage 2 is refused
+    info = json.loads((ck / "race" / "gppn_nav15_k10h64_s3.json").read_text())
+    info["training"]["val_maps"] = 500
+    (ck / "race" / "gppn_nav15_k10h64_s3.json").write_text(json.dumps(info))
+    shutil.copy(ck / "race" / "gppn_nav15_k10h64_s3.json", root / "results/race")
+    other = ship()
+    assert other.returncode == 1 and "validated on different maps" in other.stderr
+    assert "nothing shipped" in other.stderr
 
 
 def test_the_final_table_scores_no_unfinished_run(root):
@@ -232,7 +244,7 @@ def test_race_stop_waits_for_the_next_save_of_a_trainer_that_does_not_catch_sigt
 
 def test_stage_3_goes_on_from_stage_2_and_spt_navigation_from_the_shipped_one(root):
     """scripts/race.sh NAME_s3: stage 2's recipe from the run's stage 2 (another seed); SPT
-    navigation's stage 2 is the shipped checkpoints/spt_nav15."""
+    navigation's stage 2 is the first release's checkpoints/spt_nav15."""
     for name, init in (("gppn_nav15_k10h64_s3", "checkpoints/race/gppn_nav15_k10h64_s2"),
                        ("spt_nav15_base_s3", "checkpoints/spt_nav15")):
         run = script(root, "race.sh", name, "1", python="echo")  # prints the trainer's line
@@ -241,5 +253,9 @@ def test_stage_3_goes_on_from_stage_2_and_spt_navigation_from_the_shipped_one(ro
         assert args[args.index("--init") + 1] == init
         assert args[args.index("--seed") + 1] == "2" and "--augment" in args
         assert args[args.index("--out") + 1] == f"checkpoints/race/{name}"
+    (root / "checkpoints/v1").mkdir()  # once a stage 3 is shipped in its place: the first one
+    (root / "checkpoints/v1/spt_nav15.json").write_text("{}")
+    moved = script(root, "race.sh", "spt_nav15_base_s3", "1", python="echo").stdout.split()
+    assert moved[moved.index("--init") + 1] == "checkpoints/v1/spt_nav15"
     bad = script(root, "race.sh", "spt_nav15_base_s4", "1", python="echo")
     assert bad.returncode == 2 and "unknown run" in bad.stderr
