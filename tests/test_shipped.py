@@ -55,23 +55,29 @@ def test_shipped_checkpoint(name):
     assert acc >= target - 0.02, f"{name}: {acc:.4f} on fresh maps, target {target:.4f}"
 
 
-RACE = sorted(p.stem for p in (CHECKPOINTS / "race").glob("*_s2.json"))
+RACE = sorted(p.stem for p in (CHECKPOINTS / "race").glob("*_s[23].json"))
 
 
 @pytest.mark.parametrize("name", RACE or ["none"])
 def test_race_checkpoint_records_its_budget(name):
-    """Issue 13: a race's second stage records 4 epochs started from its own 4-epoch first
-    stage (the shipped SPT's 8 in two stages), the domain's augmentation, and on fresh maps
+    """Issue 13: a race's stage N (2 or 3) records 4 epochs per stage, started from its own
+    stage N - 1 (SPT navigation's stage 3 from the shipped two-stage spt_nav15) with seed
+    N - 1, no augmentation in stage 1 and the domain's in the later ones, and on fresh maps
     scores within 2 points of the validation it was selected on."""
+    from planners.report import record_stages
+
     if name == "none":
         pytest.skip("no race checkpoint in checkpoints/race yet")
     acc, info = fresh_accuracy(CHECKPOINTS / "race" / name, name.split("_")[1], seed=90211)
-    s2, s1 = info["training"], info["init"]["training"]
-    assert (s1["epochs"], s2["epochs"]) == (4, 4)
-    assert s2["init"] == f"checkpoints/race/{name.removesuffix('_s2')}_s1"
+    stage, stages = int(name[-1]), [st["training"] for st in record_stages(info)]
+    assert [st["epochs"] for st in stages] == [4] * stage
+    previous = f"checkpoints/race/{name[:-3]}_s{stage - 1}"
+    if name == "spt_nav15_base_s3":
+        previous = "checkpoints/spt_nav15"
+    assert stages[-1]["init"] == previous and stages[-1]["seed"] == stage - 1
     augment = "conventions" if name.split("_")[1] == "manip18" else "dihedral"
-    assert (s1["augment"], s2["augment"]) == ("none", augment)
-    assert info["selected_on"]["data"] == s2["val"] and "test" not in s2["val"]
+    assert [st.get("augment", "none") for st in stages] == ["none"] + [augment] * (stage - 1)
+    assert info["selected_on"]["data"] == stages[-1]["val"] and "test" not in stages[-1]["val"]
     assert acc >= info["validation"]["val_accuracy"] - 0.02, (name, acc)
 
 
