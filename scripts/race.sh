@@ -60,7 +60,7 @@ if [[ $stage == 1 ]]; then
     $PY -m planners.train "${common[@]}" --lr $lr1 --warmup-steps 500 --seed 0 \
         --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 else
-    init=$(race_previous "$name")  # the stage before (SPT nav's: the shipped spt_nav15)
+    init=$(race_previous "$name")  # the stage before (race_rows.sh)
     $PY -m planners.train "${common[@]}" --lr $lr2 --warmup-steps 200 --seed $((stage - 1)) \
         --augment $aug --init "$init" --out "checkpoints/race/$name" --run-dir "runs/race/$name"
 fi

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Issue 13, the race's final table: each model's last stage (scripts/race.sh; SPT's is the
-# shipped two-stage checkpoint, trained with the same recipe) scored on the domain's test
-# sets, which nothing in the race chose on. Writes results/race/final/ROW/{checkpoint.json,
-# <set>.json} and the README's final table (python -m planners.report --race-final).
-# Usage: bash scripts/race_eval.sh nav15|manip18 (THREADS=2 default: run it on an idle
-# machine, the ms / map column is wall time). Rerun-safe: finished rows are kept, a retrained checkpoint
-# (its JSON changed) is scored again.
+# Issue 13, the race's final table: each model's last stage (scripts/race_rows.sh's rows)
+# scored on the domain's test sets, which nothing in the race chose on. Writes
+# results/race/final/ROW/{checkpoint.json, <set>.json} and the README's final table (python
+# -m planners.report --race-final). Usage: bash scripts/race_eval.sh nav15|manip18
+# (THREADS=2 default: run it on an idle machine, the ms / map column is wall time).
+# Rerun-safe: finished rows are kept, a retrained checkpoint (its JSON changed) is scored
+# again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
