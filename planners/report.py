@@ -265,6 +265,12 @@ def chain_epochs(info: dict) -> list[float]:
     return [float(st["training"]["epochs"]) for st in record_stages(info)]
 
 
+def validated_on(info: dict) -> tuple[str, int]:
+    """The validation maps a checkpoint record was selected on: (file, count; 0 = all). Two
+    records' validation accuracies compare only where these are equal."""
+    return info["training"]["val"], info["training"].get("val_maps", 0)
+
+
 def epochs_text(epochs: list[float]) -> str:
     """``8 (4 + 4)``: a chain's epochs in all, then per stage."""
     return f"{sum(epochs):g} ({' + '.join(f'{e:g}' for e in epochs)})"
@@ -330,7 +336,7 @@ def best_checkpoints_table(folder: Path) -> str:
             copies[text].append(name)
             continue
         copies[text] = [name]
-        key = (info["model"], training["val"], training.get("val_maps", 0))
+        key = (info["model"], *validated_on(info))
         groups.setdefault(key, []).append((validation["val_accuracy"], copies[text], info))
     if not groups:
         raise FileNotFoundError(f"{folder}: no planner checkpoint records")

@@ -18,9 +18,10 @@ race_rows "$domain"
 better() {  # the better of two checkpoints on validation (the later one wins only if higher)
     $PY - "$1" "$2" <<'PYTHON'
 import json, sys
+from planners.report import validated_on
 earlier, later = sys.argv[1:]
 rec = {p: json.load(open(p + ".json")) for p in (earlier, later)}
-val = {p: (r["training"]["val"], r["training"]["val_maps"]) for p, r in rec.items()}
+val = {p: validated_on(r) for p, r in rec.items()}
 if val[earlier] != val[later]:
     sys.exit(f"{earlier} and {later} were validated on different maps: {val}")
 acc = {p: r["validation"]["val_accuracy"] for p, r in rec.items()}

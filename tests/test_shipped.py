@@ -81,30 +81,60 @@ def test_race_checkpoint_records_its_budget(name):
     assert acc >= info["validation"]["val_accuracy"] - 0.02, (name, acc)
 
 
+def race_rows(domain: str) -> list[tuple[str, str, str, str]]:
+    """scripts/race_rows.sh's rows for ``domain``: (row, its checkpoint, "1" if it finished
+    (race_finished) else "0", the stage before it that a stage 3 is weighed against, or "")."""
+    import subprocess
+
+    script = ('source scripts/race_rows.sh; race_rows "$1"; for p in "${ROWS[@]}"; do '
+              'r=${p%%=*}; b=""; [[ $r == *_s3 ]] && b=$(race_previous "$r"); '
+              'f=0; race_finished "$r" "${p#*=}" 2>/dev/null && f=1; '
+              'echo "$r ${p#*=} $f $b"; done')
+    out = subprocess.run(["bash", "-c", script, "rows", domain], cwd=REPO, check=True,
+                         capture_output=True, text=True).stdout
+    return [tuple((line.split() + [""])[:4]) for line in out.splitlines()]
+
+
 @pytest.mark.parametrize("domain", ["nav15", "manip18"])
-def test_shipped_baselines_had_spts_epochs(domain):
+def test_shipped_race_stages(domain):
     """Issue 13: once a domain's race is shipped (scripts/race_ship.sh; the first release's
-    files in checkpoints/v1/), the shipped GPPN and VIN record the shipped SPT's epochs, in as
-    many stages."""
-    from planners.report import chain_epochs
+    files in checkpoints/v1/), each shipped model is its race's last stage, finished (its
+    record the logged one), or, for a stage 3 not better on validation, the stage before it;
+    every stage 4 epochs, so no model had more epochs per stage than another."""
+    from planners.report import chain_epochs, validated_on
 
     if not (CHECKPOINTS / "v1" / f"gppn_{domain}.json").exists():
         pytest.skip(f"the {domain} race is not shipped yet")
-    spt, *baselines = (chain_epochs(json.loads((CHECKPOINTS / f"{m}_{domain}.json").read_text()))
-                       for m in ("spt", "gppn", "vin"))
-    assert spt == [4, 4] and all(b == spt for b in baselines), (spt, baselines)
+    rows = race_rows(domain)
+    if any(finished != "1" for _, _, finished, _ in rows):
+        pytest.skip(f"the {domain} race's last stage is running (race_ship.sh waits for it)")
+    for row, ck, _, before in rows:
+        shipped = json.loads((CHECKPOINTS / f"{row.split('_')[0]}_{domain}.json").read_text())
+        last = json.loads((REPO / "results" / "race" / f"{row}.json").read_text())
+        assert json.loads((REPO / f"{ck}.json").read_text()) == last, row
+        want = last
+        if before:
+            prev = json.loads((REPO / f"{before}.json").read_text())
+            assert validated_on(prev) == validated_on(last), row
+            if last["validation"]["val_accuracy"] <= prev["validation"]["val_accuracy"]:
+                want = prev
+        assert shipped == want, f"{row}: shipped {shipped['training']['out']}"
+        assert set(chain_epochs(shipped)) == {4.0} and len(chain_epochs(shipped)) in (2, 3)
 
 
 def test_shipped_e2e_mapper():
-    """The shipped navigation mapper loads, holds the shipped SPT unchanged (frozen), and
-    records the view settings it was trained on."""
+    """The shipped navigation mapper loads, holds the SPT it was trained through (the first
+    release's spt_nav15, in checkpoints/v1/ once the race's is shipped) unchanged (frozen),
+    and records the view settings it was trained on."""
     if not (CHECKPOINTS / "e2e_spt_nav15.json").exists():
         pytest.skip("checkpoints/e2e_spt_nav15 is not shipped yet")
     from e2e.model import load_e2e, recorded_planner
 
     mapper, planner, info = load_e2e(CHECKPOINTS / "e2e_spt_nav15")
     shipped, pinfo = recorded_planner(info)  # the file it names, its SHA-256 checked
-    assert info["planner"]["frozen"] and info["planner"]["checkpoint"] == "checkpoints/spt_nav15"
+    first = "checkpoints/v1/spt_nav15" if (CHECKPOINTS / "v1" / "spt_nav15.json").exists() \
+        else "checkpoints/spt_nav15"
+    assert info["planner"]["frozen"] and info["planner"]["checkpoint"] == first
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
     views = info["view_settings"]
