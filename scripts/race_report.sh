@@ -23,7 +23,7 @@ for dir in runs/race/*/; do
     cp "$dir/log.csv" "$kept"
     cp "checkpoints/race/$name.json" "results/race/$name.json"
 done
-source scripts/race_rows.sh  # the first release's one-stage SPT manipulation (no log kept)
+source scripts/race_rows.sh  # the first releases: their logs were not kept
 $PY -m planners.report --race results/race --race-curves docs/race_curves.png \
-    --race-records checkpoints/spt_nav15.json "$(first_release spt_manip18).json"
+    --race-records "$(first_release spt_nav15).json" "$(first_release spt_manip18).json"
 $PY -m planners.report --best checkpoints  # which checkpoint of each model to use

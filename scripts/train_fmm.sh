@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Planners trained on Fast Marching distances for the anytime agent (e2e.anytime_eval):
 # synthetic rectangle maps only, each fine-tuned from the action-distance checkpoint of the
-# same model shipped at the time (--init; GPPN's and VIN's are the first release's, in
-# checkpoints/v1/ since the race's equal-budget ones were shipped). Rerun a line to resume
-# it. Usage: bash scripts/train_fmm.sh [spt|gppn|vin|all|eval] (THREADS=1 by default: it
+# same model shipped at the time (--init: the first release's, in checkpoints/v1/ once
+# the race's equal-budget ones were shipped; race_rows.sh first_release). Rerun a line to
+# resume it. Usage: bash scripts/train_fmm.sh [spt|gppn|vin|all|eval] (THREADS=1 by default: it
 # runs beside the e2e mapper). eval scores the FMM and the action-distance checkpoints on a
 # fresh FMM test set (results/fmm/).
 set -euo pipefail
@@ -11,12 +11,13 @@ cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 T=${THREADS:-1}
 source scripts/datasets.sh
+source scripts/race_rows.sh  # first_release
 need nav15_fmm_train nav15_fmm_val
 common=(--data data/nav15_fmm_train.npz --val data/nav15_fmm_val.npz --batch-size 32
         --optimizer adamw --schedule cosine --warmup-steps 200 --grad-clip 1.0
         --val-every 500 --val-maps 2000 --save-every 250 --log-every 100 --threads $T --seed 0)
-declare -A init=([spt]=checkpoints/spt_nav15 [vin]=checkpoints/v1/vin_nav15
-                 [gppn]=checkpoints/v1/gppn_nav15)
+declare -A init=([spt]=$(first_release spt_nav15) [vin]=$(first_release vin_nav15)
+                 [gppn]=$(first_release gppn_nav15))
 case "${1:-all}" in
 spt|all)
     $PY -m planners.train --model spt --init ${init[spt]} --augment dihedral \
