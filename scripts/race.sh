@@ -6,9 +6,9 @@
 # symmetries, half any torus symmetry with theta2 relative or absolute, since planners trained
 # on one generator's axes and angles fail on another's, README) and a second cosine from 4/7
 # of stage 1's rate (SPT: 7e-4 then 4e-4); each model keeps its own stage-1 learning rate
-# (GPPN 1e-3, VIN 3e-3, SPT 7e-4, as shipped). Stage 3 (navigation so far) = stage 2's recipe
-# once more from stage 2, another seed (SPT's from the shipped spt_nav15, the race's SPT
-# navigation stage 2). GPPN's K comes from the like-for-like K rule
+# (GPPN 1e-3, VIN 3e-3, SPT 7e-4, as shipped). Stage 3 (both domains) = stage 2's recipe once
+# more from stage 2, another seed (SPT navigation's from the first release's spt_nav15, the
+# race's SPT navigation stage 2). GPPN's K comes from the like-for-like K rule
 # (scripts/k_rule.sh, README "Choosing K"): 32 hidden channels K = 20, or 64 channels K = 10;
 # the two are compared on validation after stage 1 and the better one goes on to stage 2.
 # Usage: bash scripts/race.sh NAME [THREADS], NAME = <model>_<nav15|manip18>_<variant>_s<1|2|3>,

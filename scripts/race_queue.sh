@@ -9,7 +9,7 @@
 # stops with the trainer); then score with scripts/race_eval.sh on an idle machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-lane=${1:?usage: bash scripts/race_queue.sh gppn|spt|spt3|gppn3 [THREADS]}
+lane=${1:?usage: bash scripts/race_queue.sh gppn|spt|spt3|gppn3|spt3m|gppn3m [THREADS]}
 threads=${2:-1}
 case $lane in
     gppn) runs=(gppn_nav15_k10h64_s2 gppn_manip18_k10h64_s1 gppn_manip18_k20h32_s1) ;;
@@ -17,7 +17,10 @@ case $lane in
     # navigation's stage 3 (4 more epochs each, the same for all three models)
     spt3) runs=(spt_nav15_base_s3) ;;
     gppn3) runs=(vin_nav15_k30_s3 gppn_nav15_k10h64_s3) ;;
-    *) echo "unknown lane $lane (gppn, spt, spt3 or gppn3)" >&2; exit 2 ;;
+    # manipulation's stage 3 (the same rule; GPPN's width the one its stage 2 had)
+    spt3m) runs=(spt_manip18_base_s3) ;;
+    gppn3m) runs=(vin_manip18_k30_s3 "gppn_manip18_$(bash scripts/race_winner.sh manip18)_s3") ;;
+    *) echo "unknown lane $lane (gppn, spt, spt3, gppn3, spt3m or gppn3m)" >&2; exit 2 ;;
 esac
 for name in "${runs[@]}"; do
     echo "== $name" >&2

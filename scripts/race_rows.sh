@@ -12,19 +12,16 @@ race_rows() {
     local gppn
     [[ $1 =~ ^(nav15|manip18)$ ]] || { echo "unknown domain $1 (nav15 or manip18)" >&2; return 2; }
     gppn=gppn_${1}_$(bash scripts/race_winner.sh "$1")_s2 || return 1  # the width better on validation
+    # every model's stage 3, 12 epochs each, in both domains (README: each rule set before
+    # any stage 3 result of its domain; the stage 2 rows scored before stay as 8-epoch rows)
     case $1 in
-        # navigation: every model's stage 3, 12 epochs each (README: set before any result)
-        nav15) SETS=(nav15_test nav15_more nav15_real)
-               gppn=${gppn%_s2}_s3
-               ROWS=(spt_nav15_base_s3=checkpoints/race/spt_nav15_base_s3
-                     "$gppn=checkpoints/race/$gppn"
-                     vin_nav15_k30_s3=checkpoints/race/vin_nav15_k30_s3) ;;
-        # SPT manipulation: the race's two stages (the first shipped spt_manip18 had one)
-        manip18) SETS=(manip18_test manip18_more)
-                 ROWS=(spt_manip18_base_s2=checkpoints/race/spt_manip18_base_s2
-                       "$gppn=checkpoints/race/$gppn"
-                       vin_manip18_k30_s2=checkpoints/race/vin_manip18_k30_s2) ;;
+        nav15) SETS=(nav15_test nav15_more nav15_real) ;;
+        manip18) SETS=(manip18_test manip18_more) ;;
     esac
+    gppn=${gppn%_s2}_s3
+    ROWS=("spt_${1}_base_s3=checkpoints/race/spt_${1}_base_s3"
+          "$gppn=checkpoints/race/$gppn"
+          "vin_${1}_k30_s3=checkpoints/race/vin_${1}_k30_s3")
 }
 
 race_finished() {

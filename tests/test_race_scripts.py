@@ -135,18 +135,19 @@ def test_ship_moves_the_first_release_aside_and_ships_a_stage_3_only_where_it_is
 
 
 def test_the_final_table_scores_no_unfinished_run(root):
-    """scripts/race_eval.sh refuses a domain while a row's stage 2 has not logged its 4
-    epochs (the candidate so far would be scored as final)."""
+    """scripts/race_eval.sh refuses a domain while a row's last stage (stage 3) has not
+    logged its 4 epochs (the candidate so far would be scored as final)."""
     for script_name in ("race_eval.sh", "race_rows.sh"):
         shutil.copy(SCRIPTS / script_name, root / "scripts")
     for name in ("manip18_test", "manip18_more"):
         (root / "data" / f"{name}.npz").touch()
-    for name in ("gppn_manip18_k20h32_s1", "gppn_manip18_k10h64_s1", "spt_manip18_base_s2"):
+    for name in ("gppn_manip18_k20h32_s1", "gppn_manip18_k10h64_s1", "spt_manip18_base_s2",
+                 "spt_manip18_base_s3"):
         record(root, "checkpoints/race", name, 0.99, 4.0)
         shutil.copy(root / "checkpoints/race" / f"{name}.json", root / "results/race")
-    record(root, "results/race", "spt_manip18_base_s2", 0.99, 1.5)  # still going
+    record(root, "results/race", "spt_manip18_base_s3", 0.99, 1.5)  # still going
     cut = script(root, "race_eval.sh", "manip18")
-    assert cut.returncode == 1 and "spt_manip18_base_s2: not finished" in cut.stderr
+    assert cut.returncode == 1 and "spt_manip18_base_s3: not finished" in cut.stderr
     assert not (root / "results/race/final").exists()
 
 
