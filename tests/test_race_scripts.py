@@ -244,15 +244,21 @@ def test_race_stop_waits_for_the_next_save_of_a_trainer_that_does_not_catch_sigt
 
 
 def test_stage_3_goes_on_from_stage_2_and_spt_navigation_from_the_shipped_one(root):
-    """scripts/race.sh NAME_s3: stage 2's recipe from the run's stage 2 (another seed); SPT
-    navigation's stage 2 is the first release's checkpoints/spt_nav15."""
-    for name, init in (("gppn_nav15_k10h64_s3", "checkpoints/race/gppn_nav15_k10h64_s2"),
-                       ("spt_nav15_base_s3", "checkpoints/spt_nav15")):
+    """scripts/race.sh NAME_s3: stage 2's recipe (the domain's augmentation) from the run's
+    stage 2 (another seed), in both domains; SPT navigation's stage 2 is the first release's
+    checkpoints/spt_nav15."""
+    for name, init, augment in (
+            ("gppn_nav15_k10h64_s3", "checkpoints/race/gppn_nav15_k10h64_s2", "dihedral"),
+            ("spt_nav15_base_s3", "checkpoints/spt_nav15", "dihedral"),
+            ("spt_manip18_base_s3", "checkpoints/race/spt_manip18_base_s2", "conventions"),
+            ("gppn_manip18_k10h64_s3", "checkpoints/race/gppn_manip18_k10h64_s2", "conventions")):
         run = script(root, "race.sh", name, "1", python="echo")  # prints the trainer's line
         args = run.stdout.split()
         assert args[:2] == ["-m", "planners.train"], run.stderr
         assert args[args.index("--init") + 1] == init
-        assert args[args.index("--seed") + 1] == "2" and "--augment" in args
+        assert args[args.index("--seed") + 1] == "2"
+        assert args[args.index("--augment") + 1] == augment
+        assert args[args.index("--data") + 1] == f"data/{name.split('_')[1]}_train.npz"
         assert args[args.index("--out") + 1] == f"checkpoints/race/{name}"
     (root / "checkpoints/v1").mkdir()  # once a stage 3 is shipped in its place: the first one
     (root / "checkpoints/v1/spt_nav15.json").write_text("{}")
