@@ -11,14 +11,13 @@
 race_rows() {
     local gppn
     [[ $1 =~ ^(nav15|manip18)$ ]] || { echo "unknown domain $1 (nav15 or manip18)" >&2; return 2; }
-    gppn=gppn_${1}_$(bash scripts/race_winner.sh "$1")_s2 || return 1  # the width better on validation
+    gppn=gppn_${1}_$(bash scripts/race_winner.sh "$1")_s3 || return 1  # the width better on validation
     # every model's stage 3, 12 epochs each, in both domains (README: each rule set before
     # any stage 3 result of its domain; the stage 2 rows scored before stay as 8-epoch rows)
     case $1 in
         nav15) SETS=(nav15_test nav15_more nav15_real) ;;
         manip18) SETS=(manip18_test manip18_more) ;;
     esac
-    gppn=${gppn%_s2}_s3
     ROWS=("spt_${1}_base_s3=checkpoints/race/spt_${1}_base_s3"
           "$gppn=checkpoints/race/$gppn"
           "vin_${1}_k30_s3=checkpoints/race/vin_${1}_k30_s3")
