@@ -11,15 +11,19 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 lane=${1:?usage: bash scripts/race_queue.sh gppn|spt|spt3|gppn3|spt3m|gppn3m [THREADS]}
 threads=${2:-1}
+source scripts/race_rows.sh
+stage3() {  # the stage 3 runs of a domain, as scripts/race_rows.sh names them: spt, gppn, vin
+    race_rows "$1"
+    runs=("${ROWS[@]%%=*}")
+}
 case $lane in
     gppn) runs=(gppn_nav15_k10h64_s2 gppn_manip18_k10h64_s1 gppn_manip18_k20h32_s1) ;;
     spt) runs=(spt_manip18_base_s1 vin_manip18_k30_s2 spt_manip18_base_s2) ;;
-    # navigation's stage 3 (4 more epochs each, the same for all three models)
-    spt3) runs=(spt_nav15_base_s3) ;;
-    gppn3) runs=(vin_nav15_k30_s3 gppn_nav15_k10h64_s3) ;;
-    # manipulation's stage 3 (the same rule; GPPN's width the one its stage 2 had)
-    spt3m) runs=(spt_manip18_base_s3) ;;
-    gppn3m) runs=(vin_manip18_k30_s3 "gppn_manip18_$(bash scripts/race_winner.sh manip18)_s3") ;;
+    # each domain's stage 3 (4 more epochs each, the same for all three models): SPT in one
+    # lane, VIN then GPPN (at the width its stage 2 had) in the other
+    spt3|spt3m) stage3 "$([[ $lane == *m ]] && echo manip18 || echo nav15)"; runs=("${runs[0]}") ;;
+    gppn3|gppn3m) stage3 "$([[ $lane == *m ]] && echo manip18 || echo nav15)"
+        runs=("${runs[2]}" "${runs[1]}") ;;
     *) echo "unknown lane $lane (gppn, spt, spt3, gppn3, spt3m or gppn3m)" >&2; exit 2 ;;
 esac
 for name in "${runs[@]}"; do

@@ -59,6 +59,23 @@ def test_the_gppn_width_better_on_validation_goes_on_once_both_stage_1s_are_done
     assert missing.returncode == 1 and "gppn_nav15_k20h32_s1.json: no record" in missing.stderr
 
 
+def test_a_stage_3_lane_runs_the_rows_the_final_table_scores(root):
+    """scripts/race_queue.sh: a domain's stage 3 lanes run exactly scripts/race_rows.sh's rows
+    (SPT alone; VIN, then GPPN at the width better on validation after stage 1)."""
+    shutil.copy(SCRIPTS / "race_queue.sh", root / "scripts")
+    (root / "scripts/race.sh").write_text('echo "RUN $1 $2"\n')
+    record(root, "checkpoints/race", "gppn_manip18_k10h64_s1", 0.9955, 4.0)
+    record(root, "checkpoints/race", "gppn_manip18_k20h32_s1", 0.9781, 4.0)
+    assert script(root, "race_queue.sh", "spt3m").stdout == "RUN spt_manip18_base_s3 1\n"
+    lane = script(root, "race_queue.sh", "gppn3m", "2")
+    assert lane.stdout == "RUN vin_manip18_k30_s3 2\nRUN gppn_manip18_k10h64_s3 2\n"
+    record(root, "checkpoints/race", "gppn_manip18_k20h32_s1", 0.9960, 4.0)
+    assert script(root, "race_queue.sh", "gppn3m").stdout.endswith("gppn_manip18_k20h32_s3 1\n")
+    cut = script(root, "race_queue.sh", "gppn3")  # navigation's stage 1s not recorded here
+    assert cut.returncode != 0 and "RUN" not in cut.stdout
+    assert "unknown lane" in script(root, "race_queue.sh", "spt4").stderr
+
+
 def test_a_finished_run_is_not_trained_again_and_an_unfinished_one_is(root):
     name = "vin_nav15_k30_s1"
     record(root, "checkpoints/race", name, 0.80, 4.0)
