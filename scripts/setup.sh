@@ -23,7 +23,7 @@ fi
 # Reinstall only when the dependencies changed.
 stamp=".venv/.installed-$(sha256sum pyproject.toml | cut -c1-16)"
 if [ ! -f "$stamp" ]; then
-    echo "installing the project into .venv (torch is large: about two minutes)"
+    echo "installing the project into .venv (torch is large: a few minutes)"
     .venv/bin/pip install --quiet --disable-pip-version-check -e '.[dev]' 2>&1 \
         | grep -v "is ignored: it is neither a file nor a directory" || true
     # pyrender pins PyOpenGL 3.1.0, whose OSMesa support is broken; 3.1.10 runs both EGL
