@@ -11,9 +11,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 lane=${1:?usage: bash scripts/race_queue.sh gppn|spt|spt3|gppn3|spt3m|gppn3m [THREADS]}
 threads=${2:-1}
+domain=nav15
+[[ $lane == *3m ]] && domain=manip18  # the stage 3 lanes' domain
 source scripts/race_rows.sh
-stage3() {  # the stage 3 runs of a domain, as scripts/race_rows.sh names them: spt, gppn, vin
-    race_rows "$1"
+stage3() {  # the stage 3 runs of $domain, as scripts/race_rows.sh names them: spt, gppn, vin
+    race_rows "$domain"
     runs=("${ROWS[@]%%=*}")
 }
 case $lane in
@@ -21,9 +23,8 @@ case $lane in
     spt) runs=(spt_manip18_base_s1 vin_manip18_k30_s2 spt_manip18_base_s2) ;;
     # each domain's stage 3 (4 more epochs each, the same for all three models): SPT in one
     # lane, VIN then GPPN (at the width its stage 2 had) in the other
-    spt3|spt3m) stage3 "$([[ $lane == *m ]] && echo manip18 || echo nav15)"; runs=("${runs[0]}") ;;
-    gppn3|gppn3m) stage3 "$([[ $lane == *m ]] && echo manip18 || echo nav15)"
-        runs=("${runs[2]}" "${runs[1]}") ;;
+    spt3|spt3m) stage3; runs=("${runs[0]}") ;;
+    gppn3|gppn3m) stage3; runs=("${runs[2]}" "${runs[1]}") ;;
     *) echo "unknown lane $lane (gppn, spt, spt3, gppn3, spt3m or gppn3m)" >&2; exit 2 ;;
 esac
 for name in "${runs[@]}"; do
