@@ -43,10 +43,13 @@ from e2e.anytime import (
     spl,
 )
 from fileio import atomic_write
+from planners.checkpoints import locate
 from planners.exact import fmm_distance
 from planners.windowed import WindowedPlanner
 
 LEARNED = ("spt", "gppn", "vin")
+#: The checkout, where the bundled ``scenes/`` are.
+CHECKOUT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENES = ("scenes/bookstore", "scenes/cafe", "scenes/clearpath_office")
 WINDOW = 15  # M of the exact window planner (the shipped learned planners' size)
 
@@ -56,6 +59,8 @@ def scene_meshes(paths: list[str]) -> list[Path]:
     ``.glb`` (``../shared/data/meshes/<name>/<name>.glb``), or folders of such folders."""
     out: list[Path] = []
     for p in map(Path, paths):
+        if not p.exists() and not p.is_absolute() and (CHECKOUT / p).exists():
+            p = CHECKOUT / p  # the bundled scenes/, from any working folder
         if p.is_file():
             out.append(p)
         elif (p / "scene.glb").exists():
@@ -91,7 +96,7 @@ def make_planner(name: str, pattern: str) -> tuple[WindowedPlanner, bool, dict]:
         return WindowedPlanner(fmm_distance, m), full, {"kind": kind}
     from planners.plan import learned_distance
 
-    checkpoint = Path(pattern.format(name=name))
+    checkpoint = locate(pattern.format(name=name))  # checkpoints/... : the shipped folder's
     if not checkpoint.with_suffix(".safetensors").exists():
         raise ValueError(f"{checkpoint}.safetensors: no such checkpoint (train it as the "
                          "README says, or pass --checkpoint-pattern, e.g. "

@@ -26,6 +26,7 @@ from planners.checkpoints import (
     SHIPPED,
     CheckpointError,
     load_domain_planner,
+    locate,
     read_pair,
     stem,
     weights_sha256,
@@ -58,12 +59,13 @@ def in_repo(path: Path) -> str:
 
 
 def recorded_planner(info: dict) -> tuple[GridPlanner, dict]:
-    """The planner file a mapper's record names (a relative path is the repository's), checked
-    to be the one it was trained through (its SHA-256)."""
+    """The planner file a mapper's record names (a relative path is the repository's, or the
+    shipped folder's: ``locate``), checked to be the one it was trained through (its SHA-256)."""
     rec = info["planner"]
     path = Path(rec["checkpoint"])
-    planner, pinfo = load_planner(rec["model"], path if path.is_absolute() else REPO / path,
-                                  torus=KINDS[info["kind"]] is ArmMapper)
+    if not path.is_absolute():
+        path = REPO / path if (REPO / path).with_suffix(".json").exists() else locate(path)
+    planner, pinfo = load_planner(rec["model"], path, torus=KINDS[info["kind"]] is ArmMapper)
     if pinfo["sha256"] != rec["sha256"]:
         raise CheckpointError(f"{rec['checkpoint']}: not the planner this mapper was trained "
                               f"through (SHA-256 {pinfo['sha256'][:12]}, recorded "
@@ -117,7 +119,7 @@ def load_e2e(path: str | Path, map_location: str = "cpu",
     """An ``e2e.train`` checkpoint's mapper and planner (eval mode) and its record;
     ``kind`` (``e2e_nav`` / ``e2e_manip``) refuses the other domain's."""
     tensors, info = read_pair(path)
-    weights = stem(path).with_suffix(".safetensors")
+    weights = locate(path).with_suffix(".safetensors")
     if info.get("kind") not in KINDS:
         raise CheckpointError(f"{weights}: not an end-to-end checkpoint (kind "
                               f"{info.get('kind')!r}; planner checkpoints load with "

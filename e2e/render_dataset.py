@@ -1,4 +1,7 @@
-"""Render a four-view dataset of scenes: ``python -m e2e.render_dataset scenes/ --out DIR``.
+"""Render a four-view dataset of scenes: ``python -m e2e.render_dataset scenes/``.
+
+The dataset goes to ``--out`` (default ``data/rendered``, where ``python -m e2e.train`` looks
+for it).
 
 For every mesh under the folder: slice it, render the four views of every navigable
 cell once (view k faces the neighbour along action k; see ``renderers.offscreen``), and
@@ -34,6 +37,9 @@ from renderers.settings import ViewSettings
 from scenes.crops import sample_crops
 from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
 from scenes.slice import slice_mesh
+
+#: Where the dataset goes by default, and where ``e2e.train`` reads it by default.
+DEFAULT_OUT = "data/rendered"
 
 FORMAT_VERSION = 4  # 4: light strengths recorded; 3: camera pitch recorded; 2: views
 # encoded image by image (e2e.views); 1: raw arrays
@@ -141,17 +147,24 @@ def write_summary(out: Path) -> dict:
     return summary
 
 
-def map_jobs(fn, jobs: list, workers: int) -> list:
-    """``[fn(j) for j in jobs]``, over ``workers`` spawned processes when more than one (each
-    with one llvmpipe raster thread: with a process per core they would otherwise compete,
-    as measured in renderers.benchmark); ``fn`` must be importable (module level)."""
+def iter_jobs(fn, jobs: list, workers: int):
+    """``fn(j)`` for each job, yielded as each finishes, over ``workers`` spawned processes
+    when more than one (each with one llvmpipe raster thread: with a process per core they
+    would otherwise compete, as measured in renderers.benchmark); ``fn`` must be importable
+    (module level)."""
     if workers > 1 and len(jobs) > 1:
         import multiprocessing as mp
 
         os.environ.setdefault("LP_NUM_THREADS", "1")
         with mp.get_context("spawn").Pool(workers) as pool:
-            return list(pool.imap_unordered(fn, jobs))
-    return [fn(j) for j in jobs]
+            yield from pool.imap_unordered(fn, jobs)
+    else:
+        yield from map(fn, jobs)
+
+
+def map_jobs(fn, jobs: list, workers: int) -> list:
+    """``list(iter_jobs(fn, jobs, workers))``."""
+    return list(iter_jobs(fn, jobs, workers))
 
 
 def _job(job: tuple) -> tuple[str, dict | str]:
@@ -167,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m e2e.render_dataset", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenes", help="a folder of meshes (searched recursively) or one mesh")
-    ap.add_argument("--out", required=True, help="dataset folder")
+    ap.add_argument("--out", default=DEFAULT_OUT, help=f"dataset folder ({DEFAULT_OUT})")
     ap.add_argument("--size", type=int, default=15, help="crop side M (15)")
     ap.add_argument("--maps-per-scene", type=int, default=500, help="crops per scene (500)")
     ViewSettings.add_arguments(ap, ("image_size", "hfov", "camera_height", "pitch"))
@@ -213,17 +226,24 @@ def main(argv: list[str] | None = None) -> int:
             continue
         jobs.append((mesh, out_dir, args, int(seeds[k])))
     failed = []
-    results = map_jobs(_job, jobs, args.workers)
-    for name, res in results:
+    if jobs:
+        print(f"rendering {len(jobs)} scene(s) into {out}/ (a rerun skips finished scenes)",
+              flush=True)
+    for k, (name, res) in enumerate(iter_jobs(_job, jobs, args.workers), 1):
         if isinstance(res, str):
             failed.append(res)
-            print(f"error: {res}", file=sys.stderr)
+            print(f"[{k}/{len(jobs)}] error: {res}", file=sys.stderr, flush=True)
         else:
-            print(f"{name}: {res['navigable_cells']} cells, {res['views']} views, "
-                  f"{res['maps']} maps in {res['seconds']:.1f} s ({res['renderer']})")
+            print(f"[{k}/{len(jobs)}] {name}: {res['navigable_cells']} cells, {res['views']} "
+                  f"views, {res['maps']} maps in {res['seconds']:.1f} s ({res['renderer']})",
+                  flush=True)
     summary = write_summary(out)
     print(f"{out}/summary.json: {summary['scenes']} scenes, {summary['views']} views, "
           f"{summary['maps']} maps" + (f"; {len(failed)} scene(s) failed" if failed else ""))
+    if summary["scenes"]:
+        data = "" if Path(args.out) == Path(DEFAULT_OUT) else f" --data {out}"
+        print(f"the dataset is in {out}/; next, train a mapper on it through the frozen "
+              f"shipped SPT:\n  python -m e2e.train --planner spt --freeze{data}")
     return 1 if failed else 0  # the other scenes are rendered all the same
 
 

@@ -1,8 +1,14 @@
 """Train a mapper through a pretrained planner, from action distances only.
 
-    python -m e2e.train --planner spt --freeze --data DIR --val DIR --out checkpoints/e2e_spt_nav15
-    python -m e2e.train --planner spt --freeze --data data/manip18_train.npz \
-        --val data/manip18_val.npz --out checkpoints/e2e_spt_manip18 [--supervision noisy-sparse]
+    python -m e2e.train --planner spt --freeze    # on data/rendered, split by scene
+    python -m e2e.train --planner spt --freeze --data DIR --val DIR --out runs/mine/checkpoint
+    python -m e2e.train --planner spt --freeze --data manip18_train.npz --val manip18_val.npz
+
+Flags not given take the shipped recipe of the data's domain (``RECIPES``: navigation is
+``checkpoints/e2e_spt_nav15``'s, manipulation ``checkpoints/e2e_spt_manip18``'s). Without
+``--val`` a navigation run validates on a seeded ``--val-fraction`` of the ``--data`` scenes
+(printed, and recorded as ``val_scenes``). Without ``--out`` the checkpoint is
+``runs/e2e_<planner>_<domain>/checkpoint`` beside its logs.
 
 The domain follows from the data: folders written by ``e2e.render_dataset`` (``--data`` takes
 several) train the navigation mapper (``NavTask``); a manipulation planner dataset (``.npz``
@@ -35,6 +41,7 @@ trains data-parallel: each process takes its own group, gradients are averaged.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -73,6 +80,7 @@ from e2e.model import (
     save_e2e,
     used_cells,
 )
+from e2e.render_dataset import DEFAULT_OUT as DEFAULT_DATA
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
 from planners.precision import use_bf16
 from planners.train import (
@@ -105,9 +113,11 @@ SELECT = {"plan_accuracy": ("plan_accuracy", 1), "mse": ("mse", -1),
 @dataclass
 class E2EConfig:
     data: list[str]
-    val: str
+    val: str  # "": navigation validates on val_scenes of --data (a seeded split by scene)
     out: str
     planner: str = "spt"
+    val_fraction: float = 0.2  # without --val: the share of --data's scenes that validate
+    val_scenes: list[str] = field(default_factory=list)  # without --val: chosen if empty
     planner_checkpoint: str = ""  # default checkpoints/<planner>_nav15
     freeze: bool = False
     run_dir: str | None = None
@@ -257,14 +267,42 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     return float(loss.detach()), len(used)
 
 
+def split_scenes(names: list[str], fraction: float, seed: int) -> list[str]:
+    """The validation scenes of a split by scene: ``max(1, round(fraction n))`` of the ``n``
+    names, drawn with ``seed``, sorted; at least one scene is left to train on."""
+    if len(names) < 2:
+        raise RenderedDataError(f"a split by scene needs two scenes or more, found {names}: "
+                                "render more meshes, or give --val DIR")
+    if not 0 < fraction < 1:
+        raise ValueError(f"--val-fraction must lie in (0, 1), got {fraction}")
+    k = min(len(names) - 1, max(1, round(fraction * len(names))))
+    pick = np.random.default_rng([seed, 7]).choice(len(names), k, replace=False)
+    return sorted(names[i] for i in pick)
+
+
 class NavTask:
     """Navigation: rendered scenes, the view mapper, a step = a group of nearby crops."""
 
     def __init__(self, cfg: E2EConfig) -> None:
         self.cfg = cfg
-        self.data = RenderedScenes(cfg.data, image_size=cfg.image_size, cache_gb=cfg.cache_gb)
-        self.val = RenderedScenes(cfg.val, image_size=cfg.image_size, expect=self.data.settings,
-                                  cache_gb=min(cfg.cache_gb, 1.0))
+        train, val = cfg.data, cfg.val
+        names = None
+        if not cfg.val:  # validate on a share of the training folders' scenes
+            every = RenderedScenes(cfg.data, cache_gb=0.0).names
+            if not cfg.val_scenes:
+                cfg.val_scenes = split_scenes(every, cfg.val_fraction, cfg.seed)
+            unknown = sorted(set(cfg.val_scenes) - set(every))
+            if unknown:
+                raise RenderedDataError(f"{cfg.data[0]}: no scenes {unknown} to validate on")
+            names = [n for n in every if n not in cfg.val_scenes]
+            val = cfg.data
+            print(f"validating on {len(cfg.val_scenes)} of {len(every)} scenes of "
+                  f"{' '.join(cfg.data)}: {', '.join(cfg.val_scenes)} (--val DIR to choose)",
+                  flush=True)
+        self.data = RenderedScenes(train, scenes=names, image_size=cfg.image_size,
+                                   cache_gb=cfg.cache_gb)
+        self.val = RenderedScenes(val, scenes=cfg.val_scenes or None, image_size=cfg.image_size,
+                                  expect=self.data.settings, cache_gb=min(cfg.cache_gb, 1.0))
 
     def planner(self) -> tuple[nn.Module, dict]:
         return load_planner(self.cfg.planner, self.cfg.planner_checkpoint or None)
@@ -312,6 +350,9 @@ class ArmTask:
     def __init__(self, cfg: E2EConfig) -> None:
         if len(cfg.data) != 1:
             raise ValueError("manipulation training takes one --data set")
+        if not cfg.val:
+            raise ValueError(f"{cfg.data[0]}: manipulation training needs --val (a planner "
+                             "dataset of the same kind)")
         if cfg.supervision not in SUPERVISION:
             raise ValueError(f"unknown --supervision '{cfg.supervision}'")
         self.cfg = cfg
@@ -637,30 +678,106 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     return state["best"]
 
 
+#: The shipped recipes: what ``python -m e2e.train`` uses for a setting whose flag is not
+#: given, by the data's domain (``--recipe none``: E2EConfig's plain defaults). Navigation is
+#: the recipe of ``checkpoints/e2e_spt_nav15`` (its init_trunk names the depth network of the
+#: run's image size), manipulation that of ``checkpoints/e2e_spt_manip18``.
+RECIPES = {
+    "nav": {"image_size": 128, "norm": "frozen", "unseen": "obstacle", "estimator": "flip",
+            "flip_rule": "label", "flip_balance": False, "flip_pos_weight": 0.5,
+            "eval_binary": True, "init_logit": -3.0, "init_trunk": "checkpoints/depth_nav{size}",
+            "logit_margin": 4.0, "epochs": 0.3, "slack": 3, "lr": 1e-4, "val_every": 25,
+            "val_maps": 30, "save_every": 20},
+    "manip": {"epochs": 0.8, "lr": 5e-4, "warmup_steps": 200, "logit_penalty": 10.0,
+              "logit_margin": 1.4, "logit_margin_final": 4.0, "val_every": 250,
+              "val_maps": 1000, "save_every": 50, "bf16": False},
+}
+#: The flags of the first screen of ``--help``; the others are under "research settings".
+USER_FLAGS = ("planner", "freeze", "epochs", "max_minutes", "image_size", "val_fraction",
+              "run_dir", "planner_checkpoint", "bf16", "device", "threads", "seed")
+_UNSET = object()
+
+
+def domain_of(data: list[str]) -> str:
+    """``manip`` for a planner dataset (``.npz``), else ``nav`` (rendered folders)."""
+    return "manip" if is_arm_data(data) else "nav"
+
+
 def parse_args(argv: list[str] | None = None) -> E2EConfig:
-    ap = argparse.ArgumentParser(prog="python -m e2e.train", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    defaults = E2EConfig([], "", "")
-    ap.add_argument("--data", required=True, nargs="+", help="rendered training folder(s)")
-    ap.add_argument("--val", required=True, help="rendered validation folder")
-    ap.add_argument("--out", required=True, help="checkpoint path without suffix")
-    ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default=defaults.planner)
-    ap.add_argument("--supervision", choices=SUPERVISION, default=defaults.supervision,
-                    help="manipulation: the distance targets (dense; e2e.arm)")
-    ap.add_argument("--arm-encoder", choices=ENCODERS, default=defaults.arm_encoder,
-                    help="manipulation: the mapper's down-sampling (grid; e2e.arm)")
-    ap.add_argument("--select", choices=sorted(SELECT), default=defaults.select,
-                    help="validation metric of the kept checkpoint (plan_accuracy)")
-    ap.add_argument("--augment", nargs="*", choices=("flip", "jitter"),
-                    default=defaults.augment, help="view augmentations (flip jitter); none: "
-                    "give the flag alone")
-    add_config_flags(ap, defaults, ("data", "val", "out", "planner", "augment", "select",
-                                     "supervision", "arm_encoder"))
-    return E2EConfig(**vars(ap.parse_args(argv)))
+    ap = argparse.ArgumentParser(
+        prog="python -m e2e.train", description="\n\n".join(__doc__.split("\n\n")[:3]),
+        usage="python -m e2e.train [--planner {spt,vin,gppn}] [--freeze] [--data DIR ...] "
+              "[--val DIR] [--out PATH] [options]",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Defaults shown are the navigation recipe (RECIPES['nav']); an arm dataset "
+               "gets the manipulation recipe.")
+    plain = E2EConfig([], "", "")
+    shown = dataclasses.replace(plain, **RECIPES["nav"])
+    ap.add_argument("--data", nargs="+", default=[DEFAULT_DATA],
+                    help=f"rendered training folder(s), or a manipulation .npz ({DEFAULT_DATA})")
+    ap.add_argument("--val", default="", help="rendered validation folder, or .npz (default: "
+                    "navigation validates on --val-fraction of the --data scenes)")
+    ap.add_argument("--out", default="", help="checkpoint path without suffix (default "
+                    "runs/e2e_<planner>_<domain>/checkpoint)")
+    ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default=plain.planner)
+    ap.add_argument("--recipe", choices=("auto", "none"), default="auto",
+                    help="auto: the shipped recipe of the data's domain; none: the plain "
+                    "E2EConfig defaults (as the research scripts ran)")
+    research = ap.add_argument_group("research settings")
+    research.add_argument("--supervision", choices=SUPERVISION, default=plain.supervision,
+                          help="manipulation: the distance targets (dense; e2e.arm)")
+    research.add_argument("--arm-encoder", choices=ENCODERS, default=plain.arm_encoder,
+                          help="manipulation: the mapper's down-sampling (grid; e2e.arm)")
+    research.add_argument("--select", choices=sorted(SELECT), default=plain.select,
+                          help="validation metric of the kept checkpoint (plan_accuracy)")
+    research.add_argument("--augment", nargs="*", choices=("flip", "jitter"),
+                          default=plain.augment, help="view augmentations (flip jitter); "
+                          "none: give the flag alone")
+    own = ("data", "val", "out", "planner", "augment", "select", "supervision", "arm_encoder",
+           "val_scenes")
+    add_config_flags(ap, shown, own + tuple(f.name for f in dataclasses.fields(plain)
+                                            if f.name not in USER_FLAGS))
+    add_config_flags(research, shown, own + USER_FLAGS)
+    given = argparse.Namespace(**{a.dest: _UNSET for a in ap._actions if a.dest != "help"})
+    args = vars(ap.parse_args(argv, given))
+    data = args["data"] if args["data"] is not _UNSET else [DEFAULT_DATA]
+    domain = domain_of(data)
+    recipe = RECIPES[domain] if args.pop("recipe") in (_UNSET, "auto") else {}
+    settings = {}
+    for f in dataclasses.fields(plain):
+        value = args.get(f.name, _UNSET)
+        if value is _UNSET:
+            value = recipe.get(f.name, getattr(plain, f.name))
+        settings[f.name] = value
+    settings["data"] = data
+    if isinstance(settings["init_trunk"], str):
+        settings["init_trunk"] = settings["init_trunk"].format(size=settings["image_size"])
+    if not settings["out"]:
+        run = f"runs/e2e_{settings['planner']}_{domain}"
+        settings["out"] = f"{run}/checkpoint"
+        settings["run_dir"] = settings["run_dir"] or run
+    return E2EConfig(**settings)
+
+
+def missing_data(cfg: E2EConfig) -> str | None:
+    """A message for training data that is not there yet, naming the command that makes it."""
+    for path in [*cfg.data, *([cfg.val] if cfg.val else [])]:
+        if not Path(path).exists():
+            make = ("python -m e2e.render_dataset scenes/" + (
+                "" if path == DEFAULT_DATA else f" --out {path}")) if not path.endswith(
+                ".npz") else f"python -m planners.make_dataset --domain manip --out {path} ..."
+            return f"{path}: no training data there yet; make it with\n  {make}"
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
     cfg = parse_args(argv)
+    problem = missing_data(cfg)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
+    print(f"run folder {cfg.run_dir or Path('runs') / Path(cfg.out).name} (logs, resume "
+          f"state); checkpoint {cfg.out}.safetensors", flush=True)
     try:
         best = train(cfg)
     except (RenderedDataError, CheckpointError, ValueError) as e:
@@ -673,6 +790,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"best validation plan accuracy {best['plan_accuracy']:.4f} (map accuracy "
               f"{best['map_accuracy']:.4f}) at step {best['step']}; checkpoint "
               f"{cfg.out}.safetensors")
+        if not is_arm_data(cfg.data):
+            print(f"next, score it on rendered scenes:\n  python -m e2e.evaluate --checkpoint "
+                  f"{cfg.out} --data DIR")
     return 0
 
 

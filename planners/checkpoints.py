@@ -7,6 +7,7 @@ same two-file form holds a training run's resume state (model, optimizer, RNG).
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import torch
@@ -16,8 +17,11 @@ from safetensors.torch import load_file, save_file
 from fileio import atomic_write, sha256
 from planners.models import MODELS, GridPlanner
 
-#: The shipped checkpoints, beside the packages.
+#: The shipped checkpoints, beside the packages (in a checkout or an editable install).
 SHIPPED = Path(__file__).resolve().parents[1] / "checkpoints"
+#: The variable that points elsewhere (e.g. at a clone's ``checkpoints/`` when the package is
+#: installed on its own, without them).
+SHIPPED_ENV = "SPT_CHECKPOINTS"
 
 
 class CheckpointError(ValueError):
@@ -30,10 +34,25 @@ def stem(path: str | Path) -> Path:
     return path.with_suffix("") if path.suffix in (".json", ".safetensors") else path
 
 
+def shipped_dir() -> Path:
+    """The folder of the shipped checkpoints: ``$SPT_CHECKPOINTS``, else ``SHIPPED``."""
+    return Path(os.environ[SHIPPED_ENV]) if os.environ.get(SHIPPED_ENV) else SHIPPED
+
+
+def locate(path: str | Path) -> Path:
+    """Where checkpoint ``path`` is: as given when it is there (or absolute); a relative
+    ``checkpoints/...`` path (how defaults and records name the shipped files) that is not
+    there from the working directory is the same name in ``shipped_dir()``."""
+    s = stem(path)
+    if s.is_absolute() or s.parts[:1] != ("checkpoints",) or s.with_suffix(".json").exists():
+        return s
+    return shipped_dir().joinpath(*s.parts[1:])
+
+
 def weights_sha256(path: str | Path) -> str:
     """The SHA-256 of checkpoint ``path``'s weights file: how a record names the exact
     checkpoint it started from or planned through."""
-    return sha256(stem(path).with_suffix(".safetensors"))
+    return sha256(locate(path).with_suffix(".safetensors"))
 
 
 def write_pair(path: str | Path, tensors: dict[str, torch.Tensor], info: dict) -> None:
@@ -45,11 +64,16 @@ def write_pair(path: str | Path, tensors: dict[str, torch.Tensor], info: dict) -
 
 
 def read_pair(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
-    s = stem(path)
+    s = locate(path)
     weights, config = s.with_suffix(".safetensors"), s.with_suffix(".json")
     for f in (weights, config):
         if not f.exists():
-            raise CheckpointError(f"{f}: checkpoint file not found")
+            where = shipped_dir()
+            hint = (f" (shipped checkpoints are looked for in {where}"
+                    + ("" if where.is_dir() else ", which does not exist")
+                    + f"; set {SHIPPED_ENV} to the checkpoints/ folder of a clone of the "
+                    "project, or name the file)") if s.is_relative_to(where) else ""
+            raise CheckpointError(f"{f}: checkpoint file not found{hint}")
     try:
         info = json.loads(config.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
@@ -72,7 +96,7 @@ def load_model(path: str | Path, expect: str | None = None,
                map_location: str | torch.device = "cpu") -> tuple[GridPlanner, dict]:
     """Rebuild a planner from its checkpoint. ``expect`` checks the model class."""
     tensors, info = read_pair(path)
-    weights = stem(path).with_suffix(".safetensors")
+    weights = locate(path).with_suffix(".safetensors")
     name = info.get("model")
     if name not in MODELS:
         raise CheckpointError(f"{weights}: unknown model '{name}' (expected one of "
@@ -97,7 +121,7 @@ def load_domain_planner(name: str, checkpoint: str | Path | None = None, torus: 
     """A learned planner: ``checkpoint``, else the shipped ``checkpoints/NAME_nav15`` (bounded
     navigation maps) or, with ``torus``, ``NAME_manip18`` (wrap-around); checks that it was
     trained on maps of that kind. Returns the model, its info and the checkpoint's stem."""
-    path = stem(checkpoint or SHIPPED / f"{name}_{'manip18' if torus else 'nav15'}")
+    path = locate(checkpoint or shipped_dir() / f"{name}_{'manip18' if torus else 'nav15'}")
     model, info = load_model(path, expect=name)
     trained = bool(info.get("train_meta", {}).get("torus"))
     if trained != torus:

@@ -1,0 +1,117 @@
+"""The three commands the project is known for, through their command lines, run from a folder
+of one's own (not the checkout) with their defaults; only sizes are made small by flags.
+
+    python -m e2e.render_dataset scenes/
+    python -m e2e.train --planner spt --freeze
+    python -m e2e.anytime_eval
+"""
+
+from __future__ import annotations
+
+import json
+
+import torch
+from test_rendering import write_room
+
+from e2e import anytime_eval, render_dataset
+from e2e import train as e2e_train
+from planners import checkpoints
+
+torch.set_num_threads(1)
+SMALL_RENDER = ["--size", "8", "--maps-per-scene", "6", "--image-size", "64"]
+SMALL_TRAIN = ["--image-size", "64", "--epochs", "0.5", "--crops-per-step", "4",
+               "--val-every", "2", "--val-maps", "2", "--threads", "1", "--no-bf16"]
+
+
+def three_rooms(folder):
+    (folder / "scenes").mkdir()
+    for k, size in enumerate((4.0, 4.5, 5.0)):
+        write_room(folder / "scenes" / f"room_{k}.glb", size, seed=k + 1)
+
+
+def test_the_three_commands_run_as_written_from_another_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    three_rooms(tmp_path)
+    assert render_dataset.main(["scenes/", *SMALL_RENDER]) == 0
+    out = capsys.readouterr().out
+    assert (tmp_path / "data" / "rendered" / "summary.json").exists()
+    assert "python -m e2e.train --planner spt --freeze\n" in out  # the next command, as is
+    summary = json.loads((tmp_path / "data" / "rendered" / "summary.json").read_text())
+    assert summary["scenes"] == 3
+
+    assert e2e_train.main(["--planner", "spt", "--freeze", *SMALL_TRAIN]) == 0
+    out = capsys.readouterr().out
+    run = tmp_path / "runs" / "e2e_spt_nav"
+    info = json.loads((run / "checkpoint.json").read_text())
+    val = info["training"]["val_scenes"]
+    assert f"validating on 1 of 3 scenes of data/rendered: {val[0]}" in out
+    assert len(val) == 1 and val[0] in {"room_0", "room_1", "room_2"}
+    assert info["val_data"]["scenes"] == val  # validated on those scenes only
+    assert sorted(info["data"]["scenes"] + val) == ["room_0", "room_1", "room_2"]
+    # the shipped recipe filled the flags not given; the shipped planner and trunk were found
+    # in the checkout's checkpoints/ though the working folder has none
+    recipe = e2e_train.RECIPES["nav"]
+    for key in ("norm", "unseen", "estimator", "flip_rule", "eval_binary", "lr", "slack"):
+        assert info["training"][key] == recipe[key], key
+    assert info["training"]["init_trunk"] == "checkpoints/depth_nav64"
+    assert info["planner"]["sha256"] == checkpoints.weights_sha256(
+        checkpoints.SHIPPED / "spt_nav15")
+    assert (run / "log.csv").exists() and (run / "checkpoint_last.json").exists()
+
+    rc = anytime_eval.main(["--scenes", "scenes/cafe", "--episodes", "1",
+                            "--planner", "spt", "fmm", "--no-gif"])
+    assert rc == 0
+    report = json.loads((tmp_path / "runs" / "anytime" / "anytime.json").read_text())
+    assert set(report["planners"]) == {"spt", "fmm"} and len(report["episodes"]) == 1
+
+
+def test_training_before_rendering_names_the_command_that_makes_the_data(
+        tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert e2e_train.main(["--planner", "spt", "--freeze"]) == 2
+    err = capsys.readouterr().err
+    assert "data/rendered: no training data there yet" in err
+    assert "python -m e2e.render_dataset scenes/\n" in err
+    assert not (tmp_path / "runs").exists()
+    assert e2e_train.main(["--planner", "spt", "--freeze", "--data", "mine"]) == 2
+    assert "python -m e2e.render_dataset scenes/ --out mine" in capsys.readouterr().err
+
+
+def test_a_split_by_scene_needs_two_scenes(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "scenes").mkdir()
+    write_room(tmp_path / "scenes" / "alone.glb", 4.0, seed=1)
+    assert render_dataset.main(["scenes/", *SMALL_RENDER]) == 0
+    assert e2e_train.main(["--planner", "spt", "--freeze", *SMALL_TRAIN]) == 2
+    assert "a split by scene needs two scenes or more" in capsys.readouterr().err
+
+
+def test_the_split_is_seeded_and_leaves_a_scene_to_train_on():
+    names = [f"s{k}" for k in range(10)]
+    a = e2e_train.split_scenes(names, 0.2, 0)
+    assert a == e2e_train.split_scenes(names, 0.2, 0) and len(a) == 2 and a == sorted(a)
+    assert any(e2e_train.split_scenes(names, 0.2, s) != a for s in range(1, 5))
+    assert e2e_train.split_scenes(["a", "b"], 0.9, 0) in (["a"], ["b"])
+
+
+def test_the_recipe_fills_only_the_flags_not_given():
+    cfg = e2e_train.parse_args(["--planner", "gppn", "--freeze", "--lr", "0.002",
+                                "--image-size", "64", "--data", "x"])
+    assert cfg.lr == 0.002 and cfg.norm == "frozen" and cfg.init_trunk == "checkpoints/depth_nav64"
+    assert cfg.out == "runs/e2e_gppn_nav/checkpoint" and cfg.run_dir == "runs/e2e_gppn_nav"
+    plain = e2e_train.parse_args(["--recipe", "none", "--data", "x"])
+    assert plain.norm == e2e_train.E2EConfig([], "", "").norm == "batch" and plain.lr == 3e-4
+
+
+def test_a_shipped_checkpoint_missing_names_the_folder_and_the_variable(tmp_path, monkeypatch):
+    import pytest
+
+    monkeypatch.setenv(checkpoints.SHIPPED_ENV, str(tmp_path / "nowhere"))
+    with pytest.raises(checkpoints.CheckpointError) as e:
+        checkpoints.load_navigation_planner("spt")
+    msg = str(e.value)
+    assert str(tmp_path / "nowhere") in msg and "SPT_CHECKPOINTS" in msg
+    assert "does not exist" in msg
+    monkeypatch.setenv(checkpoints.SHIPPED_ENV, str(checkpoints.SHIPPED))
+    model, _, path = checkpoints.load_navigation_planner("spt")
+    assert path == checkpoints.SHIPPED / "spt_nav15"
