@@ -1,14 +1,24 @@
-# The two commands of the README: `make demo` (set up, then the main job on the bundled
-# data) and `make test` (set up, then the test suite). Both create or reuse .venv.
+# The two commands of the README: `make demo` (set up, then the five-minute demo) and
+# `make test` (set up, then the quick tests). Both create or reuse .venv. `make test-all` adds
+# the slow tests (CI runs it); `make demo-full` is the long demo of every part.
 PY := .venv/bin/python
-DEMO := runs/demo
+DEMO := runs/demo-full
 
-.PHONY: setup demo test
+.PHONY: setup demo demo-full test test-all
 
 setup:
 	@bash scripts/setup.sh
 
 demo: setup
+	$(PY) scripts/demo.py
+
+test: setup
+	$(PY) -m pytest -m "not slow"
+
+test-all: setup
+	$(PY) -m pytest
+
+demo-full: setup
 	$(PY) -m planners.make_dataset --domain nav --size 15 --count 5000 --seed 1 \
 		--out $(DEMO)/nav15_test.npz --preview $(DEMO)/nav15.png
 	$(PY) -m planners.make_dataset --domain nav --size 15 --count 5000 --seed 2 \
@@ -60,7 +70,7 @@ demo: setup
 	ln -sfn ../../rendered_generated/generated_0000__scene $(DEMO)/e2e_split/train/generated_0000
 	ln -sfn ../../rendered_generated/generated_0001__scene $(DEMO)/e2e_split/train/generated_0001
 	ln -sfn ../../rendered_generated/generated_0002__scene $(DEMO)/e2e_split/val/generated_0002
-	$(PY) -m e2e.train --planner spt --freeze --data $(DEMO)/e2e_split/train \
+	$(PY) -m e2e.train --planner spt --freeze --recipe none --data $(DEMO)/e2e_split/train \
 		--val $(DEMO)/e2e_split/val --image-size 64 --epochs 2 --crops-per-step 8 \
 		--unseen obstacle --init-logit -3 --val-every 5 --max-minutes 1 \
 		--out $(DEMO)/e2e_spt_demo --run-dir $(DEMO)/e2e_spt_demo_run
@@ -71,7 +81,7 @@ demo: setup
 		--out $(DEMO)/manip18_val.npz
 	$(PY) -m e2e.evaluate --baseline free --data $(DEMO)/manip18_val.npz \
 		--json $(DEMO)/e2e_manip_free.json
-	$(PY) -m e2e.train --planner spt --freeze --data $(DEMO)/manip18_test.npz \
+	$(PY) -m e2e.train --planner spt --freeze --recipe none --data $(DEMO)/manip18_test.npz \
 		--val $(DEMO)/manip18_val.npz --max-train-maps 1920 --epochs 0.5 --val-every 10 \
 		--logit-penalty 10 --logit-margin 1.4 --logit-margin-final 4 --no-bf16 --max-minutes 2 \
 		--out $(DEMO)/e2e_spt_manip_demo --run-dir $(DEMO)/e2e_spt_manip_demo_run
@@ -86,6 +96,3 @@ demo: setup
 	# Marching, drive a point agent through the cafe on partial maps (120 moves; GIF + plot)
 	$(PY) -m e2e.anytime_eval --scenes scenes/cafe --episodes 4 --planner spt fmm fmm-true \
 		--out-dir $(DEMO)/anytime
-
-test: setup
-	$(PY) -m pytest

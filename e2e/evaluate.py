@@ -246,7 +246,7 @@ def parser() -> argparse.ArgumentParser:
                     help="--baseline classical-rendered: rendered depth (e2e.depth render)")
     ap.add_argument("--min-points", type=int, default=1024,
                     help="classical: band points that make a cell an obstacle (1024, chosen "
-                    "on validation: scripts/select_classical.py)")
+                    "on validation: experiments/select_classical.py)")
     ap.add_argument("--max-range", type=float, default=1.0,
                     help="classical: depth used up to this many metres (1.0, chosen likewise)")
     ap.add_argument("--data", required=True, nargs="+",

@@ -5,7 +5,7 @@ The planner was trained on binary maps. Fed a soft map, its gradient with respec
 says little about whether the cell is an obstacle: at the trivial navigation map it ranks the
 true obstacles among the faced cells with ROC AUC 0.66, at the arm's all-free map 0.45, while
 the loss change of setting that one cell to obstacle ranks them with 0.87 and 0.86
-(``scripts/nav_loss_landscape.py``, ``scripts/arm_planner_response.py --flip-maps``, on
+(``experiments/nav_loss_landscape.py``, ``experiments/arm_planner_response.py --flip-maps``, on
 validation data). So: threshold the mapper's map at 0.5 (the base), pick ``k`` candidate
 cells per map, and plan each base with each picked cell flipped, without gradient. For cell
 i of map b, ``delta = L(base, i obstacle) - L(base, i free)`` is the exact change of the

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.report import rewrite_readme
+from planners.report import DOCS, rewrite_readme
 
 #: (file stem, label, paper's (map, plan) accuracy % from Table 3, navigation)
 ROWS = (
@@ -449,7 +449,7 @@ def write_table(readme: str, text: str, marker: str) -> None:
     on stderr when the README or its markers are missing (the table is then only printed)."""
     print(text)
     path = Path(readme)
-    if not path.is_file():
+    if not path.exists():
         print(f"{readme}: not found; table not written", file=sys.stderr)
     elif not rewrite_readme(path, text, marker=marker):
         print(f"{readme}: no <!-- {marker}:start --> / <!-- {marker}:end --> markers; "
@@ -461,8 +461,10 @@ def parser() -> argparse.ArgumentParser:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", default="results/e2e")
     ap.add_argument("--split", default="test")
-    ap.add_argument("--readme", default="README.md")
+    ap.add_argument("--readme", default=DOCS, help="the page (or folder of pages) whose "
+                    "table markers are rewritten (docs: the page that has them)")
     ap.add_argument("--figure", nargs=2, metavar=("CHECKPOINT", "DATA"), default=None)
+    ap.add_argument("--figure-crops", type=int, default=3, help="crops in --figure (3)")
     ap.add_argument("--figure-out", default=None,
                     help="the PNG of --figure (docs/e2e_examples.png) or --curves "
                     "(docs/e2e_curves.png)")
@@ -517,7 +519,7 @@ def main(argv: list[str] | None = None) -> int:
         write_table(args.readme, table(Path(args.results), args.split), marker)
         if args.figure:
             out = Path(args.figure_out or "docs/e2e_examples.png")
-            figure(Path(args.figure[0]), Path(args.figure[1]), out)
+            figure(Path(args.figure[0]), Path(args.figure[1]), out, crops=args.figure_crops)
             print(f"wrote {out}")
     return 0
 

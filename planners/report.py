@@ -74,7 +74,7 @@ def results_table(found: dict[tuple[str, str], dict]) -> str:
 
 
 def k_rule_table(folder: Path) -> str:
-    """Markdown: the K rule's timings (``scripts/k_rule.sh``, ``rule_m<M>_t<threads>.json``)
+    """Markdown: the K rule's timings (``experiments/k_rule.sh``, ``rule_m<M>_t<threads>.json``)
     as one row per (threads, batch); per size and GPPN width the K chosen and every K tried
     with its time as a multiple of SPT's, and SPT's own ms per map (range over the search)."""
     runs: dict[tuple[int, int], dict[int, dict]] = {}
@@ -114,7 +114,7 @@ def k_rule_table(folder: Path) -> str:
 
 
 def race_table(folder: Path) -> str:
-    """Markdown: the equal-budget runs (``scripts/race.sh``) from their logs and checkpoint
+    """Markdown: the equal-budget runs (``experiments/race.sh``) from their logs and checkpoint
     records, ``NAME_log.csv`` + ``NAME.json`` in ``folder``: per run its settings, how far it
     got (epochs, wall minutes and threads), the validation accuracy at 1, 2 and 4 epochs of
     its stage (the last validation at or before) and its best."""
@@ -221,7 +221,7 @@ def plot_race_curves(curves: dict[str, dict[str, Curve]], out: Path) -> None:
 
     domains = [d for d in ("nav15", "manip18") if d in curves]
     if not domains:
-        raise FileNotFoundError("no race logs (NAME_log.csv of scripts/race.sh runs) to draw")
+        raise FileNotFoundError("no race logs (NAME_log.csv of experiments/race.sh runs) to draw")
     fig, axes = plt.subplots(len(domains), 2, figsize=(11, 3.6 * len(domains)), squeeze=False)
     colours = {"spt": "C0", "gppn": "C1", "vin": "C2"}
     for row, domain in zip(axes, domains, strict=True):
@@ -277,7 +277,7 @@ def epochs_text(epochs: list[float]) -> str:
 
 
 def race_final_table(folder: Path) -> str:
-    """Markdown: the race's final rows (``scripts/race_eval.sh``), one per ``folder/ROW/``
+    """Markdown: the race's final rows (``experiments/race_eval.sh``), one per ``folder/ROW/``
     holding the checkpoint's record (``checkpoint.json``) and a ``planners.evaluate`` JSON
     per test set (``<set stem>.json``): settings, epochs per stage, validation and test
     accuracy, ms per map on the first test set. One table per domain (the sets' prefix,
@@ -318,13 +318,15 @@ def race_domain_table(rows: list[Path], sets: list[tuple]) -> str:
 
 def best_checkpoints_table(folder: Path) -> str:
     """Markdown: per model and validation set, the planner checkpoint of ``folder`` (the
-    shipped ones), ``folder/race`` (the equal-budget runs) and ``folder/v1`` (the first
-    release's) with the highest recorded validation accuracy, its epochs per stage, and the
-    others it was compared with. Only records scored on the same validation maps (file and
-    count) are compared; a shipped file that is a copy of a race run's is one row, both named."""
+    shipped ones), ``folder/archive/race`` (the equal-budget runs) and ``folder/archive/v1``
+    (the first release's) with the highest recorded validation accuracy, its epochs per
+    stage, and the others it was compared with. Only records scored on the same validation
+    maps (file and count) are compared; a shipped file that is a copy of a race run's is one
+    row, both named."""
     groups: dict[tuple, list] = {}
     copies: dict[str, list[str]] = {}  # record text -> its names, the shipped one first
-    paths = [p for d in (folder, folder / "race", folder / "v1") for p in sorted(d.glob("*.json"))]
+    paths = [p for d in (folder, folder / "archive" / "race", folder / "archive" / "v1")
+             for p in sorted(d.glob("*.json"))]
     for path in paths:
         text = path.read_text()
         info = json.loads(text)
@@ -367,14 +369,21 @@ def csv_rows(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+#: Where the tables live: the first page under docs/ (sorted) that holds a table's markers.
+DOCS = "docs"
+
+
 def rewrite_readme(readme: Path, table: str, marker: str = "results") -> bool:
-    """Replace what stands between ``<!-- MARKER:start -->`` and ``<!-- MARKER:end -->``."""
-    text = readme.read_text()
+    """Replace what stands between ``<!-- MARKER:start -->`` and ``<!-- MARKER:end -->`` in
+    ``readme``, or, when it is a folder, in the first of its ``*.md`` pages that has them."""
     pattern = re.compile(rf"(<!-- {marker}:start -->\n).*?(<!-- {marker}:end -->)", re.S)
-    if not pattern.search(text):
-        return False
-    readme.write_text(pattern.sub(lambda m: m.group(1) + table + "\n" + m.group(2), text))
-    return True
+    pages = sorted(Path(readme).rglob("*.md")) if Path(readme).is_dir() else [Path(readme)]
+    for page in pages:
+        text = page.read_text()
+        if pattern.search(text):
+            page.write_text(pattern.sub(lambda m: m.group(1) + table + "\n" + m.group(2), text))
+            return True
+    return False
 
 
 def plot_mse_by_distance(found: dict, out: Path) -> None:
@@ -464,20 +473,21 @@ def write_table(build, folder: Path, readme: Path, marker: str) -> int:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m planners.report", description=__doc__)
     ap.add_argument("--results", default="results", help="folder of evaluation JSONs")
-    ap.add_argument("--readme", default="README.md")
+    ap.add_argument("--readme", default=DOCS, help="the page (or folder of pages) whose "
+                    "table markers are rewritten (docs: the page that has them)")
     ap.add_argument("--docs", default="docs", help="where the figures go")
     ap.add_argument("--checkpoints", default="checkpoints",
                     help="folder with <model>_nav15 / <model>_manip18 checkpoints (figure 5)")
     ap.add_argument("--data", default="data", help="folder with the test sets (figure 5)")
     ap.add_argument("--k-rule", metavar="DIR",
-                    help="only rewrite the README's K-rule table from DIR (scripts/k_rule.sh)")
+                    help="only rewrite the README's K-rule table from DIR (experiments/k_rule.sh)")
     ap.add_argument("--race", metavar="DIR",
                     help="only rewrite the README's equal-budget table from DIR (NAME_log.csv "
-                    "+ NAME.json of each scripts/race.sh run)")
+                    "+ NAME.json of each experiments/race.sh run)")
     ap.add_argument("--race-final", metavar="DIR",
                     help="only rewrite the README's final race table from DIR (a ROW/ folder "
                     "per checkpoint: checkpoint.json + planners.evaluate JSONs, "
-                    "scripts/race_eval.sh)")
+                    "experiments/race_eval.sh)")
     ap.add_argument("--best", metavar="DIR",
                     help="only rewrite the README's best-checkpoint table from DIR's planner "
                     "checkpoints and DIR/race's (checkpoints)")

@@ -9,7 +9,8 @@
 # a GPU figure) and copies checkpoint, log, score and resume state to $OUT. Back here,
 # `bash scripts/gpu_large.sh --keep NAME DIR` (DIR: the files that came back) puts the
 # checkpoint in checkpoints/gpu/ and the resume state in checkpoints/gpu/parked/NAME/
-# (tracked, so it travels with the next call, which resumes from it).
+# (git-ignored since 1.0: pass it to the device tool with carry: ["checkpoints/gpu/parked"],
+# so it travels with the next call, which resumes from it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ ${1:-} == --keep ]]; then

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The exact commands behind the shipped checkpoints (CPU, this project's 2-core machine).
 # Each run resumes where it stopped if killed: rerun the same line. The navigation GPPN and
-# VIN shipped now are the equal-budget race's (scripts/race.sh, then scripts/race_ship.sh
-# nav15); the first release's, trained here, are kept in checkpoints/v1/.
+# VIN shipped now are the equal-budget race's (experiments/race.sh, then experiments/race_ship.sh
+# nav15); the first release's, trained here, are kept in checkpoints/archive/v1/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
@@ -14,7 +14,7 @@ spt_nav15|all)
     # AdamW + cosine instead of the paper's SGD lr 1.0, which diverges here (README).
     # Stage 1: 4 epochs (the checkpoint shipped until stage 2 replaced it).
     $PY -m planners.train --model spt --data data/nav15_train.npz --val data/nav15_val.npz \
-        --out checkpoints/stages/spt_nav15_stage1 --run-dir runs/spt_nav15 --epochs 4 \
+        --out checkpoints/archive/stages/spt_nav15_stage1 --run-dir runs/spt_nav15 --epochs 4 \
         --batch-size 32 --optimizer adamw --lr 7e-4 --schedule cosine --warmup-steps 500 \
         --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250 --log-every 100 \
         --threads 2 --seed 0
@@ -25,7 +25,7 @@ spt_nav15|all)
     for run in long:none aug:dihedral; do
         $PY -m planners.train --model spt --data data/nav15_train.npz --val data/nav15_val.npz \
             --out "runs/cand/spt_nav15_${run%%:*}" --run-dir "runs/spt_nav15_${run%%:*}" \
-            --init checkpoints/stages/spt_nav15_stage1 --augment "${run#*:}" --epochs 4 \
+            --init checkpoints/archive/stages/spt_nav15_stage1 --augment "${run#*:}" --epochs 4 \
             --batch-size 32 --optimizer adamw --lr 4e-4 --schedule cosine --warmup-steps 200 \
             --grad-clip 1.0 --val-every 1000 --val-maps 2000 --save-every 250 --log-every 100 \
             --threads 1 --seed 1 &
@@ -42,9 +42,9 @@ spt_nav15|all)
     ;;&
 vin_nav15|all)
     # K = 30, the better on validation of K = 30 / 60 after the same 2 epochs
-    # (scripts/vin_k_search.sh; the shipped file is that search's K = 30 run).
+    # (experiments/vin_k_search.sh; the shipped file is that search's K = 30 run).
     $PY -m planners.train --model vin --model-arg k=30 --data data/nav15_train.npz \
-        --val data/nav15_val.npz --out checkpoints/v1/vin_nav15 --run-dir runs/vin_nav15 \
+        --val data/nav15_val.npz --out checkpoints/archive/v1/vin_nav15 --run-dir runs/vin_nav15 \
         --epochs 2 --batch-size 32 --optimizer adamw --lr 3e-3 --schedule cosine \
         --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 --threads 1 --seed 0
     ;;&
@@ -52,7 +52,7 @@ gppn_nav15|all)
     # 150 hidden channels (the paper) fit no K under the 1.1x-SPT time rule on this CPU;
     # 32 channels allow K = 40 (runs/choose_k_nav15.json, README "Choosing K").
     $PY -m planners.train --model gppn --model-arg k=40 --model-arg hidden=32 \
-        --data data/nav15_train.npz --val data/nav15_val.npz --out checkpoints/v1/gppn_nav15 \
+        --data data/nav15_train.npz --val data/nav15_val.npz --out checkpoints/archive/v1/gppn_nav15 \
         --run-dir runs/gppn_nav15 --epochs 2 --batch-size 32 --optimizer adamw --lr 1e-3 \
         --schedule cosine --warmup-steps 200 --grad-clip 1.0 --val-every 1000 --val-maps 2000 \
         --save-every 250 --threads 1 --seed 0

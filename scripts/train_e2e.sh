@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 D=data/e2e
-common=(--data $D/train --val $D/val --image-size 64 --crops-per-step 32 --slack 3
+common=(--recipe none --data $D/train --val $D/val --image-size 64 --crops-per-step 32 --slack 3
         --lr 5e-4 --val-every 100 --val-maps 40 --seed 0)
 # the frozen-BatchNorm runs (_64k on): flip labels, thresholded maps, depth trunk, 0.3 epoch
 frozen=(--lr 1e-4 --epochs 0.3 --norm frozen --estimator flip --flips 16 --flip-rule label
@@ -98,7 +98,7 @@ case ${1:?name} in
         # crop whether an obstacle there lowers the loss, and the mapper learns those signs by
         # cross-entropy; unbalanced (--no-flip-balance), since at the trivial map 83% of the
         # true obstacles' flips lower the loss and 15% of the free cells' do
-        # (scripts/nav_loss_landscape.py): calibrated, they already split at 0.5. Depth trunk
+        # (experiments/nav_loss_landscape.py): calibrated, they already split at 0.5. Depth trunk
         # as _64d-_64h, kept on the thresholded map's validation loss
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.3 \
             --estimator flip --flips 16 --flip-rule label --no-flip-balance \
@@ -127,9 +127,9 @@ case ${1:?name} in
         # 125) to 94.8-95.4 as the loss kept falling, i.e. false obstacles that close paths.
         # The shipped recipe; _vin / _gppn: the same through the frozen shipped VIN / GPPN
         # (the paper's e2e baselines)
-        # (GPPN's and VIN's: the first release's, checkpoints/v1/, since the race's were shipped)
+        # (GPPN's and VIN's: the first release's, checkpoints/archive/v1/, since the race's were shipped)
         p=${1#e2e_}; p=${p%%_*} through=()
-        [[ $p != spt ]] && through=(--planner-checkpoint checkpoints/v1/${p}_nav15)
+        [[ $p != spt ]] && through=(--planner-checkpoint checkpoints/archive/v1/${p}_nav15)
         $PY -m e2e.train --planner $p --freeze "${common[@]}" "${frozen[@]}" "${through[@]}" \
             --flip-pos-weight 0.5 --select plan_accuracy \
             --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;

@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 source scripts/datasets.sh
 need manip18_train manip18_val
-common=(--data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32 --lr 5e-4
+common=(--recipe none --data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32 --lr 5e-4
         --warmup-steps 200 --val-every 250 --val-maps 1000 --save-every 50 --no-bf16 --seed 0
         --threads ${THREADS:-2})
 # Without a logit bound the mapper collapses within 50 steps to "every configuration free"
@@ -21,7 +21,7 @@ common=(--data data/manip18_train.npz --val data/manip18_val.npz --batch-size 32
 bound=(--logit-penalty 10 --logit-margin 1.4 --logit-margin-final 4)
 # The arm mappers plan through the first release's <planner>_manip18 (its SHA-256 is in each
 # mapper's record; race_rows.sh's first_release says where it is)
-source scripts/race_rows.sh
+source experiments/race_rows.sh
 name=${1:?name}
 # NAME = e2e_<planner>_manip18[_<supervision>]: planner spt | gppn | vin (the shipped
 # <planner>_manip18, frozen; the same mapper for all three), supervision dense (no suffix) |
@@ -47,7 +47,7 @@ case $name in
     # still rose when the 0.8-epoch schedule reached lr 0): 0.5 epoch (1,562 steps), sized to
     # one session of the slower 2-core machine (3.7 s a step at 2 threads, about 1.8 h)
     e2e_spt_manip18_polar_stage2)
-        stage2 checkpoints/stages/e2e_spt_manip18_polar_stage1 0.5 --arm-encoder polar; exit ;;
+        stage2 checkpoints/archive/stages/e2e_spt_manip18_polar_stage1 0.5 --arm-encoder polar; exit ;;
     # from stage 2 (its validation map accuracy held at 97.6 as lr fell to 0), with the
     # workspace's symmetries (--arm-augment: a random turn about the base, mirrored or not, per
     # step; averaging over them at test time had lifted stage 2's validation map accuracy by
@@ -64,7 +64,7 @@ case $name in
             --arm-fine --seed 2 --logit-margin 6 --logit-margin-final 0; exit ;;
     # stage 3's recipe (from stage 2, seed 2, margin held at 6, 0.25 epoch) with the images
     # redrawn by a random raster rule per map and step (--arm-raster) instead of the
-    # symmetries: scripts/arm_raster_probe.py found the shipped mapper 0.3-0.7 map points
+    # symmetries: experiments/arm_raster_probe.py found the shipped mapper 0.3-0.7 map points
     # and up to 1.4 plan points worse on images drawn another way
     e2e_spt_manip18_polar_raster)
         stage2 checkpoints/e2e_spt_manip18_polar 0.25 --arm-encoder polar --arm-raster \

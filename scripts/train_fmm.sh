@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Planners trained on Fast Marching distances for the anytime agent (e2e.anytime_eval):
 # synthetic rectangle maps only, each fine-tuned from the action-distance checkpoint of the
-# same model shipped at the time (--init: the first release's, in checkpoints/v1/ once
+# same model shipped at the time (--init: the first release's, in checkpoints/archive/v1/ once
 # the race's equal-budget ones were shipped; race_rows.sh first_release). Rerun a line to
 # resume it. Usage: bash scripts/train_fmm.sh [spt|gppn|vin|all|eval] (THREADS=1 by default: it
 # runs beside the e2e mapper). eval scores the FMM and the action-distance checkpoints on a
@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 T=${THREADS:-1}
 source scripts/datasets.sh
-source scripts/race_rows.sh  # first_release
+source experiments/race_rows.sh  # first_release
 need nav15_fmm_train nav15_fmm_val
 common=(--data data/nav15_fmm_train.npz --val data/nav15_fmm_val.npz --batch-size 32
         --optimizer adamw --schedule cosine --warmup-steps 200 --grad-clip 1.0

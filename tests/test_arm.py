@@ -549,6 +549,7 @@ def test_evaluate_json_baselines_and_a_workspace_the_checkpoint_does_not_take(
     assert png.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_tiny_overfit_learns_the_configuration_space(arm_sets):
     """A small mapper through the frozen shipped SPT, 4 maps, distances only, with the logit
     bound of e2e.train (|logit| <= 1.4): its map beats the all-free map on the maps it was fit

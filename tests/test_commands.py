@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 
 import torch
+from conftest import REPO
 from test_rendering import write_room
 
 from e2e import anytime_eval, render_dataset
@@ -115,3 +116,36 @@ def test_a_shipped_checkpoint_missing_names_the_folder_and_the_variable(tmp_path
     monkeypatch.setenv(checkpoints.SHIPPED_ENV, str(checkpoints.SHIPPED))
     model, _, path = checkpoints.load_navigation_planner("spt")
     assert path == checkpoints.SHIPPED / "spt_nav15"
+
+
+def test_installed_outside_the_checkout_says_where_it_looked_then_plans(tmp_path):
+    """``pip install .`` into a folder of its own (the package alone, without the
+    checkpoints), then ``planners.plan`` from another folder: a clear error naming the folder
+    looked in and the variable; with the variable pointing at the checkout's checkpoints it
+    plans."""
+    import os
+    import subprocess
+    import sys
+
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                    "--no-build-isolation", "--disable-pip-version-check", "--target",
+                    str(site), str(REPO)], check=True, capture_output=True, timeout=300)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != checkpoints.SHIPPED_ENV}
+    env["PYTHONPATH"] = str(site)
+    where = subprocess.run([sys.executable, "-c", "import planners; print(planners.__file__)"],
+                           cwd=elsewhere, env=env, capture_output=True, text=True, check=True)
+    assert where.stdout.startswith(str(site))  # the installed copy, not the checkout
+    cmd = [sys.executable, "-m", "planners.plan",
+           str(site / "planners/real_maps/s3dis_area_3/area_3.yaml"), "--start", "3.0", "7.7",
+           "--goal", "20.0", "0.0", "--planner", "spt", "--json", "plan.json"]
+    lost = subprocess.run(cmd, cwd=elsewhere, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert lost.returncode == 2, lost.stderr
+    assert str(site / "checkpoints") in lost.stderr and "SPT_CHECKPOINTS" in lost.stderr
+    found = subprocess.run(cmd, cwd=elsewhere, capture_output=True, text=True, timeout=300,
+                           env={**env, checkpoints.SHIPPED_ENV: str(REPO / "checkpoints")})
+    assert found.returncode == 0, found.stderr
+    assert json.loads((elsewhere / "plan.json").read_text())["reached"]

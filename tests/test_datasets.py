@@ -242,7 +242,7 @@ def test_a_new_domain_is_one_class_and_one_registration(monkeypatch, tmp_path):
 
 
 def test_workspace_raster_rules_bracket_the_datasets_rule():
-    """The other generators' raster rules of ``scripts/arm_raster_probe.py``: "touch" only
+    """The other generators' raster rules of ``experiments/arm_raster_probe.py``: "touch" only
     adds obstacle pixels and "inside" only removes them, "corner" is "centre" half a pixel
     off, and a circle inside a pixel, clear of its centre and corner, shows only to "touch"."""
     from planners.domains.manip import RASTER_RULES, random_circles, workspace_image

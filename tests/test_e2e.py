@@ -349,6 +349,7 @@ def test_evaluate_json_and_baselines(rendered, tmp_path):
     assert walls["obstacle_recall_faced"] == walls["false_obstacle_rate_faced"] == 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
 def test_tiny_overfit_on_simple_room(tmp_path):
     """Two crops of simple_room at 32 px: the mapper learns their maps through the frozen
@@ -417,13 +418,15 @@ def test_shipped_navigation_mappers_were_chosen_on_validation_through_the_shippe
                                mapper.zero_logit().expand(3), atol=1e-5, rtol=1e-5)
 
 
+@pytest.mark.slow
 def test_torchrun_two_processes_split_the_crops(rendered, tmp_path):
     """Under torchrun each process takes its own crops and gradients are averaged: the run
     takes half the steps of one process over the same epochs and records its world size."""
-    args = ["--planner", "spt", "--freeze", "--data", str(rendered / "r16"), "--val",
-            str(rendered / "r16"), "--image-size", "16", "--epochs", "1", "--crops-per-step",
-            "2", "--slack", "3", "--warmup-steps", "1", "--save-every", "2", "--log-every", "1",
-            "--val-every", "100", "--threads", "1", "--seed", "5", "--no-bf16"]
+    args = ["--planner", "spt", "--freeze", "--recipe", "none", "--data", str(rendered / "r16"),
+            "--val", str(rendered / "r16"), "--image-size", "16", "--epochs", "1",
+            "--crops-per-step", "2", "--slack", "3", "--warmup-steps", "1", "--save-every", "2",
+            "--log-every", "1", "--val-every", "100", "--threads", "1", "--seed", "5",
+            "--no-bf16"]
     runs = {}
     for procs in (1, 2):
         out = tmp_path / f"w{procs}"

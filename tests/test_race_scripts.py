@@ -12,7 +12,21 @@ from pathlib import Path
 
 import pytest
 
-SCRIPTS = Path(__file__).parents[1] / "scripts"
+REPO = Path(__file__).parents[1]
+
+
+def home(name: str) -> str:
+    """The folder of the checkout that holds script ``name``: scripts/ (the product's) or
+    experiments/ (the race's and the probes')."""
+    return "scripts" if (REPO / "scripts" / name).exists() else "experiments"
+
+
+def place(root: Path, *names: str) -> None:
+    """Copy scripts into the scratch checkout ``root``, each into the folder it has here."""
+    for name in names:
+        (root / home(name)).mkdir(parents=True, exist_ok=True)
+        shutil.copy(REPO / home(name) / name, root / home(name))
+RACE = "checkpoints/archive/race"  # where the race's stages are kept
 HEAD = "step,epoch,lr,train_loss,val_loss,val_accuracy,seconds\n"
 
 
@@ -20,13 +34,11 @@ HEAD = "step,epoch,lr,train_loss,val_loss,val_accuracy,seconds\n"
 def root(tmp_path) -> Path:
     """A checkout with the race scripts, the four race datasets (empty files: present, so
     ``need`` makes none) and a Python that fails if anything tries to train."""
-    (tmp_path / "scripts").mkdir()
-    for script in ("race.sh", "race_park.sh", "race_winner.sh", "race_rows.sh", "datasets.sh"):
-        shutil.copy(SCRIPTS / script, tmp_path / "scripts")
+    place(tmp_path, "race.sh", "race_park.sh", "race_winner.sh", "race_rows.sh", "datasets.sh")
     (tmp_path / "data").mkdir()
     for name in ("nav15_train", "nav15_val", "manip18_train", "manip18_val"):
         (tmp_path / "data" / f"{name}.npz").touch()
-    for d in ("checkpoints/race", "results/race"):
+    for d in ("checkpoints/archive/race", "results/race"):
         (tmp_path / d).mkdir(parents=True)
     return tmp_path
 
@@ -42,12 +54,12 @@ def record(root: Path, where: str, name: str, acc: float, epochs_logged: float) 
 
 def script(root: Path, name: str, *args: str, python: str | None = None):
     env = {**os.environ, "PY": python or sys.executable}
-    return subprocess.run(["bash", str(root / "scripts" / name), *args], capture_output=True,
+    return subprocess.run(["bash", str(root / home(name) / name), *args], capture_output=True,
                           text=True, env=env, timeout=120)
 
 
 def test_the_gppn_width_better_on_validation_goes_on_once_both_stage_1s_are_done(root):
-    record(root, "checkpoints/race", "gppn_manip18_k10h64_s1", 0.9951, 4.0)
+    record(root, "checkpoints/archive/race", "gppn_manip18_k10h64_s1", 0.9951, 4.0)
     record(root, "results/race", "gppn_manip18_k20h32_s1", 0.9569, 1.38)  # weights lost, cut
     cut = script(root, "race_winner.sh", "manip18")
     assert cut.returncode == 1 and "reached 1.38 of its 4 epochs" in cut.stderr
@@ -60,16 +72,17 @@ def test_the_gppn_width_better_on_validation_goes_on_once_both_stage_1s_are_done
 
 
 def test_a_stage_3_lane_runs_the_rows_the_final_table_scores(root):
-    """scripts/race_queue.sh: a domain's stage 3 lanes run exactly scripts/race_rows.sh's rows
-    (SPT alone; VIN, then GPPN at the width better on validation after stage 1)."""
-    shutil.copy(SCRIPTS / "race_queue.sh", root / "scripts")
-    (root / "scripts/race.sh").write_text('echo "RUN $1 $2"\n')
-    record(root, "checkpoints/race", "gppn_manip18_k10h64_s1", 0.9955, 4.0)
-    record(root, "checkpoints/race", "gppn_manip18_k20h32_s1", 0.9781, 4.0)
+    """experiments/race_queue.sh: a domain's stage 3 lanes run exactly
+    experiments/race_rows.sh's rows (SPT alone; VIN, then GPPN at the width better on
+    validation after stage 1)."""
+    place(root, "race_queue.sh")
+    (root / "experiments/race.sh").write_text('echo "RUN $1 $2"\n')
+    record(root, "checkpoints/archive/race", "gppn_manip18_k10h64_s1", 0.9955, 4.0)
+    record(root, "checkpoints/archive/race", "gppn_manip18_k20h32_s1", 0.9781, 4.0)
     assert script(root, "race_queue.sh", "spt3m").stdout == "RUN spt_manip18_base_s3 1\n"
     lane = script(root, "race_queue.sh", "gppn3m", "2")
     assert lane.stdout == "RUN vin_manip18_k30_s3 2\nRUN gppn_manip18_k10h64_s3 2\n"
-    record(root, "checkpoints/race", "gppn_manip18_k20h32_s1", 0.9960, 4.0)
+    record(root, "checkpoints/archive/race", "gppn_manip18_k20h32_s1", 0.9960, 4.0)
     assert script(root, "race_queue.sh", "gppn3m").stdout.endswith("gppn_manip18_k20h32_s3 1\n")
     cut = script(root, "race_queue.sh", "gppn3")  # navigation's stage 1s not recorded here
     assert cut.returncode != 0 and "RUN" not in cut.stdout
@@ -78,32 +91,32 @@ def test_a_stage_3_lane_runs_the_rows_the_final_table_scores(root):
 
 def test_a_finished_run_is_not_trained_again_and_an_unfinished_one_is(root):
     name = "vin_nav15_k30_s1"
-    record(root, "checkpoints/race", name, 0.80, 4.0)
-    shutil.copy(root / "checkpoints/race" / f"{name}.json", root / "results/race")
+    record(root, "checkpoints/archive/race", name, 0.80, 4.0)
+    shutil.copy(root / "checkpoints/archive/race" / f"{name}.json", root / "results/race")
     done = script(root, "race.sh", name, "1", python="false")
     assert done.returncode == 0 and f"{name}: finished" in done.stderr
     # the candidate is not the logged run's (a restart's, its weights the lost run's): train
-    (root / "checkpoints/race" / f"{name}.json").write_text('{"validation": {}}')
+    (root / "checkpoints/archive/race" / f"{name}.json").write_text('{"validation": {}}')
     again = script(root, "race.sh", name, "1", python="false")
     assert again.returncode != 0 and "finished" not in again.stderr
 
 
+@pytest.mark.slow
 def test_ship_moves_the_first_release_aside_and_ships_a_stage_3_only_where_it_is_better(root):
-    """scripts/race_ship.sh nav15: once every row's stage 3 has logged its 4 epochs, each model
-    ships the better of its stages 2 and 3 on validation (GPPN's and SPT's stage 3 here, VIN's
-    stage 2), the first release's files move to checkpoints/v1/ and the mapper record that
+    """experiments/race_ship.sh nav15: once every row's stage 3 has logged its 4 epochs, each
+    model ships the better of its stages 2 and 3 on validation (GPPN's and SPT's stage 3 here, VIN's
+    stage 2), the first release's files move to checkpoints/archive/v1/ and the mapper record that
     planned through one points at it (SHA-256 unchanged); until then nothing moves, a rerun
     changes nothing, and stages validated on different maps are refused."""
-    for script_name in ("race_ship.sh", "race_rows.sh"):
-        shutil.copy(SCRIPTS / script_name, root / "scripts")
+    place(root, "race_ship.sh", "race_rows.sh")
     ck = root / "checkpoints"
     for name, acc in (("gppn_nav15_k20h32_s1", 0.9935), ("gppn_nav15_k10h64_s1", 0.9950),
                       ("gppn_nav15_k10h64_s2", 0.9957), ("gppn_nav15_k10h64_s3", 0.9961),
                       ("vin_nav15_k30_s2", 0.80), ("vin_nav15_k30_s3", 0.79),
                       ("spt_nav15_base_s3", 0.9925)):
-        record(root, "checkpoints/race", name, acc, 4.0)
-        shutil.copy(ck / "race" / f"{name}.json", root / "results/race")
-        (ck / "race" / f"{name}.safetensors").write_bytes(f"race {name}".encode())
+        record(root, "checkpoints/archive/race", name, acc, 4.0)
+        shutil.copy(ck / "archive" / "race" / f"{name}.json", root / "results/race")
+        (ck / "archive" / "race" / f"{name}.safetensors").write_bytes(f"race {name}".encode())
     for model, acc in (("spt", 0.9920), ("gppn", 0.9950), ("vin", 0.80)):
         (ck / f"{model}_nav15.safetensors").write_bytes(f"first {model}".encode())
         record(root, "checkpoints", f"{model}_nav15", acc, 4.0)
@@ -113,17 +126,17 @@ def test_ship_moves_the_first_release_aside_and_ships_a_stage_3_only_where_it_is
     mapper = {"kind": "e2e_nav", "planner": {
         "model": "spt", "checkpoint": "checkpoints/spt_nav15", "sha256": first_spt}}
     (ck / "e2e_spt_nav15.json").write_text(json.dumps(mapper, indent=2))
-    env_python = {"PYTHONPATH": str(SCRIPTS.parent)}
+    env_python = {"PYTHONPATH": str(REPO)}
 
     def ship():
-        return subprocess.run(["bash", str(root / "scripts" / "race_ship.sh"), "nav15"],
+        return subprocess.run(["bash", str(root / "experiments" / "race_ship.sh"), "nav15"],
                               capture_output=True, text=True, timeout=120,
                               env={**os.environ, "PY": sys.executable, **env_python})
 
     record(root, "results/race", "vin_nav15_k30_s3", 0.79, 2.5)  # VIN's stage 3 still going
     cut = ship()
     assert cut.returncode == 1 and "vin_nav15_k30_s3: not finished" in cut.stderr
-    assert not (ck / "v1").exists()
+    assert not (ck / "archive" / "v1").exists()
     assert (ck / "gppn_nav15.safetensors").read_bytes() == b"first gppn"
     record(root, "results/race", "vin_nav15_k30_s3", 0.79, 4.0)
     for run in range(2):  # the rerun: the same files
@@ -131,37 +144,36 @@ def test_ship_moves_the_first_release_aside_and_ships_a_stage_3_only_where_it_is
         assert done.returncode == 0, done.stderr
         for model, row in (("gppn", "race/gppn_nav15_k10h64_s3"), ("spt", "race/spt_nav15_base_s3"),
                            ("vin", "race/vin_nav15_k30_s2")):
-            shipped, first = ck / f"{model}_nav15", ck / "v1" / f"{model}_nav15"
+            shipped, first = ck / f"{model}_nav15", ck / "archive" / "v1" / f"{model}_nav15"
             assert (shipped.with_suffix(".safetensors").read_bytes()
                     == (ck / row).with_suffix(".safetensors").read_bytes()), model
             assert (shipped.with_suffix(".json").read_text()
                     == (ck / row).with_suffix(".json").read_text())
             assert first.with_suffix(".safetensors").read_bytes() == f"first {model}".encode()
         moved = json.loads((ck / "e2e_spt_nav15.json").read_text())["planner"]
-        assert moved == {**mapper["planner"], "checkpoint": "checkpoints/v1/spt_nav15"}
+        assert moved == {**mapper["planner"], "checkpoint": "checkpoints/archive/v1/spt_nav15"}
         assert ("planner now at" in done.stdout) == (run == 0)
-        assert "99.25% validation for checkpoints/race/spt_nav15_base_s3" in done.stderr
+        assert "99.25% validation for checkpoints/archive/race/spt_nav15_base_s3" in done.stderr
     # a stage 3 validated on other maps than its stage 2 is refused
-    info = json.loads((ck / "race" / "gppn_nav15_k10h64_s3.json").read_text())
+    info = json.loads((ck / "archive" / "race" / "gppn_nav15_k10h64_s3.json").read_text())
     info["training"]["val_maps"] = 500
-    (ck / "race" / "gppn_nav15_k10h64_s3.json").write_text(json.dumps(info))
-    shutil.copy(ck / "race" / "gppn_nav15_k10h64_s3.json", root / "results/race")
+    (ck / "archive" / "race" / "gppn_nav15_k10h64_s3.json").write_text(json.dumps(info))
+    shutil.copy(ck / "archive" / "race" / "gppn_nav15_k10h64_s3.json", root / "results/race")
     other = ship()
     assert other.returncode == 1 and "validated on different maps" in other.stderr
     assert "nothing shipped" in other.stderr
 
 
 def test_the_final_table_scores_no_unfinished_run(root):
-    """scripts/race_eval.sh refuses a domain while a row's last stage (stage 3) has not
+    """experiments/race_eval.sh refuses a domain while a row's last stage (stage 3) has not
     logged its 4 epochs (the candidate so far would be scored as final)."""
-    for script_name in ("race_eval.sh", "race_rows.sh"):
-        shutil.copy(SCRIPTS / script_name, root / "scripts")
+    place(root, "race_eval.sh", "race_rows.sh")
     for name in ("manip18_test", "manip18_more"):
         (root / "data" / f"{name}.npz").touch()
     for name in ("gppn_manip18_k20h32_s1", "gppn_manip18_k10h64_s1", "spt_manip18_base_s2",
                  "spt_manip18_base_s3"):
-        record(root, "checkpoints/race", name, 0.99, 4.0)
-        shutil.copy(root / "checkpoints/race" / f"{name}.json", root / "results/race")
+        record(root, "checkpoints/archive/race", name, 0.99, 4.0)
+        shutil.copy(root / "checkpoints/archive/race" / f"{name}.json", root / "results/race")
     record(root, "results/race", "spt_manip18_base_s3", 0.99, 1.5)  # still going
     cut = script(root, "race_eval.sh", "manip18")
     assert cut.returncode == 1 and "spt_manip18_base_s3: not finished" in cut.stderr
@@ -176,13 +188,11 @@ def test_gpu_large_trains_resumably_across_calls_with_its_state_kept_in_the_tree
     from planners.datasets import DatasetSpec, generate, save_dataset
 
     root = tmp_path / "repo"
-    (root / "scripts").mkdir(parents=True)
-    for name in ("gpu_large.sh", "datasets.sh"):
-        shutil.copy(SCRIPTS / name, root / "scripts")
+    place(root, "gpu_large.sh", "datasets.sh")
     for split, seed, count in (("train", 1, 70), ("val", 2, 10)):
         save_dataset(root / "data" / f"nav30_{split}.npz",
                      generate(DatasetSpec("nav", 5, count, seed=seed), progress=False))
-    env = {**os.environ, "PY": sys.executable, "PYTHONPATH": str(SCRIPTS.parent),
+    env = {**os.environ, "PY": sys.executable, "PYTHONPATH": str(REPO),
            "DEVICE": "cpu", "EPOCHS": "2", "MODEL_ARGS": "d=8 layers=1 heads=2 d_fc=16"}
 
     def call(*args: str, out: Path) -> subprocess.CompletedProcess:
@@ -231,14 +241,12 @@ while True:
 
 
 def test_race_stop_waits_for_the_next_save_of_a_trainer_that_does_not_catch_sigterm(tmp_path):
-    """The fallback of scripts/race_stop.sh: a trainer without a SIGTERM handler would lose
+    """The fallback of experiments/race_stop.sh: a trainer without a SIGTERM handler would lose
     the steps since its last save, so the script waits until the saved step moves on, then
     kills it and parks that newer state (weights and JSON of the same step)."""
     import time
 
-    (tmp_path / "scripts").mkdir()
-    for name in ("race_stop.sh", "race_park.sh"):
-        shutil.copy(SCRIPTS / name, tmp_path / "scripts")
+    place(tmp_path, "race_stop.sh", "race_park.sh")
     (tmp_path / "planners").mkdir()
     (tmp_path / "planners" / "__init__.py").touch()
     (tmp_path / "planners" / "train.py").write_text(FAKE_OLD_TRAINER)
@@ -254,21 +262,21 @@ def test_race_stop_waits_for_the_next_save_of_a_trainer_that_does_not_catch_sigt
         trainer.kill()
     assert trainer.wait() == -15, "killed by the script's SIGTERM, not by the test"
     assert done.returncode == 0, done.stderr
-    parked = tmp_path / "checkpoints/race/parked/old"
+    parked = tmp_path / "checkpoints/archive/race/parked/old"
     step = json.loads((parked / "resume.json").read_text())["step"]
     assert step > before and (parked / "resume.safetensors").read_text() == f"w{step}"
     assert f"old: stopped at step {step}" in done.stdout
 
 
 def test_stage_3_goes_on_from_stage_2_and_spt_navigation_from_the_shipped_one(root):
-    """scripts/race.sh NAME_s3: stage 2's recipe (the domain's augmentation) from the run's
+    """experiments/race.sh NAME_s3: stage 2's recipe (the domain's augmentation) from the run's
     stage 2 (another seed), in both domains; SPT navigation's stage 2 is the first release's
     checkpoints/spt_nav15."""
     for name, init, augment in (
-            ("gppn_nav15_k10h64_s3", "checkpoints/race/gppn_nav15_k10h64_s2", "dihedral"),
+            ("gppn_nav15_k10h64_s3", f"{RACE}/gppn_nav15_k10h64_s2", "dihedral"),
             ("spt_nav15_base_s3", "checkpoints/spt_nav15", "dihedral"),
-            ("spt_manip18_base_s3", "checkpoints/race/spt_manip18_base_s2", "conventions"),
-            ("gppn_manip18_k10h64_s3", "checkpoints/race/gppn_manip18_k10h64_s2", "conventions")):
+            ("spt_manip18_base_s3", f"{RACE}/spt_manip18_base_s2", "conventions"),
+            ("gppn_manip18_k10h64_s3", f"{RACE}/gppn_manip18_k10h64_s2", "conventions")):
         run = script(root, "race.sh", name, "1", python="echo")  # prints the trainer's line
         args = run.stdout.split()
         assert args[:2] == ["-m", "planners.train"], run.stderr
@@ -276,10 +284,10 @@ def test_stage_3_goes_on_from_stage_2_and_spt_navigation_from_the_shipped_one(ro
         assert args[args.index("--seed") + 1] == "2"
         assert args[args.index("--augment") + 1] == augment
         assert args[args.index("--data") + 1] == f"data/{name.split('_')[1]}_train.npz"
-        assert args[args.index("--out") + 1] == f"checkpoints/race/{name}"
-    (root / "checkpoints/v1").mkdir()  # once a stage 3 is shipped in its place: the first one
-    (root / "checkpoints/v1/spt_nav15.json").write_text("{}")
+        assert args[args.index("--out") + 1] == f"{RACE}/{name}"
+    (root / "checkpoints/archive/v1").mkdir()  # once a stage 3 is shipped in its place: the first
+    (root / "checkpoints/archive/v1/spt_nav15.json").write_text("{}")
     moved = script(root, "race.sh", "spt_nav15_base_s3", "1", python="echo").stdout.split()
-    assert moved[moved.index("--init") + 1] == "checkpoints/v1/spt_nav15"
+    assert moved[moved.index("--init") + 1] == "checkpoints/archive/v1/spt_nav15"
     bad = script(root, "race.sh", "spt_nav15_base_s4", "1", python="echo")
     assert bad.returncode == 2 and "unknown run" in bad.stderr

@@ -54,7 +54,7 @@ def test_evaluate_checkpoints_then_report(tmp_path, capsys):
 def test_k_rule_table_from_benchmark_jsons(tmp_path, monkeypatch, capsys):
     from planners import benchmark
 
-    # benchmark JSONs as scripts/k_rule.sh writes them, from a stand-in clock (SPT 1 ms,
+    # benchmark JSONs as experiments/k_rule.sh writes them, from a stand-in clock (SPT 1 ms,
     # VIN 0.001 ms per iteration, GPPN 0.03 x K ms at 32 channels, 0.1 x K at 64)
     def fake(models, m, batch, repeats, seed=0):
         def ms(model):
@@ -180,27 +180,27 @@ def test_best_checkpoint_per_model_among_shipped_and_race_records(tmp_path, caps
             "init": init, "validation": {"val_accuracy": acc, "epoch": 3.5}}))
 
     stage1 = {"training": {"epochs": 4}, "init": None}
-    record(tmp_path / "v1" / "gppn_nav15.json", "gppn", 0.985)
-    record(tmp_path / "race" / "gppn_nav15_k10h64_s2.json", "gppn", 0.9955, init=stage1)
+    record(tmp_path / "archive" / "v1" / "gppn_nav15.json", "gppn", 0.985)
+    record(tmp_path / "archive" / "race" / "gppn_nav15_k10h64_s2.json", "gppn", 0.9955, init=stage1)
     (tmp_path / "gppn_nav15.json").write_text(  # shipped: the race's stage 2
-        (tmp_path / "race" / "gppn_nav15_k10h64_s2.json").read_text())
-    record(tmp_path / "race" / "gppn_nav15_k10h64_s1.json", "gppn", 0.995)
+        (tmp_path / "archive" / "race" / "gppn_nav15_k10h64_s2.json").read_text())
+    record(tmp_path / "archive" / "race" / "gppn_nav15_k10h64_s1.json", "gppn", 0.995)
     record(tmp_path / "gppn_nav15_fewer.json", "gppn", 0.999, maps=100)  # other maps
     record(tmp_path / "spt_nav15.json", "spt", 0.992)
-    record(tmp_path / "race" / "spt_nav15_base_s2.json", "spt", 0.991)
+    record(tmp_path / "archive" / "race" / "spt_nav15_base_s2.json", "spt", 0.991)
     (tmp_path / "spt_nav15_old.json").write_text(  # a copy of a race run, not the best
-        (tmp_path / "race" / "spt_nav15_base_s2.json").read_text())
+        (tmp_path / "archive" / "race" / "spt_nav15_base_s2.json").read_text())
     (tmp_path / "e2e_spt_nav15.json").write_text(json.dumps({"planner": {}, "validation": {}}))
     readme = tmp_path / "README.md"
     readme.write_text("<!-- best:start -->\n<!-- best:end -->\n")
     assert report.main(["--best", str(tmp_path), "--readme", str(readme)]) == 0
     lines = readme.read_text().splitlines()[3:-1]
     assert lines[0] == "| spt | `data/nav15_val.npz` (2000) | `checkpoints/spt_nav15` | 99.20 | " \
-        "4 (4) | 3.50 (4) | `spt_nav15_old` (= `race/spt_nav15_base_s2`) 99.10 |"
+        "4 (4) | 3.50 (4) | `spt_nav15_old` (= `archive/race/spt_nav15_base_s2`) 99.10 |"
     assert lines[1] == ("| gppn | `data/nav15_val.npz` (2000) | "
-                        "`checkpoints/gppn_nav15` (= `race/gppn_nav15_k10h64_s2`) | 99.55 | "
-                        "8 (4 + 4) | 3.50 (4) | `race/gppn_nav15_k10h64_s1` 99.50, "
-                        "`v1/gppn_nav15` 98.50 |")
+                        "`checkpoints/gppn_nav15` (= `archive/race/gppn_nav15_k10h64_s2`) | "
+                        "99.55 | 8 (4 + 4) | 3.50 (4) | `archive/race/gppn_nav15_k10h64_s1` 99.50, "
+                        "`archive/v1/gppn_nav15` 98.50 |")
     assert lines[2] == ("| gppn | `data/nav15_val.npz` (100) | `checkpoints/gppn_nav15_fewer` "
                         "| 99.90 | 4 (4) | 3.50 (4) | - |")
     assert len(lines) == 3

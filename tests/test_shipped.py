@@ -46,6 +46,7 @@ def fresh_accuracy(path, task: str, seed: int) -> tuple[float, dict]:
     return evaluate(planner, data)["accuracy"], info
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [f"{m}_{task}" for task in SETS for m in MODELS])
 def test_shipped_checkpoint(name):
     if not (CHECKPOINTS / f"{name}.json").exists():
@@ -55,9 +56,10 @@ def test_shipped_checkpoint(name):
     assert acc >= target - 0.02, f"{name}: {acc:.4f} on fresh maps, target {target:.4f}"
 
 
-RACE = sorted(p.stem for p in (CHECKPOINTS / "race").glob("*_s[23].json"))
+RACE = sorted(p.stem for p in (CHECKPOINTS / "archive" / "race").glob("*_s[23].json"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", RACE or ["none"])
 def test_race_checkpoint_records_its_budget(name):
     """Issue 13: a race's stage N (2 or 3) records 4 epochs per stage, started from its own
@@ -67,10 +69,12 @@ def test_race_checkpoint_records_its_budget(name):
     from planners.report import record_stages
 
     if name == "none":
-        pytest.skip("no race checkpoint in checkpoints/race yet")
-    acc, info = fresh_accuracy(CHECKPOINTS / "race" / name, name.split("_")[1], seed=90211)
+        pytest.skip("no race checkpoint in checkpoints/archive/race")
+    acc, info = fresh_accuracy(CHECKPOINTS / "archive" / "race" / name, name.split("_")[1],
+                               seed=90211)
     stage, stages = int(name[-1]), [st["training"] for st in record_stages(info)]
     assert [st["epochs"] for st in stages] == [4] * stage
+    # the records name the folder of their time: checkpoints/race/ (archive/race/ since 1.0)
     previous = f"checkpoints/race/{name[:-3]}_s{stage - 1}"
     if name == "spt_nav15_base_s3":
         previous = "checkpoints/spt_nav15"
@@ -82,11 +86,11 @@ def test_race_checkpoint_records_its_budget(name):
 
 
 def race_rows(domain: str) -> list[tuple[str, str, str, str]]:
-    """scripts/race_rows.sh's rows for ``domain``: (row, its checkpoint, "1" if it finished
+    """experiments/race_rows.sh's rows for ``domain``: (row, its checkpoint, "1" if it finished
     (race_finished) else "0", the stage before it that a stage 3 is weighed against, or "")."""
     import subprocess
 
-    script = ('source scripts/race_rows.sh; race_rows "$1"; for p in "${ROWS[@]}"; do '
+    script = ('source experiments/race_rows.sh; race_rows "$1"; for p in "${ROWS[@]}"; do '
               'r=${p%%=*}; b=""; [[ $r == *_s3 ]] && b=$(race_previous "$r"); '
               'f=0; race_finished "$r" "${p#*=}" 2>/dev/null && f=1; '
               'echo "$r ${p#*=} $f $b"; done')
@@ -97,13 +101,13 @@ def race_rows(domain: str) -> list[tuple[str, str, str, str]]:
 
 @pytest.mark.parametrize("domain", ["nav15", "manip18"])
 def test_shipped_race_stages(domain):
-    """Issue 13: once a domain's race is shipped (scripts/race_ship.sh; the first release's
-    files in checkpoints/v1/), each shipped model is its race's last stage, finished (its
+    """Issue 13: once a domain's race is shipped (experiments/race_ship.sh; the first release's
+    files in checkpoints/archive/v1/), each shipped model is its race's last stage, finished (its
     record the logged one), or, for a stage 3 not better on validation, the stage before it;
     every stage 4 epochs, so no model had more epochs per stage than another."""
     from planners.report import chain_epochs, validated_on
 
-    if not (CHECKPOINTS / "v1" / f"gppn_{domain}.json").exists():
+    if not (CHECKPOINTS / "archive" / "v1" / f"gppn_{domain}.json").exists():
         pytest.skip(f"the {domain} race is not shipped yet")
     rows = race_rows(domain)
     if any(finished != "1" for _, _, finished, _ in rows):
@@ -123,7 +127,7 @@ def test_shipped_race_stages(domain):
 
 def test_shipped_e2e_mapper():
     """The shipped navigation mapper loads, holds the SPT it was trained through (the first
-    release's spt_nav15, in checkpoints/v1/ once the race's is shipped) unchanged (frozen),
+    release's spt_nav15, in checkpoints/archive/v1/ once the race's is shipped) unchanged (frozen),
     and records the view settings it was trained on."""
     if not (CHECKPOINTS / "e2e_spt_nav15.json").exists():
         pytest.skip("checkpoints/e2e_spt_nav15 is not shipped yet")
@@ -131,8 +135,8 @@ def test_shipped_e2e_mapper():
 
     mapper, planner, info = load_e2e(CHECKPOINTS / "e2e_spt_nav15")
     shipped, pinfo = recorded_planner(info)  # the file it names, its SHA-256 checked
-    first = "checkpoints/v1/spt_nav15" if (CHECKPOINTS / "v1" / "spt_nav15.json").exists() \
-        else "checkpoints/spt_nav15"
+    first = "checkpoints/archive/v1/spt_nav15" \
+        if (CHECKPOINTS / "archive" / "v1" / "spt_nav15.json").exists() else "checkpoints/spt_nav15"
     assert info["planner"]["frozen"] and info["planner"]["checkpoint"] == first
     for k, v in shipped.state_dict().items():
         assert torch.equal(planner.state_dict()[k], v), k
@@ -204,6 +208,7 @@ def arm_scores(fresh_arm_maps):
     return scores
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("key", ARM_SHIPPED, ids=[arm_name(*k) for k in ARM_SHIPPED])
 def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
     """A shipped manipulation mapper (0.8-1.04 epoch, below the issue's targets; README) on fresh
@@ -231,6 +236,7 @@ def test_shipped_arm_mapper_on_fresh_maps(arm_scores, key):
 ARM_GROUPS = sorted({k[1:] for k in ARM_SHIPPED})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("group", ARM_GROUPS, ids=[f"{s}-{e}" for s, e in ARM_GROUPS])
 def test_shipped_arm_mappers_keep_the_papers_order(arm_scores, group):
     """SPT > GPPN > VIN in plan accuracy through their frozen planners (paper Tables 3 and

@@ -66,7 +66,7 @@ def test_killed_run_resumes_to_the_same_weights(tiny_sets, tmp_path):
 
 def test_sigterm_saves_the_step_it_is_on_and_the_same_command_finishes_it(
         tiny_sets, tmp_path, monkeypatch):
-    """SIGTERM (a cluster's pre-emption; scripts/race_stop.sh) or Ctrl-C mid-run: the step
+    """SIGTERM (a cluster's pre-emption; experiments/race_stop.sh) or Ctrl-C mid-run: the step
     finishes, the resume state is saved at it (nothing lost, however far the last
     --save-every is), the command exits 143 / 130, and rerun it ends with the uninterrupted
     run's weights and log, the loss mean across the cut included."""
@@ -99,7 +99,7 @@ def test_sigterm_saves_the_step_it_is_on_and_the_same_command_finishes_it(
 
 
 def test_a_parked_run_resumes_on_another_machine_to_the_same_weights(tiny_sets, tmp_path):
-    """scripts/race_park.sh keeps a cut run in the tracked tree; restored where runs/ is gone
+    """experiments/race_park.sh keeps a cut run in the tracked tree; restored where runs/ is gone
     (another machine), the same command finishes it with the uninterrupted run's weights."""
     import os
     import shutil
@@ -108,9 +108,9 @@ def test_a_parked_run_resumes_on_another_machine_to_the_same_weights(tiny_sets, 
     from pathlib import Path
 
     root = tmp_path / "repo"  # the script works from its checkout's root
-    (root / "scripts").mkdir(parents=True)
-    shutil.copy(Path(__file__).parents[1] / "scripts" / "race_park.sh", root / "scripts")
-    park = ["bash", str(root / "scripts" / "race_park.sh")]
+    (root / "experiments").mkdir(parents=True)
+    shutil.copy(Path(__file__).parents[1] / "experiments" / "race_park.sh", root / "experiments")
+    park = ["bash", str(root / "experiments" / "race_park.sh")]
     run = root / "runs" / "race" / "x"
 
     def cfg(**kw):
@@ -125,7 +125,7 @@ def test_a_parked_run_resumes_on_another_machine_to_the_same_weights(tiny_sets, 
     os.utime(run / "resume.safetensors", (later, later))
     torn = subprocess.run(park + ["x"], capture_output=True, text=True)
     assert torn.returncode == 1 and "changed while it was copied" in torn.stderr
-    assert not (root / "checkpoints" / "race" / "parked" / "x").exists()
+    assert not (root / "checkpoints" / "archive" / "race" / "parked" / "x").exists()
     os.utime(run / "resume.json", (later + 1, later + 1))
     done = subprocess.run(park + ["x"], capture_output=True, text=True, check=True)
     assert '"step": 1' in done.stdout
@@ -143,7 +143,7 @@ def test_a_parked_run_resumes_on_another_machine_to_the_same_weights(tiny_sets, 
 
 
 def test_race_stop_signals_the_trainer_and_parks_the_step_it_was_on(tiny_sets, tmp_path):
-    """scripts/race_stop.sh NAME: the run's trainer gets SIGTERM, saves the step it is on (no
+    """experiments/race_stop.sh NAME: the run's trainer gets SIGTERM, saves the step it is on (no
     --save-every save came before it), exits 143, and that state is parked."""
     import os
     import shutil
@@ -154,10 +154,10 @@ def test_race_stop_signals_the_trainer_and_parks_the_step_it_was_on(tiny_sets, t
 
     repo = Path(__file__).parents[1]
     root = tmp_path / "repo"
-    (root / "scripts").mkdir(parents=True)
+    (root / "experiments").mkdir(parents=True)
     for script in ("race_stop.sh", "race_park.sh"):
-        shutil.copy(repo / "scripts" / script, root / "scripts")
-    stop = ["bash", str(root / "scripts" / "race_stop.sh")]
+        shutil.copy(repo / "experiments" / script, root / "experiments")
+    stop = ["bash", str(root / "experiments" / "race_stop.sh")]
     run = root / "runs" / "race" / "x"
     cmd = [sys.executable, "-m", "planners.train", "--model", "vin", "--model-arg", "k=4",
            "--model-arg", "hidden=8", "--data", str(tiny_sets / "train.npz"), "--val",
@@ -176,7 +176,7 @@ def test_race_stop_signals_the_trainer_and_parks_the_step_it_was_on(tiny_sets, t
     assert trainer.wait() == 143 and "SIGTERM" in trainer.stderr.read()
     assert done.returncode == 0, done.stderr
     last = (run / "log.csv").read_text().split()[-1].split(",")[0]
-    parked = json.loads((root / "checkpoints/race/parked/x/resume.json").read_text())
+    parked = json.loads((root / "checkpoints/archive/race/parked/x/resume.json").read_text())
     assert parked["step"] == int(last) > 2 and f"x: stopped at step {last}" in done.stdout
     again = subprocess.run(stop + ["x"], capture_output=True, text=True, timeout=60)
     assert again.returncode == 0 and "x: no trainer running" in again.stderr
@@ -199,6 +199,7 @@ def test_cli_errors(tiny_sets, tmp_path, capsys):
     assert "none.npz" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_torchrun_two_processes(tiny_sets, tmp_path):
     out = tmp_path / "ddp"
     run_torchrun(2, 29517, "planners.train",
@@ -379,12 +380,12 @@ def test_absolute_arm_angles_are_a_shear_and_conventions_keep_exact_distances(tm
                                                             arm_angles="absolute"), progress=False))
     with pytest.raises(ValueError, match="absolute already"):
         train(TrainConfig(**{**run, "data": str(tmp_path / "abs.npz")}), progress=False)
-    # scripts/arm_conventions.py scores it in each convention; as generated = planners.evaluate
+    # experiments/arm_conventions.py scores it in each convention; as generated = planners.evaluate
     import importlib.util
 
     from conftest import REPO
 
-    spec_ = importlib.util.spec_from_file_location("conv", REPO / "scripts/arm_conventions.py")
+    spec_ = importlib.util.spec_from_file_location("conv", REPO / "experiments/arm_conventions.py")
     conv = importlib.util.module_from_spec(spec_)
     spec_.loader.exec_module(conv)
     out = tmp_path / "conv.json"

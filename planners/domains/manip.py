@@ -88,7 +88,7 @@ def workspace_image(circles: np.ndarray, p: int, rule: str = "centre") -> np.nda
     its centre, x=(col+.5)/p, y=(row+.5)/p, is inside), "corner" (its corner x=col/p,
     y=row/p is: the image half a pixel off), "touch" (any of its square is: circles grow by
     up to a pixel's diagonal), "inside" (all of it is: they shrink). The last three are
-    other generators' conventions, for ``scripts/arm_raster_probe.py``."""
+    other generators' conventions, for ``experiments/arm_raster_probe.py``."""
     if rule not in RASTER_RULES:
         raise ValueError(f"unknown raster rule {rule!r} (expected one of {RASTER_RULES})")
     lo = np.arange(p) / p

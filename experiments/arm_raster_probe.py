@@ -1,7 +1,7 @@
 """How much does the arm mappers' score depend on how the workspace image was drawn?
 A diagnostic, not a model.
 
-    python scripts/arm_raster_probe.py --checkpoint checkpoints/e2e_spt_manip18_polar \
+    python experiments/arm_raster_probe.py --checkpoint checkpoints/e2e_spt_manip18_polar \
         --maps 300 --seed 7201 --json results/e2e_manip/raster_probe.json
 
 The datasets draw a pixel as obstacle when its centre is inside a circle. A generator

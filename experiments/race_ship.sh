@@ -1,19 +1,19 @@
 #!/usr/bin/env bash
-# Issue 13: ship each model's last race stage (scripts/race_rows.sh: the equal-budget
+# Issue 13: ship each model's last race stage (experiments/race_rows.sh: the equal-budget
 # checkpoint the final table scores) as checkpoints/<model>_<domain>, so the shipped
 # baselines have SPT's epochs; a stage 3 ships only if it beats its stage 2 on validation
 # (the same maps; else the stage 2 stays, README "Navigation stage 3"), and the shipped
 # record, the chosen run's, says which by its training.out. The first release's file moves
-# to checkpoints/v1/ (once; the end-to-end mappers trained through it keep its weights
+# to checkpoints/archive/v1/ (once; the end-to-end mappers trained through it keep its weights
 # inside, and their records are pointed at its new place, sha256 unchanged). Only finished
 # runs are shipped (their 4 epochs logged in results/race/, their candidate records the
 # logged ones'). Rerun-safe.
-# Usage: bash scripts/race_ship.sh nav15|manip18; then commit checkpoints/.
+# Usage: bash experiments/race_ship.sh nav15|manip18; then commit checkpoints/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
-source scripts/race_rows.sh
-domain=${1:?usage: bash scripts/race_ship.sh nav15|manip18}
+source experiments/race_rows.sh
+domain=${1:?usage: bash experiments/race_ship.sh nav15|manip18}
 race_rows "$domain"
 better() {  # the better of two checkpoints on validation (the later one wins only if higher)
     $PY - "$1" "$2" <<'PYTHON'
@@ -43,9 +43,9 @@ for pair in "${ROWS[@]}"; do  # all finished, or none shipped
 done
 for pair in "${ship[@]}"; do
     model=${pair%%=*} ck=${pair#*=}
-    shipped=checkpoints/${model}_$domain v1=checkpoints/v1/${model}_$domain
+    shipped=checkpoints/${model}_$domain v1=checkpoints/archive/v1/${model}_$domain
     if [[ ! -f $v1.json ]]; then  # the first release's file, kept once
-        mkdir -p checkpoints/v1
+        mkdir -p checkpoints/archive/v1
         for ext in safetensors json; do mv "$shipped.$ext" "$v1.$ext"; done
         echo "moved $shipped to $v1" >&2
     fi

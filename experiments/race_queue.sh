@@ -1,20 +1,20 @@
 #!/usr/bin/env bash
 # Issue 13: the race's remaining runs in order, in two lanes that can share a machine (one
-# thread each by default): `bash scripts/race_queue.sh gppn` and `bash scripts/race_queue.sh
-# spt`. Each lane runs scripts/race.sh for its runs one after the other; a finished run takes
-# seconds (its resume state says so), a cut one resumes (from checkpoints/race/parked/ on a
+# thread each by default): `bash experiments/race_queue.sh gppn` and `bash experiments/race_queue.sh
+# spt`. Each lane runs experiments/race.sh for its runs one after the other; a finished run takes
+# seconds (its resume state says so), a cut one resumes (from checkpoints/archive/race/parked/ on a
 # new machine), so rerunning a lane's line after a stop goes on where it was. The GPPN lane
-# runs both manipulation widths' stage 1, then the stage 2 of the one scripts/race_winner.sh
-# picks on validation. Stop lanes with `bash scripts/race_stop.sh NAME...` (their race.sh
-# stops with the trainer); then score with scripts/race_eval.sh on an idle machine.
+# runs both manipulation widths' stage 1, then the stage 2 of the one experiments/race_winner.sh
+# picks on validation. Stop lanes with `bash experiments/race_stop.sh NAME...` (their race.sh
+# stops with the trainer); then score with experiments/race_eval.sh on an idle machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-lane=${1:?usage: bash scripts/race_queue.sh gppn|spt|spt3|gppn3|spt3m|gppn3m [THREADS]}
+lane=${1:?usage: bash experiments/race_queue.sh gppn|spt|spt3|gppn3|spt3m|gppn3m [THREADS]}
 threads=${2:-1}
 domain=nav15
 [[ $lane == *3m ]] && domain=manip18  # the stage 3 lanes' domain
-source scripts/race_rows.sh
-stage3() {  # the stage 3 runs of $domain, as scripts/race_rows.sh names them: spt, gppn, vin
+source experiments/race_rows.sh
+stage3() {  # the stage 3 runs of $domain, as experiments/race_rows.sh names them: spt, gppn, vin
     race_rows "$domain"
     runs=("${ROWS[@]%%=*}")
 }
@@ -29,10 +29,10 @@ case $lane in
 esac
 for name in "${runs[@]}"; do
     echo "== $name" >&2
-    bash scripts/race.sh "$name" "$threads"
+    bash experiments/race.sh "$name" "$threads"
 done
 if [[ $lane == gppn ]]; then
-    name=gppn_manip18_$(bash scripts/race_winner.sh manip18)_s2
+    name=gppn_manip18_$(bash experiments/race_winner.sh manip18)_s2
     echo "== $name" >&2
-    bash scripts/race.sh "$name" "$threads"
+    bash experiments/race.sh "$name" "$threads"
 fi

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 13: copy each equal-budget run's log (runs/race/) and candidate record (checkpoints/race/)
+# Issue 13: copy each equal-budget run's log (runs/race/) and candidate record (checkpoints/archive/race/)
 # into results/race/, rewrite the README's race table from them and draw docs/race_curves.png
 # (validation error against epochs and wall time; the shipped SPTs, whose logs were not kept,
 # as points from their records). Rerun any time: runs that are still going show how far they
@@ -13,7 +13,7 @@ mkdir -p results/race
 last_step() { tail -n 1 "$1" | cut -d, -f1; }
 for dir in runs/race/*/; do
     name=$(basename "$dir")
-    [[ -f $dir/log.csv && -f checkpoints/race/$name.json ]] || continue
+    [[ -f $dir/log.csv && -f checkpoints/archive/race/$name.json ]] || continue
     kept=results/race/${name}_log.csv
     if [[ -f $kept ]] && (( $(last_step "$kept") > $(last_step "$dir/log.csv") )); then
         echo "$name: keeping $kept (step $(last_step "$kept"); this run is at" \
@@ -21,9 +21,9 @@ for dir in runs/race/*/; do
         continue
     fi
     cp "$dir/log.csv" "$kept"
-    cp "checkpoints/race/$name.json" "results/race/$name.json"
+    cp "checkpoints/archive/race/$name.json" "results/race/$name.json"
 done
-source scripts/race_rows.sh  # the first releases: their logs were not kept
+source experiments/race_rows.sh  # the first releases: their logs were not kept
 $PY -m planners.report --race results/race --race-curves docs/race_curves.png \
     --race-records "$(first_release spt_nav15).json" "$(first_release spt_manip18).json"
 $PY -m planners.report --best checkpoints  # which checkpoint of each model to use

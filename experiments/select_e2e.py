@@ -1,7 +1,8 @@
 """Choose the navigation mapper to ship among candidate runs, on the validation scenes only
 (every crop of each, not the 30 per scene the runs validated on), and copy it to OUT.
 
-    python scripts/select_e2e.py CANDIDATE... [--val data/e2e/val] [--out checkpoints/e2e_spt_nav15]
+    python experiments/select_e2e.py CANDIDATE... [--val data/e2e/val] \
+        [--out checkpoints/e2e_spt_nav15]
 
 The rule, fixed before any candidate was scored on all validation crops: among the candidates
 whose map accuracy is above the trivial map's (free wherever a navigable cell faces it; no

@@ -1,6 +1,6 @@
 """How fast can the arm mapper learn the configuration space at all? A diagnostic, not a model.
 
-    python scripts/arm_encoder_probe.py --encoder grid polar --steps 750 --json OUT.json
+    python experiments/arm_encoder_probe.py --encoder grid polar --steps 750 --json OUT.json
 
 Trains ``e2e.arm.ArmMapper`` (each ``--encoder``) *directly* on the true configuration spaces
 of the first 40k training maps (binary cross-entropy, batch 32, AdamW, one-cycle schedule),

@@ -8,7 +8,8 @@ distances searched again (``planners.train.convention``, the transforms ``--augm
 conventions`` trains with). This scores checkpoints on the first maps of validation or
 selection sets (never test sets) in each form and writes a JSON and a markdown table.
 
-    python scripts/arm_conventions.py --checkpoints checkpoints/race/spt_manip18_base_s1 \\
+    python experiments/arm_conventions.py \\
+        --checkpoints checkpoints/archive/race/spt_manip18_base_s1 \\
         --data data/manip18_val.npz data/manip18_more_val.npz --json results/selection/X.json
 """
 

@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Issue 13: stop race runs for a move to another machine, losing nothing, and park them.
-# `bash scripts/race_stop.sh NAME...` sends each run's trainer (the planners.train process of
+# `bash experiments/race_stop.sh NAME...` sends each run's trainer (the planners.train process of
 # --run-dir runs/race/NAME) SIGTERM: it finishes the step it is on, saves its resume state
-# there and exits 143, so its scripts/race.sh stops too and keeps the run's parked state. A
+# there and exits 143, so its experiments/race.sh stops too and keeps the run's parked state. A
 # trainer that does not catch SIGTERM (started before planners.train did) is killed right
-# after its next resume save instead. Then scripts/race_park.sh NAME... parks them all;
-# commit checkpoints/race/ and rerun the same race.sh lines on the next machine.
+# after its next resume save instead. Then experiments/race_park.sh NAME... parks them all;
+# commit checkpoints/archive/race/ and rerun the same race.sh lines on the next machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[[ $# -gt 0 ]] || { echo "usage: bash scripts/race_stop.sh NAME..." >&2; exit 2; }
+[[ $# -gt 0 ]] || { echo "usage: bash experiments/race_stop.sh NAME..." >&2; exit 2; }
 step() { grep -o '"step": *[0-9]*' "runs/race/$1/resume.json" 2>/dev/null | head -n 1 \
              | grep -o '[0-9]*$' || true; }
 catches_term() {  # SIGTERM (15) is bit 14 of the process's mask of caught signals
@@ -37,4 +37,4 @@ for name in "$@"; do
     done
     echo "$name: stopped at step $(step "$name")"
 done
-bash scripts/race_park.sh "$@"
+bash experiments/race_park.sh "$@"

@@ -1,7 +1,7 @@
 """Why an arm mapper trained through the frozen SPT collapses to "every configuration free"
 without a logit bound: the planner's response to a soft configuration space.
 
-    .venv/bin/python scripts/arm_planner_response.py --data data/manip18_val.npz
+    .venv/bin/python experiments/arm_planner_response.py --data data/manip18_val.npz
 
 Validation maps only. Prints (1) for uniform maps of value p, how well the gradient of the
 training loss (for each ``--supervision``; the mapper's runs use seed 0) with respect to each

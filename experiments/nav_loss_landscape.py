@@ -1,7 +1,7 @@
 """Does the navigation mapper's training loss prefer the true map? A planner-only diagnostic
 on validation scenes (no views, no mapper).
 
-    .venv/bin/python scripts/nav_loss_landscape.py MESH... --crops 10 --json OUT.json
+    .venv/bin/python experiments/nav_loss_landscape.py MESH... --crops 10 --json OUT.json
 
 For crops of each scene (sliced and cut as ``e2e.render_dataset`` does), the frozen planner
 is given binary maps and the loss against the true action distances is measured per crop:

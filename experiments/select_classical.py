@@ -1,6 +1,6 @@
 """Choose the Classical baseline's settings on the validation scenes (never the test ones):
 every --min-points for each --max-range, one depth prediction and one point cloud per scene
-and range. Usage: python scripts/select_classical.py CHECKPOINT [VAL_DIR] [OUT.json]
+and range. Usage: python experiments/select_classical.py CHECKPOINT [VAL_DIR] [OUT.json]
 [MIN_POINTS,...] [MAX_RANGE,...]; rows already in OUT.json are kept and not rerun."""
 
 from __future__ import annotations
