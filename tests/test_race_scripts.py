@@ -142,8 +142,9 @@ def test_ship_moves_the_first_release_aside_and_ships_a_stage_3_only_where_it_is
     for run in range(2):  # the rerun: the same files
         done = ship()
         assert done.returncode == 0, done.stderr
-        for model, row in (("gppn", "race/gppn_nav15_k10h64_s3"), ("spt", "race/spt_nav15_base_s3"),
-                           ("vin", "race/vin_nav15_k30_s2")):
+        for model, row in (("gppn", "archive/race/gppn_nav15_k10h64_s3"),
+                           ("spt", "archive/race/spt_nav15_base_s3"),
+                           ("vin", "archive/race/vin_nav15_k30_s2")):
             shipped, first = ck / f"{model}_nav15", ck / "archive" / "v1" / f"{model}_nav15"
             assert (shipped.with_suffix(".safetensors").read_bytes()
                     == (ck / row).with_suffix(".safetensors").read_bytes()), model
