@@ -67,9 +67,9 @@ demo-full: setup
 	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/rendered_cafe \
 		--json $(DEMO)/e2e_trivial_cafe.json
 	mkdir -p $(DEMO)/e2e_split/train $(DEMO)/e2e_split/val
-	ln -sfn ../../rendered_generated/generated_0000__scene $(DEMO)/e2e_split/train/generated_0000
-	ln -sfn ../../rendered_generated/generated_0001__scene $(DEMO)/e2e_split/train/generated_0001
-	ln -sfn ../../rendered_generated/generated_0002__scene $(DEMO)/e2e_split/val/generated_0002
+	ln -sfn ../../rendered_generated/generated_0000 $(DEMO)/e2e_split/train/generated_0000
+	ln -sfn ../../rendered_generated/generated_0001 $(DEMO)/e2e_split/train/generated_0001
+	ln -sfn ../../rendered_generated/generated_0002 $(DEMO)/e2e_split/val/generated_0002
 	$(PY) -m e2e.train --planner spt --freeze --recipe none --data $(DEMO)/e2e_split/train \
 		--val $(DEMO)/e2e_split/val --image-size 64 --epochs 2 --crops-per-step 8 \
 		--unseen obstacle --init-logit -3 --val-every 5 --max-minutes 1 \

@@ -11,10 +11,11 @@ leaves a half-written scene, and a rerun skips the finished ones. ``--shard i/n`
 every n-th scene (sorted by path) starting at i, to split scenes over machines.
 
 Layout: ``DIR/<scene>/grid.npz`` (the slice and ``cells``, the navigable cells in view
-order), ``views_NNN.npz`` (``views`` uint8 (n, 4, S, S, 3) for up to ``--chunk`` cells),
-``crops.npz`` (maps, goals, dist, cell_index, window, rotation), ``scene.json``; and
-``DIR/summary.json`` over all finished scenes. Views are stored PNG-encoded by default
-(``--encoding png|jpeg|raw``; the layout of a views file is in ``e2e.views``).
+order; with ``--only-crop-cells`` only those some crop uses), ``views_NNN.npz`` (``views``
+uint8 (n, 4, S, S, 3) for up to ``--chunk`` cells), ``crops.npz`` (maps, goals, dist,
+cell_index, window, rotation), ``scene.json``; and ``DIR/summary.json`` over all finished
+scenes. Views are stored PNG-encoded by default (``--encoding png|jpeg|raw``; the layout of a
+views file is in ``e2e.views``).
 """
 
 from __future__ import annotations
@@ -58,8 +59,13 @@ def find_meshes(root: str | Path) -> list[Path]:
 
 
 def scene_name(path: Path, root: Path) -> str:
+    """A scene's folder name: the mesh's path under ``root``, ``__`` for ``/``; a mesh named
+    ``scene`` (the bundled layout, ``NAME/scene.glb``) takes its folder's name."""
     rel = path.relative_to(root) if root.is_dir() else Path(path.name)
-    return "__".join(rel.with_suffix("").parts)
+    parts = rel.with_suffix("").parts
+    if parts[-1] == "scene":
+        parts = parts[:-1] or (path.parent.name,)
+    return "__".join(parts)
 
 
 def scene_light(view: ViewSettings, jitter: float, seed: int) -> ViewSettings:
@@ -75,6 +81,15 @@ def scene_light(view: ViewSettings, jitter: float, seed: int) -> ViewSettings:
                                light=float(view.light * f[1]))
 
 
+def crop_cells(cells: np.ndarray, crops):
+    """The navigable ``cells`` that some crop uses, in their order, and ``crops`` with its
+    ``cell_index`` renumbered to index them (the same crops, maps and goals otherwise)."""
+    used = np.unique(crops.cell_index[crops.cell_index >= 0])
+    renumber = np.full(len(cells) + 1, -1, np.int32)  # the last entry maps -1 to -1
+    renumber[used] = np.arange(len(used), dtype=np.int32)
+    return cells[used], dataclasses.replace(crops, cell_index=renumber[crops.cell_index])
+
+
 def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: int,
                  progress: bool = True) -> dict:
     """Slice, render and crop one scene into ``out_dir`` (which must not exist yet)."""
@@ -88,6 +103,8 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     cells = np.argwhere(grid.navigable).astype(np.int32)
     rng = np.random.default_rng(seed)
     crops = sample_crops(grid.navigable, args.size, args.maps_per_scene, rng)
+    if args.only_crop_cells:  # render only the cells some crop uses, renumbered in order
+        cells, crops = crop_cells(cells, crops)
     tmp = out_dir.parent / f".{out_dir.name}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
@@ -119,6 +136,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             **view.record(), "light_jitter": args.light_jitter, "cell": args.cell,
             "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
+            "only_crop_cells": bool(args.only_crop_cells),
             "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
     (tmp / "scene.json").write_text(json.dumps(info, indent=2))
@@ -200,6 +218,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--encoding", choices=ENCODINGS, default="png",
                     help="how views are stored: png (lossless, default), jpeg, raw arrays")
     ap.add_argument("--jpeg-quality", type=int, default=90, help="with --encoding jpeg (90)")
+    ap.add_argument("--only-crop-cells", action="store_true",
+                    help="render only the cells the crops use (a quick look at a large "
+                    "scene; the views of other cells are not in the dataset)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     try:

@@ -51,10 +51,10 @@ STEPS = [
          "{py} -m planners.plan planners/real_maps/s3dis_area_3/area_3.yaml --start 3.0 7.7 "
          "--goal 20.0 0.0 --planner spt --out {d}/plan_spt.png --json {d}/plan_spt.json",
          ["plan_spt.json", "plan_spt.png"], ["plan_spt.png"]),
-    Step("render", "e2e.render_dataset: a scene no mapper trained on (the bookstore), four "
-         "128 px views per navigable cell, 10 crops",
+    Step("render", "e2e.render_dataset: a scene no mapper trained on (the bookstore), 10 "
+         "crops, four 128 px views of each navigable cell they use",
          "{py} -m e2e.render_dataset scenes/bookstore --out {d}/rendered --maps-per-scene 10 "
-         "--seed 7", ["rendered/summary.json"]),
+         "--only-crop-cells --seed 7", ["rendered/summary.json"]),
     Step("mapper", "e2e.evaluate: the shipped mapper (views -> map) through the frozen SPT on "
          "those crops", "{py} -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --data "
          "{d}/rendered --bf16 --json {d}/e2e_spt.json", ["e2e_spt.json"]),

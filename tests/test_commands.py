@@ -124,13 +124,20 @@ def test_installed_outside_the_checkout_says_where_it_looked_then_plans(tmp_path
     looked in and the variable; with the variable pointing at the checkout's checkpoints it
     plans."""
     import os
+    import shutil
     import subprocess
     import sys
 
-    site = tmp_path / "site"
+    src, site = tmp_path / "src", tmp_path / "site"  # built from a copy: nothing lands here
+    for name in ("pyproject.toml", "README.md"):
+        (src / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(REPO / name, src / name)
+    for package in ("fileio", "planners", "scenes", "renderers", "e2e"):
+        shutil.copytree(REPO / package, src / package,
+                        ignore=shutil.ignore_patterns("__pycache__"))
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
                     "--no-build-isolation", "--disable-pip-version-check", "--target",
-                    str(site), str(REPO)], check=True, capture_output=True, timeout=300)
+                    str(site), str(src)], check=True, capture_output=True, timeout=300)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k != checkpoints.SHIPPED_ENV}
@@ -149,3 +156,13 @@ def test_installed_outside_the_checkout_says_where_it_looked_then_plans(tmp_path
                            env={**env, checkpoints.SHIPPED_ENV: str(REPO / "checkpoints")})
     assert found.returncode == 0, found.stderr
     assert json.loads((elsewhere / "plan.json").read_text())["reached"]
+
+
+def test_scene_names_follow_the_folders():
+    from pathlib import Path
+
+    name = render_dataset.scene_name
+    assert name(Path("scenes/cafe/scene.glb"), Path("scenes")) == "cafe"  # the bundled layout
+    assert name(Path("scenes/cafe/scene.glb"), Path("scenes/cafe")) == "cafe"
+    assert name(Path("x/a.glb"), Path("x")) == "a"
+    assert name(Path("x/y/a.glb"), Path("x")) == "y__a"

@@ -273,3 +273,29 @@ def test_view_directions_follow_the_actions():
     assert VIEW_DIRECTIONS == COMPASS
     for (dr, dc), (x, y) in zip(ACTIONS, VIEW_DIRECTIONS, strict=True):
         assert (x, y) == (dc, dr)  # rows grow with +y, columns with +x
+
+
+def test_only_crop_cells_renders_the_same_views_of_fewer_cells(tmp_path):
+    """``--only-crop-cells``: the same crops (maps, goals, distances), views of only the cells
+    some crop uses, each the same image the full dataset has for that crop position."""
+    from e2e import render_dataset
+    from e2e.dataset import RenderedScenes
+
+    (tmp_path / "scenes").mkdir()
+    write_room(tmp_path / "scenes" / "a.glb", 5.0, seed=3)
+    args = [str(tmp_path / "scenes"), "--size", "6", "--maps-per-scene", "2",
+            "--image-size", "16", "--encoding", "raw"]
+    assert render_dataset.main([*args, "--out", str(tmp_path / "all")]) == 0
+    assert render_dataset.main([*args, "--out", str(tmp_path / "few"),
+                                "--only-crop-cells"]) == 0
+    full, few = RenderedScenes(tmp_path / "all"), RenderedScenes(tmp_path / "few")
+    a, b = full.crops[0], few.crops[0]
+    for key in ("maps", "goals", "dist", "window", "rotation"):
+        np.testing.assert_array_equal(a[key], b[key])
+    np.testing.assert_array_equal(a["cell_index"] < 0, b["cell_index"] < 0)
+    assert few.info[0]["navigable_cells"] < full.info[0]["navigable_cells"]
+    assert few.info[0]["only_crop_cells"] and not full.info[0]["only_crop_cells"]
+    used = a["cell_index"] >= 0
+    np.testing.assert_array_equal(full.views(0)[a["cell_index"][used]],
+                                  few.views(0)[b["cell_index"][used]])
+    assert few.views(0).shape[0] == len(np.unique(b["cell_index"][used]))
