@@ -158,11 +158,13 @@ def test_installed_outside_the_checkout_says_where_it_looked_then_plans(tmp_path
     assert json.loads((elsewhere / "plan.json").read_text())["reached"]
 
 
-def test_scene_names_follow_the_folders():
-    from pathlib import Path
-
+def test_scene_names_follow_the_folders(tmp_path):
     name = render_dataset.scene_name
-    assert name(Path("scenes/cafe/scene.glb"), Path("scenes")) == "cafe"  # the bundled layout
-    assert name(Path("scenes/cafe/scene.glb"), Path("scenes/cafe")) == "cafe"
-    assert name(Path("x/a.glb"), Path("x")) == "a"
-    assert name(Path("x/y/a.glb"), Path("x")) == "y__a"
+    for folder in ("scenes/cafe", "x/y"):
+        (tmp_path / folder).mkdir(parents=True)
+    cafe, x = tmp_path / "scenes", tmp_path / "x"
+    assert name(cafe / "cafe/scene.glb", cafe) == "cafe"  # the bundled layout
+    assert name(cafe / "cafe/scene.glb", cafe / "cafe") == "cafe"
+    assert name(cafe / "cafe/scene.glb", cafe / "cafe/scene.glb") == "cafe"  # one mesh
+    assert name(x / "a.glb", x) == "a"
+    assert name(x / "y/a.glb", x) == "y__a"
