@@ -99,7 +99,7 @@ def _render(d: Path) -> str:
 
 
 def _trivial(d: Path) -> str:
-    return (f"trivial map {e2e_line(read(d, 'e2e_trivial.json'))}; true map "
+    return (f"the trivial map: {e2e_line(read(d, 'e2e_trivial.json'))}; the true map: "
             f"{e2e_line(read(d, 'e2e_oracle.json'))}")
 
 
@@ -122,7 +122,7 @@ def _anytime(d: Path) -> str:
 
 LINES = {"plan": _plan, "render": _render,
          "examples": lambda d: "two of the held-out crops, mapped by the shipped mapper",
-         "mapper": lambda d: "shipped mapper " + e2e_line(read(d, "e2e_spt.json")),
+         "mapper": lambda d: "the shipped mapper: " + e2e_line(read(d, "e2e_spt.json")),
          "trivial": _trivial, "generate": _generate, "train": _train, "anytime": _anytime}
 
 
