@@ -73,7 +73,8 @@ STEPS = [
          "e2e.render_dataset {d}/generated --out {d}/rendered_generated --maps-per-scene 20 "
          "--image-size 64 --workers 2", ["rendered_generated/summary.json"]),
     Step("train", "e2e.train: a minute of the shipped recipe through the frozen SPT (two "
-         "scenes train, the third validates)",
+         "scenes train, the third validates; a minute does not move the map far from where it "
+         "starts, near the trivial map: the shipped mapper's run took 89 minutes)",
          "{py} -m e2e.train --planner spt --freeze --data {d}/rendered_generated "
          "--image-size 64 --epochs 8 --val-every 4 --max-minutes 1 --out "
          "{d}/e2e_train/checkpoint --run-dir {d}/e2e_train && {py} -m e2e.report --curves "
