@@ -32,6 +32,7 @@ from planners.checkpoints import (
     weights_sha256,
     write_pair,
 )
+from planners.exact import action_distances
 from planners.metrics import action_correct
 from planners.models import MODELS, GridPlanner
 
@@ -148,20 +149,36 @@ def used_cells(cell_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return cells[cells >= 0], local
 
 
+def trivial_plan_correct(faced: np.ndarray, goals: np.ndarray, dist: np.ndarray,
+                         true_map: np.ndarray) -> np.ndarray:
+    """Per cell, whether planning *exactly* on the trivial map (free where some navigable cell
+    of the crop faces it, the goal free too) takes a correct step on the true map. Where it
+    does not, a map can matter: the cells where the map learned from the views must differ
+    from the trivial map for the step to be right."""
+    trivial = (~faced).astype(np.uint8)
+    trivial[np.arange(len(goals)), goals[:, 0], goals[:, 1]] = 0
+    exact = action_distances(trivial, goals).astype(np.float32)
+    exact[exact < 0] = np.float32(1e6)  # trivial-map obstacles and cells cut off: never chosen
+    return action_correct(exact, dist, true_map)[0]
+
+
 class Scorer:
     """Running totals of the e2e metrics over crops, per scene and in all."""
 
     def __init__(self) -> None:
         self.rows: dict[str, Counter] = {}
 
-    def add(self, scene: str, pred_map, true_map, pred, dist, faced) -> None:
-        """``faced``: the cells some navigable cell of the crop faces (all a mapper sees)."""
+    def add(self, scene: str, pred_map, true_map, pred, dist, faced, goals) -> None:
+        """``faced``: the cells some navigable cell of the crop faces (all a mapper sees);
+        ``goals`` (n, 2): the crops' goals."""
         correct, counted = action_correct(pred, dist, true_map)
+        matters = counted & ~trivial_plan_correct(faced, goals, dist, true_map)
         said, wall = pred_map >= 0.5, true_map == 1
         right = said == wall
         self.rows.setdefault(scene, Counter()).update({
             "map_right": float(right.mean((1, 2)).sum()), "correct": int(correct.sum()),
-            "counted": int(counted.sum()),
+            "counted": int(counted.sum()), "matters": int(matters.sum()),
+            "matters_correct": int((correct & matters).sum()),
             "squared": float(((pred.astype(np.float64) - dist) ** 2).sum()), "maps": len(pred),
             "faced_right": int((right & faced).sum()), "faced": int(faced.sum()),
             "faced_wall": int((wall & faced).sum()),
@@ -179,7 +196,9 @@ class Scorer:
                 "mse": r["squared"] / (r["maps"] * cells_per_map), "maps": r["maps"],
                 "cells": r["counted"], "map_accuracy_faced": ratio(r["faced_right"], r["faced"]),
                 "obstacle_recall_faced": ratio(r["faced_wall_said"], r["faced_wall"]),
-                "false_obstacle_rate_faced": ratio(r["faced_free_said"], r["faced_free"])}
+                "false_obstacle_rate_faced": ratio(r["faced_free_said"], r["faced_free"]),
+                "plan_accuracy_where_map_matters": ratio(r["matters_correct"], r["matters"]),
+                "cells_where_map_matters": r["matters"]}
 
     def result(self, m: int) -> dict:
         total = sum(self.rows.values(), Counter())
@@ -201,7 +220,10 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     map_accuracy_faced: over the cells that some navigable cell of the crop faces only (all
     others are settled by the unseen rule), pooled over crops; on those cells too,
     obstacle_recall_faced (true obstacles predicted obstacle) and false_obstacle_rate_faced
-    (free cells predicted obstacle: the errors that close paths).
+    (free cells predicted obstacle: the errors that close paths); and
+    plan_accuracy_where_map_matters over cells_where_map_matters, the counted cells where
+    planning exactly on the trivial map steps wrong (``trivial_plan_correct``): where plan
+    accuracy can tell a learned map from the trivial one.
     """
     from tqdm import tqdm
 
@@ -247,7 +269,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                         pred_map = torch.maximum(pred_map, evidence[sl].to(device))
                 pred = planner(pred_map, goals).float()
             scorer.add(data.names[s], pred_map.cpu().numpy(), true_map, pred.cpu().numpy(),
-                       crops["dist"][sl], faced_cells(torch.from_numpy(local[sl])).numpy())
+                       crops["dist"][sl], faced_cells(torch.from_numpy(local[sl])).numpy(),
+                       crops["goals"][sl])
             m = true_map.shape[-1]
     out = scorer.result(m)
     out["ms_per_map"] = 1000 * (time.perf_counter() - t0) / max(out["maps"], 1)

@@ -49,13 +49,21 @@ def table(results: Path, split: str) -> str:
     found = {stem: json.loads((results / f"{stem}_{split}.json").read_text())
              for stem, _, _ in ROWS if (results / f"{stem}_{split}.json").exists()}
     scenes = sorted({s for r in found.values() for s in r["by_scene"]})
-    head = "| Method | map / plan accuracy (%) | " + " | ".join(scenes) + " | paper |"
-    lines = [head, "|---" * (len(scenes) + 3) + "|"]
+    # plan accuracy where exact planning on the trivial map steps wrong (e2e.model), in the
+    # JSONs of e2e.evaluate since 1.0: a column once a row has it
+    matters = any("plan_accuracy_where_map_matters" in r for r in found.values())
+    head = "| Method | map / plan accuracy (%) | " + (
+        "plan % where the map matters | " if matters else "") + " | ".join(scenes) + " | paper |"
+    lines = [head, "|---" * (len(scenes) + 3 + matters) + "|"]
     for stem, label, paper in ROWS:
         r = found.get(stem)
         if r is None:
             continue
         cells = [f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"]
+        if matters:
+            m = r.get("plan_accuracy_where_map_matters")
+            cells.append("-" if m is None else f"{100 * m:.2f} ({r['cells_where_map_matters']} "
+                         "cells)")
         cells += [f"{100 * r['by_scene'][s]['map_accuracy']:.2f} / "
                   f"{100 * r['by_scene'][s]['plan_accuracy']:.2f}" if s in r["by_scene"]
                   else "-" for s in scenes]

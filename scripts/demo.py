@@ -42,7 +42,10 @@ def read(d: Path, name: str) -> dict:
 
 
 def e2e_line(j: dict) -> str:
-    return f"map {100 * j['map_accuracy']:.1f}% / plan {100 * j['plan_accuracy']:.1f}%"
+    where = j.get("plan_accuracy_where_map_matters")
+    return (f"map {100 * j['map_accuracy']:.1f}% / plan {100 * j['plan_accuracy']:.1f}%"
+            + (f" ({100 * where:.1f}% on the {j['cells_where_map_matters']} cells where the "
+               "map matters)" if where is not None and where == where else ""))
 
 
 STEPS = [

@@ -439,3 +439,41 @@ def test_torchrun_two_processes_split_the_crops(rendered, tmp_path):
         runs[procs] = (info, max(steps))
     assert runs[2][0]["world_size"] == 2 and runs[1][0]["world_size"] == 1
     assert runs[2][1] == -(-runs[1][1] // 2)  # 12 crops: 6 steps of 2, or 3 of 2 per process
+
+
+def test_where_the_map_matters_is_where_exact_planning_on_the_trivial_map_steps_wrong():
+    """A wall the trivial map misses (it faces navigable cells, so the trivial map calls it
+    free): exact planning on the trivial map walks into it from the cells beside it, and
+    only those cells (plus none elsewhere) are where a map can matter."""
+    from e2e.model import trivial_plan_correct
+    from planners.exact import action_distances
+
+    true_map = np.zeros((1, 5, 5), np.uint8)
+    true_map[0, 2, 1:4] = 1  # a wall across the middle, open at both ends
+    goals = np.array([[4, 2]])
+    dist = action_distances(true_map, goals).astype(np.float32)
+    faced = np.ones((1, 5, 5), bool)  # every cell is faced: the trivial map is all free
+    ok = trivial_plan_correct(faced, goals, dist, true_map)
+    wrong = (dist > 0) & ~ok
+    # above the wall the straight way down is blocked: cells (1, 1..3) step wrong
+    assert wrong[0, 1, 2] and not wrong[0, 3, 2] and not wrong[0, 4, 0]
+    assert not wrong[0][true_map[0] == 1].any()  # wall cells are not counted
+    # with the wall known to the trivial map (not faced), exact planning is right everywhere
+    faced[0, 2, 1:4] = False
+    assert trivial_plan_correct(faced, goals, dist, true_map)[dist > 0].all()
+
+
+def test_evaluate_reports_plan_accuracy_where_the_map_matters(rendered):
+    data = RenderedScenes(rendered / "r16")
+    planner, _ = load_planner("spt", None)
+    for mapper in ("trivial", "oracle"):
+        res = evaluate_scenes(mapper, planner, data)
+        assert 0 <= res["cells_where_map_matters"] <= res["cells"]
+        for scene in res["by_scene"].values():
+            assert "plan_accuracy_where_map_matters" in scene
+        if res["cells_where_map_matters"]:
+            assert 0 <= res["plan_accuracy_where_map_matters"] <= 1
+    # the trivial map through SPT: the cells it steps wrong on are among those counted
+    trivial = evaluate_scenes("trivial", planner, data)
+    assert trivial["cells_where_map_matters"] == evaluate_scenes(
+        "oracle", planner, data)["cells_where_map_matters"]  # a property of the crops

@@ -243,6 +243,22 @@ def test_e2e_table_of_each_split_goes_between_its_own_markers(tmp_path):
     assert "25.00 / 25.00" in unseen_part and "50.00" not in unseen_part
 
 
+def test_e2e_table_adds_where_the_map_matters_once_a_result_has_it(tmp_path):
+    from e2e import report as e2e_report
+
+    row = {"map_accuracy": 0.5, "plan_accuracy": 0.5,
+           "by_scene": {"room": {"map_accuracy": 0.5, "plan_accuracy": 0.5}}}
+    (tmp_path / "trivial_test.json").write_text(json.dumps(row))
+    assert "where the map matters" not in e2e_report.table(tmp_path, "test")
+    (tmp_path / "spt_test.json").write_text(json.dumps(
+        {**row, "plan_accuracy_where_map_matters": 0.25, "cells_where_map_matters": 40}))
+    lines = e2e_report.table(tmp_path, "test").splitlines()
+    assert "plan % where the map matters" in lines[0]
+    assert all(line.count("|") == lines[0].count("|") for line in lines)
+    trivial, spt = (line for line in lines[2:])
+    assert "| 50.00 / 50.00 | - |" in trivial and "| 25.00 (40 cells) |" in spt
+
+
 def test_arm_supervision_figure_prefers_polar_and_marks_the_missing(tmp_path, capsys):
     """The by-supervision bars: the polar run's result where there is one, else the grid's;
     a planner without either is None ("not trained" on the figure); the paper's figures and
