@@ -9,6 +9,7 @@ batch in parallel.
 from __future__ import annotations
 
 import heapq
+import os
 
 import numba
 import numpy as np
@@ -17,6 +18,13 @@ import scipy.sparse.csgraph
 import skfmm
 
 from planners.grid import ACTIONS, as_batch
+
+# The parallel BFS runs on numba's own thread pool, not OpenMP: numba's OpenMP layer loads the
+# system's libgomp, and a torch imported after that runs on it instead of its own, where bf16
+# autocast was 10-20x slower than fp32 (SPT at M = 15: 303 against 17 ms a map, AMD EPYC).
+# NUMBA_THREADING_LAYER still chooses another layer.
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    numba.config.THREADING_LAYER = "workqueue"
 
 _DR = np.array([a[0] for a in ACTIONS], np.int64)
 _DC = np.array([a[1] for a in ACTIONS], np.int64)

@@ -1,5 +1,6 @@
 """bf16 autocast only where the device runs it natively (planners.precision)."""
 
+import pytest
 import torch
 
 from planners import precision
@@ -51,3 +52,27 @@ def test_model_planner_runs_fp32_when_bf16_would_be_emulated(monkeypatch):
         probe = _Probe()
         model_planner(probe, bf16=True)(maps, goals, False)
         assert probe.dtypes == [want]
+
+
+def test_the_exact_planners_leave_openmp_to_torch():
+    """The parallel BFS runs first, torch after it (as in planners.benchmark and every command
+    that makes ground truth before planning): numba must not have loaded the system's libgomp,
+    which a later torch would run on instead of its own (bf16 was 10-20x slower there)."""
+    import os
+    import subprocess
+    import sys
+
+    if not os.path.exists("/proc/self/maps"):
+        pytest.skip("needs /proc/self/maps (Linux)")
+    code = ("import numpy as np\n"
+            "from planners.exact import action_distances\n"
+            "action_distances(np.zeros((16, 9, 9), np.uint8), np.zeros((16, 2), np.int64))\n"
+            "import numba, torch\n"
+            "torch.ones(4) @ torch.ones(4)\n"
+            "print(numba.threading_layer())\n"
+            "print(*sorted({l.split()[-1] for l in open('/proc/self/maps') if 'gomp' in l}))\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_THREADING_LAYER"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         check=True, timeout=300).stdout.split("\n")
+    assert out[0] == "workqueue"
+    assert not [lib for lib in out[1].split() if "torch" not in lib], out[1]
