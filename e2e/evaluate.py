@@ -47,7 +47,7 @@ import torch
 from e2e.arm import ARM_BASELINES, ArmData, evaluate_arm, is_arm_data, predict_maps, score_maps
 from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN
-from e2e.model import evaluate_scenes, load_e2e, load_planner
+from e2e.model import evaluate_scenes, load_e2e, load_planner, mapper_bf16
 from fileio import atomic_write
 from planners.checkpoints import CheckpointError, stem, weights_sha256
 from planners.precision import use_bf16
@@ -120,6 +120,7 @@ def run(args: argparse.Namespace) -> dict:
         mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
         if args.binary is not None:
             mapper.cfg.binary = args.binary
+        args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
         expect = dict(info["view_settings"])
         data = RenderedScenes(args.data, scenes=args.scenes, expect=expect,
                               image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)

@@ -35,6 +35,7 @@ from planners.checkpoints import (
 from planners.exact import action_distances
 from planners.metrics import action_correct
 from planners.models import MODELS, GridPlanner
+from planners.precision import measured_bf16
 
 #: The checkpoint kinds: the mapper class each one holds.
 KINDS = {"e2e_nav": NavMapper, "e2e_manip": ArmMapper}
@@ -139,6 +140,23 @@ def load_e2e(path: str | Path, map_location: str = "cpu",
         raise CheckpointError(f"{weights}: weights do not fit the settings in its JSON: "
                               f"{str(e).splitlines()[0]}") from e
     return mapper.to(map_location).eval(), planner.to(map_location).eval(), info
+
+
+def mapper_bf16(requested: bool, mapper: NavMapper, device: torch.device) -> bool:
+    """A ``--bf16`` request for the navigation mapper, kept only where a small forward pass of
+    this mapper (32 views) is measured faster under bf16 autocast than in fp32
+    (``planners.precision.measured_bf16``); the mapper's mode is left as it was."""
+    if not requested:
+        return False
+    size = mapper.cfg.image_size
+    images = torch.zeros(32, size, size, 3, dtype=torch.uint8, device=device)
+    was = mapper.training
+    mapper.eval()  # no BatchNorm statistics move
+    try:
+        return measured_bf16(True, lambda bf16: mapper.encode(images, 32, bf16),
+                             ("nav mapper", size), device.type, what=f"the {size} px mapper")
+    finally:
+        mapper.train(was)
 
 
 def used_cells(cell_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -77,6 +77,7 @@ from e2e.model import (
     load_e2e,
     load_e2e_tensors,
     load_planner,
+    mapper_bf16,
     save_e2e,
     used_cells,
 )
@@ -608,6 +609,11 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     device = torch.device(cfg.device)
     cfg.bf16 = use_bf16(cfg.bf16, device.type)  # recorded as run: fp32 where bf16 is emulated
     task, mapper, planner, info, trainable, opt = build(cfg, device)
+    if cfg.bf16 and isinstance(mapper, NavMapper):  # kept only where measured faster
+        fast = torch.tensor([int(mapper_bf16(True, mapper, device))], device=device)
+        if world > 1:  # every process the same precision: bf16 only if faster on all
+            dist.all_reduce(fast, op=dist.ReduceOp.MIN)
+        cfg.bf16 = bool(fast.item())
     out = Path(cfg.out)
     run_dir = Path(cfg.run_dir or Path("runs") / out.name)
     resume = run_dir / "resume"

@@ -50,15 +50,30 @@ def model_planner(model, device: str = "cpu", bf16: bool = False, batch: int = 2
     """Wrap a learned planner (torch module) as a numpy ``Planner``, batched inference."""
     import torch
 
-    from planners.precision import use_bf16
+    from planners.precision import measured_bf16
 
     model = model.to(device).eval()
-    bf16 = use_bf16(bf16, torch.device(device).type)
+    kind = torch.device(device).type
+    chosen: dict[str, bool] = {}
+
+    def choose(maps: np.ndarray, goals: np.ndarray) -> bool:
+        """The bf16 request, kept only where a forward pass of 64 of these maps is measured
+        faster under autocast (``planners.precision.measured_bf16``)."""
+        m = torch.from_numpy(np.ascontiguousarray(maps[:64])).to(device)
+        g = torch.from_numpy(np.ascontiguousarray(goals[:64])).long().to(device)
+
+        def run(b: bool) -> None:
+            with torch.autocast(kind, torch.bfloat16, enabled=b):
+                model(m, g)
+
+        return measured_bf16(bf16, run, ("planner", type(model).__name__, tuple(m.shape)),
+                             kind, what=type(model).__name__)
 
     def plan(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.ndarray:
+        if "bf16" not in chosen:
+            chosen["bf16"] = choose(maps, goals) if bf16 else False
         out = []
-        with torch.no_grad(), torch.autocast(torch.device(device).type, torch.bfloat16,
-                                             enabled=bf16):
+        with torch.no_grad(), torch.autocast(kind, torch.bfloat16, enabled=chosen["bf16"]):
             for i in range(0, len(maps), batch):
                 m = torch.from_numpy(np.ascontiguousarray(maps[i: i + batch])).to(device)
                 g = torch.from_numpy(np.ascontiguousarray(goals[i: i + batch])).long()
