@@ -609,14 +609,16 @@ def train(cfg: E2EConfig, progress: bool = True) -> dict:
     device = torch.device(cfg.device)
     cfg.bf16 = use_bf16(cfg.bf16, device.type)  # recorded as run: fp32 where bf16 is emulated
     task, mapper, planner, info, trainable, opt = build(cfg, device)
-    if cfg.bf16 and isinstance(mapper, NavMapper):  # kept only where measured faster
+    out = Path(cfg.out)
+    run_dir = Path(cfg.run_dir or Path("runs") / out.name)
+    resume = run_dir / "resume"
+    if cfg.bf16 and resume.with_suffix(".json").exists():  # a resumed run keeps its precision
+        cfg.bf16 = bool(json.loads(resume.with_suffix(".json").read_text())["config"]["bf16"])
+    elif cfg.bf16 and isinstance(mapper, NavMapper):  # kept only where measured faster
         fast = torch.tensor([int(mapper_bf16(True, mapper, device))], device=device)
         if world > 1:  # every process the same precision: bf16 only if faster on all
             dist.all_reduce(fast, op=dist.ReduceOp.MIN)
         cfg.bf16 = bool(fast.item())
-    out = Path(cfg.out)
-    run_dir = Path(cfg.run_dir or Path("runs") / out.name)
-    resume = run_dir / "resume"
     state = load_resume(resume, cfg, mapper, planner, opt)
     steps_per_epoch = task.steps_per_epoch(world)
     total = total_steps(cfg, steps_per_epoch)

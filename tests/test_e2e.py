@@ -477,3 +477,30 @@ def test_evaluate_reports_plan_accuracy_where_the_map_matters(rendered):
     trivial = evaluate_scenes("trivial", planner, data)
     assert trivial["cells_where_map_matters"] == evaluate_scenes(
         "oracle", planner, data)["cells_where_map_matters"]  # a property of the crops
+
+
+def test_bf16_is_measured_once_and_a_resumed_run_keeps_the_precision_it_started_with(
+        rendered, tmp_path, monkeypatch):
+    import e2e.train as train_module
+    from planners import precision
+
+    monkeypatch.setattr(precision, "bf16_fast", lambda device_type="cpu": True)
+    asked = []
+
+    def measured(requested, mapper, device, answer=True):
+        asked.append(answer)
+        return answer
+
+    monkeypatch.setattr(train_module, "mapper_bf16", measured)
+    cut = config(rendered, tmp_path, epochs=2, bf16=True, max_minutes=1e-9)
+    train(cut, progress=False)  # stops after its first step, bf16 chosen by the measurement
+    assert asked == [True] and json.loads((tmp_path / "run" / "config.json").read_text())["bf16"]
+    monkeypatch.setattr(train_module, "mapper_bf16",
+                        lambda *a: measured(*a, answer=False))  # another day: bf16 slower
+    train(config(rendered, tmp_path, epochs=2, bf16=True), progress=False)
+    assert asked == [True]  # not measured again: the resumed run stays in bf16
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["bf16"] is True
+    fresh = tmp_path / "fresh"
+    train(config(rendered, fresh, epochs=0.5, bf16=True, val_every=100), progress=False)
+    assert asked == [True, False]  # a new run is measured and goes fp32
+    assert json.loads((fresh / "run" / "config.json").read_text())["bf16"] is False
