@@ -770,11 +770,14 @@ def parse_args(argv: list[str] | None = None) -> E2EConfig:
 def missing_data(cfg: E2EConfig) -> str | None:
     """A message for training data that is not there yet, naming the command that makes it."""
     for path in [*cfg.data, *([cfg.val] if cfg.val else [])]:
-        if not Path(path).exists():
-            make = ("python -m e2e.render_dataset scenes/" + (
-                "" if path == DEFAULT_DATA else f" --out {path}")) if not path.endswith(
-                ".npz") else f"python -m planners.make_dataset --domain manip --out {path} ..."
-            return f"{path}: no training data there yet; make it with\n  {make}"
+        if Path(path).exists():
+            continue
+        if path.endswith(".npz"):
+            make = f"python -m planners.make_dataset --domain manip --out {path} ..."
+        else:
+            make = "python -m e2e.render_dataset scenes/" + (
+                "" if path == DEFAULT_DATA else f" --out {path}")
+        return f"{path}: no training data there yet; make it with\n  {make}"
     return None
 
 
