@@ -36,8 +36,8 @@ from e2e.views import ENCODINGS, VIEW_DIRECTIONS, encode_views
 from fileio import atomic_write, save_npz
 from renderers.settings import ViewSettings
 from scenes.crops import sample_crops
-from scenes.mesh import MESH_SUFFIXES, MeshFileError, load_mesh
-from scenes.slice import slice_mesh
+from scenes.mesh import MESH_SUFFIXES, MeshFileError, floor_part, load_mesh
+from scenes.slice import NoFloorError, slice_mesh
 
 #: Where the dataset goes by default, and where ``e2e.train`` reads it by default.
 DEFAULT_OUT = "data/rendered"
@@ -99,7 +99,21 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
 
     t0 = time.perf_counter()
     mesh = load_mesh(mesh_path, up=args.up)
-    grid = slice_mesh(mesh, cell=args.cell, assume_floor=args.assume_floor)
+    assumed = args.assume_floor
+    try:
+        grid = slice_mesh(mesh, cell=args.cell, assume_floor=assumed)
+    except NoFloorError:  # walls and furniture only: stand at the mesh's lowest point
+        assumed = float(mesh.bounds[0, 2])
+        print(f"{mesh_path}: no floor found; assuming one at z = {assumed:.2f} (the mesh's "
+              f"lowest point){', drawn in the views' if args.draw_floor else ''} "
+              "(--assume-floor Z to choose)", flush=True)
+        grid = slice_mesh(mesh, cell=args.cell, assume_floor=assumed)
+    floor = "mesh"
+    if assumed is not None:
+        floor = f"assumed at z = {grid.floor_z:.3f}"
+        if args.draw_floor:  # just under the assumed height: a real floor there still wins
+            mesh.parts.append(floor_part(mesh.bounds, grid.floor_z - 0.002))
+            floor += ", drawn"
     cells = np.argwhere(grid.navigable).astype(np.int32)
     rng = np.random.default_rng(seed)
     crops = sample_crops(grid.navigable, args.size, args.maps_per_scene, rng)
@@ -136,7 +150,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             **view.record(), "light_jitter": args.light_jitter, "cell": args.cell,
             "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
-            "only_crop_cells": bool(args.only_crop_cells),
+            "only_crop_cells": bool(args.only_crop_cells), "floor": floor,
             "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
     (tmp / "scene.json").write_text(json.dumps(info, indent=2))
@@ -205,7 +219,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cell", type=float, default=0.25, help="metres per cell (0.25)")
     ap.add_argument("--up", choices=("z", "y"), default="z", help="the meshes' up axis (z)")
     ap.add_argument("--assume-floor", type=float, default=None, metavar="Z",
-                    help="floor height for meshes without a floor")
+                    help="floor height for meshes without a floor (default: found in the "
+                    "mesh; where none is, the mesh's lowest point, said)")
+    ap.add_argument("--draw-floor", action=argparse.BooleanOptionalAction, default=True,
+                    help="where the floor is assumed, draw one in the views (a flat "
+                    "rectangle under the whole mesh), as a mesh with a floor would show")
     ap.add_argument("--gl", choices=("auto", "egl", "osmesa"), default="auto")
     ap.add_argument("--workers", type=int, default=1, help="scenes rendered in parallel")
     ap.add_argument("--shard", default="0/1", help="i/n: this machine's share of the scenes")

@@ -17,6 +17,23 @@ MESH_SUFFIXES = (".glb", ".gltf", ".obj", ".ply")
 Y_UP_TO_Z_UP = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], float)
 
 
+#: The flat colour of a floor drawn under a mesh that has none (a pale warm grey).
+FLOOR_RGB = (160, 150, 135)
+
+
+def floor_part(bounds: np.ndarray, z: float, rgb: tuple[int, int, int] = FLOOR_RGB):
+    """A rectangle at height ``z`` under the whole footprint of ``bounds`` ((2, 3): min and
+    max corners), facing up, in flat colour: the floor of a mesh that has none, so that its
+    views show floor where the mesh shows nothing (black)."""
+    import trimesh
+
+    (x0, y0), (x1, y1) = bounds[0, :2], bounds[1, :2]
+    vertices = [[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]]
+    part = trimesh.Trimesh(vertices, [[0, 1, 2], [0, 2, 3]], process=False)  # normal +z
+    part.visual.face_colors = [*rgb, 255]
+    return part
+
+
 class MeshFileError(ValueError):
     """A mesh file that cannot be used; the message names the file and the problem."""
 

@@ -299,3 +299,42 @@ def test_only_crop_cells_renders_the_same_views_of_fewer_cells(tmp_path):
     np.testing.assert_array_equal(full.views(0)[a["cell_index"][used]],
                                   few.views(0)[b["cell_index"][used]])
     assert few.views(0).shape[0] == len(np.unique(b["cell_index"][used]))
+
+
+def test_a_floorless_mesh_gets_a_drawn_floor_that_looks_like_its_floor(tmp_path, capsys):
+    """The same room with its floor mesh and without it: where the floor is assumed, the drawn
+    floor fills the floor pixels as the floor mesh did (black without it); render_dataset
+    finds no floor, says so, assumes one at the mesh's lowest point and draws it."""
+    import trimesh
+
+    from e2e import render_dataset
+    from e2e.dataset import RenderedScenes
+    from renderers.offscreen import ViewRenderer
+    from scenes.mesh import floor_part, load_mesh
+
+    write_room(tmp_path / "room.glb", 4.0, seed=2)
+    room = load_mesh(tmp_path / "room.glb")
+    floor = next(p for p in room.parts if np.isclose(p.bounds[1, 2], 0.0))  # the 0.1 m slab
+    rest = [p for p in room.parts if p is not floor]
+    rgb = tuple(int(c) for c in floor.visual.face_colors[0, :3])
+    pose = ((2.6, 2.6, 1.25), (-1.0, 0.0))  # looking at the room's inside, away from the box
+    views = {}
+    for name, parts in (("floor mesh", room.parts), ("none", rest),
+                        ("drawn", [*rest, floor_part(room.bounds, -0.002, rgb)])):
+        with ViewRenderer(parts, image_size=64) as r:
+            views[name] = r.render(np.array(pose[0]), pose[1], pitch=-30.0).astype(float)
+    low = slice(48, 64)  # the bottom rows look down at the floor in front
+    assert views["none"][low].mean() < 5  # nothing there: black
+    assert views["floor mesh"][low].mean() > 40
+    assert np.abs(views["drawn"][low] - views["floor mesh"][low]).mean() < 3
+
+    (tmp_path / "scenes").mkdir()
+    trimesh.Scene([p.copy() for p in rest]).export(tmp_path / "scenes" / "bare.glb")
+    out = tmp_path / "r"
+    assert render_dataset.main([str(tmp_path / "scenes"), "--out", str(out), "--size", "6",
+                                "--maps-per-scene", "2", "--image-size", "32",
+                                "--encoding", "raw"]) == 0
+    assert "no floor found; assuming one at z = 0.00" in capsys.readouterr().out
+    data = RenderedScenes(out)
+    assert data.info[0]["floor"] == "assumed at z = 0.000, drawn"
+    assert data.views(0)[:, :, 24:].mean() > 40  # the views' floor rows are not black
