@@ -338,3 +338,32 @@ def test_a_floorless_mesh_gets_a_drawn_floor_that_looks_like_its_floor(tmp_path,
     data = RenderedScenes(out)
     assert data.info[0]["floor"] == "assumed at z = 0.000, drawn"
     assert data.views(0)[:, :, 24:].mean() > 40  # the views' floor rows are not black
+
+
+def test_a_y_up_export_renders_and_scores_as_its_z_up_original(tmp_path):
+    """A Y-up GLB (as Habitat-style datasets export them) through render_dataset --up y and
+    e2e.evaluate: the same slice, crops and views as the Z-up original, the same scores."""
+    import trimesh
+
+    from e2e import evaluate, render_dataset
+    from e2e.dataset import RenderedScenes
+    from scenes.mesh import Y_UP_TO_Z_UP
+
+    for d in ("z", "y"):
+        (tmp_path / d).mkdir()
+    write_room(tmp_path / "z" / "room.glb", 4.0, seed=4)
+    scene = trimesh.load(tmp_path / "z" / "room.glb", force="scene")
+    scene.apply_transform(np.linalg.inv(Y_UP_TO_Z_UP))  # Z up -> Y up: (x, y, z) -> (x, z, -y)
+    scene.export(tmp_path / "y" / "room.glb")
+    args = ["--size", "6", "--maps-per-scene", "3", "--image-size", "16", "--encoding", "raw"]
+    for d in ("z", "y"):
+        assert render_dataset.main([str(tmp_path / d), "--out", str(tmp_path / f"r{d}"),
+                                    "--up", d, *args]) == 0
+    z, y = RenderedScenes(tmp_path / "rz"), RenderedScenes(tmp_path / "ry")
+    for key in ("maps", "goals", "dist", "cell_index", "window", "rotation"):
+        np.testing.assert_array_equal(z.crops[0][key], y.crops[0][key])
+    assert np.abs(z.views(0).astype(int) - y.views(0).astype(int)).mean() < 1.0
+    scores = [evaluate.run(evaluate.parser().parse_args(
+        ["--baseline", "trivial", "--data", str(tmp_path / f"r{d}")])) for d in ("z", "y")]
+    for key in ("map_accuracy", "plan_accuracy", "cells"):
+        assert scores[0][key] == scores[1][key]
