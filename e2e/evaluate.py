@@ -46,7 +46,7 @@ import torch
 
 from e2e.arm import ARM_BASELINES, ArmData, evaluate_arm, is_arm_data, predict_maps, score_maps
 from e2e.dataset import RenderedDataError, RenderedScenes
-from e2e.mapper import UNSEEN
+from e2e.mapper import UNSEEN, logit_shift
 from e2e.model import evaluate_scenes, load_e2e, load_planner, mapper_bf16
 from fileio import atomic_write
 from planners.checkpoints import CheckpointError, stem, weights_sha256
@@ -114,12 +114,14 @@ def run(args: argparse.Namespace) -> dict:
     if args.baseline in ARM_BASELINES and args.baseline != "oracle":
         raise ValueError(f"--baseline {args.baseline} is for manipulation sets; navigation "
                          "has trivial")
-    if getattr(args, "turns", None) is not None or getattr(args, "mirror", None) is not None:
-        raise ValueError("--turns / --mirror are the arm's test-time views: manipulation only")
+    if getattr(args, "turns", None) is not None:
+        raise ValueError("--turns are the arm's test-time views: manipulation only")
     if args.checkpoint:
         mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
-        if args.binary is not None:
-            mapper.cfg.binary = args.binary
+        for key in ("binary", "mirror", "threshold"):
+            if getattr(args, key, None) is not None:
+                setattr(mapper.cfg, key, getattr(args, key))
+        logit_shift(mapper.cfg.threshold)  # refuses a threshold outside (0, 1)
         args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
         expect = dict(info["view_settings"])
         data = RenderedScenes(args.data, scenes=args.scenes, expect=expect,
@@ -127,6 +129,7 @@ def run(args: argparse.Namespace) -> dict:
         what = {"checkpoint": str(args.checkpoint),
                 "checkpoint_sha256": weights_sha256(args.checkpoint), "planner": info["planner"],
                 "mapper": info["mapper"]}
+        what["test_time"] = {"threshold": mapper.cfg.threshold, "mirror": mapper.cfg.mirror}
     elif args.baseline.startswith("classical"):
         mapper, planner, data, what = classical(args)
     else:
@@ -160,6 +163,84 @@ def choose_binary(args: argparse.Namespace) -> int:
     info["binary_choice"] = {"data": args.data, **scores, "chosen": chosen}
     atomic_write(path, lambda t: Path(t).write_text(json.dumps(info, indent=2)))
     print(f"{path}: plans on the {'thresholded' if chosen == 'binary' else 'soft'} map")
+    return 0
+
+
+#: The settings ``--calibrate`` scores: these probability thresholds, each without and with
+#: the mirror average; and its bound on the free cells called obstacles (faced cells).
+THRESHOLDS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+MAX_FALSE_OBSTACLES = 0.01
+
+
+def calibration_choice(scores: dict, trivial_map_accuracy: float) -> str:
+    """The setting ``--calibrate`` keeps, by a rule fixed before any score: among those that
+    call at most MAX_FALSE_OBSTACLES of the faced free cells obstacles and map better than
+    the trivial map, the highest plan accuracy (on a tie the earlier listed; the trained
+    setting, 0.5 without mirror, is listed first); where none qualifies, the trained one."""
+    trained = "0.5 plain"
+    ok = [k for k, r in scores.items() if r["false_obstacle_rate_faced"] <= MAX_FALSE_OBSTACLES
+          and r["map_accuracy"] > trivial_map_accuracy]
+    order = [trained] + [k for k in scores if k != trained]
+    ranked = [k for k in order if k in ok]
+    return max(ranked, key=lambda k: scores[k]["plan_accuracy"]) if ranked else trained
+
+
+def calibrate(args: argparse.Namespace) -> int:
+    """Choose a navigation checkpoint's test-time threshold and mirror averaging on its own
+    validation set (``calibration_choice``): every view and its mirror image are encoded
+    once, then each setting is scored from those logits; the choice and every score go
+    into the checkpoint's JSON (``e2e.evaluate`` follows them from then on)."""
+    path, info = own_validation(args, "--calibrate")
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    mapper, planner, _ = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
+    mapper.cfg.threshold, mapper.cfg.mirror = 0.5, False  # raw logits, shifted below
+    args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
+    data = RenderedScenes(args.data, scenes=args.scenes, expect=dict(info["view_settings"]),
+                          image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
+    trivial = evaluate_scenes("trivial", planner, data, args.max_maps, args.batch_size)
+    cache: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
+
+    def logits(s: int, cells) -> tuple[torch.Tensor, torch.Tensor]:
+        if s not in cache:  # the views' logits and their mirror images'
+            images = torch.from_numpy(data.views(s, cells)).to(args.device).flatten(0, 1)
+            cache[s] = (mapper.encode(images, 256, args.bf16).view(-1, 4),
+                        mapper.encode(images.flip(-2), 256, args.bf16).view(-1, 4))
+        return cache[s]
+
+    with torch.no_grad():
+        zero = mapper.zero_logit()
+    scores = {}
+    for mirror in (False, True):
+        for t in THRESHOLDS:
+            shift = logit_shift(t)
+
+            def probs(s, cells, mirror=mirror, shift=shift):
+                a, b = logits(s, cells)
+                return (torch.sigmoid(((a + b) / 2 if mirror else a) - shift),
+                        torch.sigmoid(zero - shift))
+
+            res = evaluate_scenes(mapper, planner, data, args.max_maps, args.batch_size,
+                                  progress=not cache, unseen=args.unseen, view_probs=probs)
+            key = f"{t} {'mirror' if mirror else 'plain'}"
+            scores[key] = {k: res[k] for k in (
+                "map_accuracy", "plan_accuracy", "plan_accuracy_where_map_matters",
+                "obstacle_recall_faced", "false_obstacle_rate_faced", "mse", "maps")}
+            print(f"{key}: map {res['map_accuracy']:.4f}, plan {res['plan_accuracy']:.4f} "
+                  f"(where the map matters {res['plan_accuracy_where_map_matters']:.4f}), "
+                  f"faced: recall {res['obstacle_recall_faced']:.4f}, free called obstacle "
+                  f"{res['false_obstacle_rate_faced']:.4f}", flush=True)
+    chosen = calibration_choice(scores, trivial["map_accuracy"])
+    t, how = chosen.split()
+    info["mapper"].update(threshold=float(t), mirror=how == "mirror")
+    info["calibration"] = {
+        "data": args.data, "max_maps": args.max_maps, "scores": scores, "chosen": chosen,
+        "trivial": {k: trivial[k] for k in ("map_accuracy", "plan_accuracy")},
+        "rule": f"false obstacles (faced) <= {MAX_FALSE_OBSTACLES}, map accuracy above the "
+                "trivial map's, then the highest plan accuracy; else 0.5 plain"}
+    atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(info, indent=2)))
+    print(f"{path}: threshold {t}{', mirror-averaged' if how == 'mirror' else ''} (trivial "
+          f"map: map {trivial['map_accuracy']:.4f}, plan {trivial['plan_accuracy']:.4f})")
     return 0
 
 
@@ -272,8 +353,15 @@ def parser() -> argparse.ArgumentParser:
                     "this many evenly spaced turns of the workspace about the base (a divisor "
                     "of M for the polar encoder; 1 or 2 for the grid)")
     ap.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
-                    help="manipulation: override the checkpoint's test-time views: each turn "
-                    "also mirrored (--mirror) or not (--no-mirror)")
+                    help="override the checkpoint's test-time views: navigation, average each "
+                    "view with its mirror image; manipulation, each turn also mirrored")
+    ap.add_argument("--threshold", type=float, default=None,
+                    help="navigation: override the checkpoint's obstacle threshold on a "
+                    "view's probability (0.5 unless calibrated)")
+    ap.add_argument("--calibrate", action="store_true",
+                    help="with a navigation --checkpoint and its own validation set as --data: "
+                    "score thresholds 0.3-0.9, each with and without the mirror average, and "
+                    "record the choice (calibration_choice) in the checkpoint's JSON")
     ap.add_argument("--choose-views", nargs="+", default=None, metavar="SPEC",
                     help="with a manipulation --checkpoint and its own validation set as "
                     "--data: score each setting (T turns, Tm mirrored too: 1 1m 3m 6m) soft "
@@ -307,6 +395,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.choose_binary and args.choose_views:
             raise ValueError("--choose-views also chooses soft or thresholded: give it alone")
+        if args.calibrate + args.choose_binary + bool(args.choose_views) > 1:
+            raise ValueError("give one of --calibrate, --choose-binary, --choose-views")
+        if args.calibrate:
+            return calibrate(args)
         if args.choose_binary:
             return choose_binary(args)
         if args.choose_views:

@@ -61,6 +61,20 @@ class MapperConfig:
     # (straight-through), so the mapper cannot lower the loss with in-between values the
     # planner never saw
     binary: bool = False
+    # test-time settings, chosen after training on validation (``e2e.evaluate --calibrate``):
+    # a view is called obstacle when its probability is at least ``threshold`` (applied as
+    # a shift of every logit by -logit(threshold), so the map, its 0.5 threshold and the
+    # binary rule all follow it), and ``mirror`` averages each view's logit with that of
+    # its mirror image (the same cell in front)
+    threshold: float = 0.5
+    mirror: bool = False
+
+
+def logit_shift(threshold: float) -> float:
+    """The logit offset that moves a probability threshold of ``threshold`` to 0.5."""
+    if not 0 < threshold < 1:
+        raise ValueError(f"a probability threshold lies in (0, 1), got {threshold}")
+    return float(np.log(threshold / (1 - threshold)))
 
 
 def planner_input(maps: torch.Tensor, binary: bool) -> torch.Tensor:
@@ -115,11 +129,14 @@ class NavMapper(nn.Module):
 
     def __init__(self, image_size: int = 128, norm: str = "batch",
                  hidden: tuple[int, ...] | list[int] = (256, 128),
-                 unseen: str = "zero_view", binary: bool = False) -> None:
+                 unseen: str = "zero_view", binary: bool = False, threshold: float = 0.5,
+                 mirror: bool = False) -> None:
         super().__init__()
         if unseen not in UNSEEN:
             raise ValueError(f"unknown unseen rule '{unseen}' (expected one of {UNSEEN})")
-        self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen, binary)
+        logit_shift(threshold)  # refuses a threshold outside (0, 1)
+        self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen, binary,
+                                float(threshold), bool(mirror))
         self.config = asdict(self.cfg)
         self.trunk = make_trunk(norm)
         layers: list[nn.Module] = []
@@ -147,7 +164,12 @@ class NavMapper(nn.Module):
             raise ValueError(f"views are {tuple(images.shape[-3:])}, the mapper takes "
                              f"{self.cfg.image_size}x{self.cfg.image_size}x3")
         x = normalise(images, self.mean, self.std, self.cfg.norm)
-        return self.head(self.trunk(x)).view(-1).float()
+        logits = self.head(self.trunk(x)).view(-1).float()
+        if self.cfg.mirror:  # the mirror image looks at the same cell
+            logits = (logits + self.head(self.trunk(x.flip(-1))).view(-1).float()) / 2
+        if self.cfg.threshold != 0.5:
+            logits = logits - logit_shift(self.cfg.threshold)
+        return logits
 
     @torch.no_grad()
     def encode(self, images: torch.Tensor, chunk: int = 256, bf16: bool = False

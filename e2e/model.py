@@ -226,13 +226,17 @@ class Scorer:
 
 def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: RenderedScenes,
                     max_maps: int = 0, batch: int = 64, chunk: int = 256, bf16: bool = False,
-                    progress: bool = False, unseen: str | None = None) -> dict:
+                    progress: bool = False, unseen: str | None = None,
+                    view_probs=None) -> dict:
     """Score crops scene by scene: every view a scene's crops use is encoded once.
 
     ``mapper`` may also be ``"oracle"`` (the true map goes to the planner), ``"trivial"``
     (a cell is free when a navigable cell inside the crop faces it, else an obstacle) or an
     ``e2e.classical.ClassicalMapper`` (the trivial map plus the cells its depth sees occupied).
     ``unseen`` overrides the mapper's rule for cells no navigable neighbour faces.
+    ``view_probs(s, cells)``, where given, supplies a NavMapper's per-view probabilities
+    (len(cells), 4) and the zero image's for scene ``s`` in place of encoding the views
+    (``e2e.evaluate --calibrate`` scores many settings from one encoding).
     Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
     ms_per_map (all time, views decoded and encoded included, over all maps), by_scene, and
     map_accuracy_faced: over the cells that some navigable cell of the crop faces only (all
@@ -264,6 +268,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
             evidence = torch.from_numpy(mapper.obstacles(data, s, n)).float()
         if mapper == "trivial" or evidence is not None:  # every view says "free"
             probs, zero = torch.zeros(len(cells), 4), torch.zeros(())
+        elif view_probs is not None:
+            probs, zero = view_probs(s, cells)
         elif isinstance(mapper, NavMapper):
             images = torch.from_numpy(data.views(s, cells)).to(device)
             probs = torch.sigmoid(mapper.encode(images.flatten(0, 1), chunk, bf16)).view(-1, 4)

@@ -37,7 +37,7 @@ from fileio import atomic_write, save_npz
 from renderers.settings import ViewSettings
 from scenes.crops import sample_crops
 from scenes.mesh import MESH_SUFFIXES, MeshFileError, floor_part, load_mesh
-from scenes.slice import NoFloorError, slice_mesh
+from scenes.slice import MIN_STOREY_CELLS, NoFloorError, floor_arg, slice_mesh, storey_name, storeys
 
 #: Where the dataset goes by default, and where ``e2e.train`` reads it by default.
 DEFAULT_OUT = "data/rendered"
@@ -91,28 +91,34 @@ def crop_cells(cells: np.ndarray, crops):
 
 
 def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: int,
-                 progress: bool = True) -> dict:
-    """Slice, render and crop one scene into ``out_dir`` (which must not exist yet)."""
+                 progress: bool = True, level: int = 0, mesh=None, grid=None,
+                 building: str | None = None) -> dict:
+    """Slice, render and crop one scene into ``out_dir`` (which must not exist yet): the
+    floor ``level`` of the mesh (0 = the lowest; ``mesh`` and its slice ``grid`` when the
+    caller has them already). ``building`` names the mesh's scene where it has several
+    storeys (recorded, so that a split by scene can keep a building's storeys together)."""
     from tqdm import tqdm
 
     from renderers.offscreen import ViewRenderer
 
     t0 = time.perf_counter()
-    mesh = load_mesh(mesh_path, up=args.up)
+    mesh = mesh if mesh is not None else load_mesh(mesh_path, up=args.up)
+    parts = list(mesh.parts)
     assumed = args.assume_floor
-    try:
-        grid = slice_mesh(mesh, cell=args.cell, assume_floor=assumed)
-    except NoFloorError:  # walls and furniture only: stand at the mesh's lowest point
-        assumed = float(mesh.bounds[0, 2])
-        print(f"{mesh_path}: no floor found; assuming one at z = {assumed:.2f} (the mesh's "
-              f"lowest point){', drawn in the views' if args.draw_floor else ''} "
-              "(--assume-floor Z to choose)", flush=True)
-        grid = slice_mesh(mesh, cell=args.cell, assume_floor=assumed)
+    if grid is None:
+        try:
+            grid = slice_mesh(mesh, cell=args.cell, floor=level, assume_floor=assumed)
+        except NoFloorError:  # walls and furniture only: stand at the mesh's lowest point
+            assumed = float(mesh.bounds[0, 2])
+            print(f"{mesh_path}: no floor found; assuming one at z = {assumed:.2f} (the "
+                  f"mesh's lowest point){', drawn in the views' if args.draw_floor else ''} "
+                  "(--assume-floor Z to choose)", flush=True)
+            grid = slice_mesh(mesh, cell=args.cell, assume_floor=assumed)
     floor = "mesh"
     if assumed is not None:
         floor = f"assumed at z = {grid.floor_z:.3f}"
         if args.draw_floor:  # just under the assumed height: a real floor there still wins
-            mesh.parts.append(floor_part(mesh.bounds, grid.floor_z - 0.002))
+            parts.append(floor_part(mesh.bounds, grid.floor_z - 0.002))
             floor += ", drawn"
     cells = np.argwhere(grid.navigable).astype(np.int32)
     rng = np.random.default_rng(seed)
@@ -126,7 +132,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
                                 "origin": np.array(grid.origin), "cell": np.float64(grid.cell),
                                 "floor_z": np.float64(grid.floor_z), "cells": cells})
     view = scene_light(ViewSettings.from_args(args), args.light_jitter, seed)
-    with ViewRenderer(mesh.parts, gl=args.gl, **view.renderer_options()) as renderer:
+    with ViewRenderer(parts, gl=args.gl, **view.renderer_options()) as renderer:
         bar = tqdm(total=len(cells), unit="cell", disable=not progress,
                    desc=f"{out_dir.name} ({renderer.gl})", leave=False,
                    mininterval=0.1 if sys.stderr.isatty() else 30)
@@ -151,11 +157,48 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
             "only_crop_cells": bool(args.only_crop_cells), "floor": floor,
-            "floor_z": grid.floor_z, "seconds": time.perf_counter() - t0,
+            "floor_z": grid.floor_z, "floor_level": level,
+            "building": building or out_dir.name, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
     (tmp / "scene.json").write_text(json.dumps(info, indent=2))
     tmp.rename(out_dir)
     return info
+
+
+def storey_seed(seed: int, level: int) -> int:
+    """The crop seed of floor ``level`` of a scene whose seed is ``seed``: the lowest floor
+    keeps the scene's own, so a one-storey mesh renders the same whatever ``--floor``."""
+    return seed if level == 0 else int(np.random.SeedSequence([seed, level]).generate_state(1)[0])
+
+
+def render_mesh(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: int,
+                progress: bool = True) -> list[tuple[str, dict | str]]:
+    """Render a mesh as one scene (``out_dir``), or with ``--floor all`` each of its
+    storeys as a scene of its own, ``<out_dir>_z<floor height>`` (those already rendered are
+    skipped); (scene name, scene.json or 'skip') for each."""
+    if args.floor != "all" or args.assume_floor is not None:
+        level = 0 if args.floor == "all" else args.floor
+        return [(out_dir.name, render_scene(mesh_path, out_dir, args, storey_seed(seed, level),
+                                            progress, level))]
+    mesh = load_mesh(mesh_path, up=args.up)
+    try:
+        found = storeys(mesh, args.cell, min_cells=args.min_floor_cells)
+    except NoFloorError:
+        found = []
+    if len(found) <= 1:  # one storey (or none found: render_scene assumes a floor)
+        return [(out_dir.name, render_scene(mesh_path, out_dir, args, seed, progress, 0,
+                                            mesh, found[0][1] if found else None))]
+    print(f"{mesh_path}: {len(found)} storeys, floors at z = "
+          f"{', '.join(f'{s.floor_z:.2f}' for _, s in found)} m", flush=True)
+    done = []
+    for level, grid in found:
+        d = out_dir.parent / storey_name(out_dir.name, grid)
+        if (d / "scene.json").exists():
+            done.append((d.name, "skip"))
+            continue
+        done.append((d.name, render_scene(mesh_path, d, args, storey_seed(seed, level),
+                                          progress, level, mesh, grid, out_dir.name)))
+    return done
 
 
 def write_summary(out: Path) -> dict:
@@ -199,13 +242,14 @@ def map_jobs(fn, jobs: list, workers: int) -> list:
     return list(iter_jobs(fn, jobs, workers))
 
 
-def _job(job: tuple) -> tuple[str, dict | str]:
+def _job(job: tuple) -> list[tuple[str, dict | str]]:
     mesh, out_dir, args, seed = job
     try:
-        return out_dir.name, render_scene(mesh, out_dir, args, seed, progress=args.workers == 1)
+        return render_mesh(mesh, out_dir, args, seed, progress=args.workers == 1)
     except (MeshFileError, ValueError, RuntimeError) as e:
-        shutil.rmtree(out_dir.parent / f".{out_dir.name}.tmp", ignore_errors=True)
-        return out_dir.name, f"{mesh}: {e}" if str(mesh) not in str(e) else str(e)
+        for tmp in out_dir.parent.glob(f".{out_dir.name}*.tmp"):
+            shutil.rmtree(tmp, ignore_errors=True)
+        return [(out_dir.name, f"{mesh}: {e}" if str(mesh) not in str(e) else str(e))]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -221,6 +265,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--assume-floor", type=float, default=None, metavar="Z",
                     help="floor height for meshes without a floor (default: found in the "
                     "mesh; where none is, the mesh's lowest point, said)")
+    ap.add_argument("--floor", type=floor_arg, default="all", metavar="K|all",
+                    help="which floor of each mesh: 'all' (default) renders every storey "
+                    "of a building of several as its own scene, NAME_z<floor height>; K "
+                    "the K-th floor level from the bottom (0 = the lowest)")
+    ap.add_argument("--min-floor-cells", type=int, default=MIN_STOREY_CELLS, metavar="N",
+                    help="with --floor all, a floor above the lowest is a storey when at "
+                    f"least N of its cells are navigable ({MIN_STOREY_CELLS})")
     ap.add_argument("--draw-floor", action=argparse.BooleanOptionalAction, default=True,
                     help="where the floor is assumed, draw one in the views (a flat "
                     "rectangle under the whole mesh), as a mesh with a floor would show")
@@ -268,14 +319,17 @@ def main(argv: list[str] | None = None) -> int:
     if jobs:
         print(f"rendering {len(jobs)} scene(s) into {out}/ (a rerun skips finished scenes)",
               flush=True)
-    for k, (name, res) in enumerate(iter_jobs(_job, jobs, args.workers), 1):
-        if isinstance(res, str):
-            failed.append(res)
-            print(f"[{k}/{len(jobs)}] error: {res}", file=sys.stderr, flush=True)
-        else:
-            print(f"[{k}/{len(jobs)}] {name}: {res['navigable_cells']} cells, {res['views']} "
-                  f"views, {res['maps']} maps in {res['seconds']:.1f} s ({res['renderer']})",
-                  flush=True)
+    for k, results in enumerate(iter_jobs(_job, jobs, args.workers), 1):
+        for name, res in results:
+            if res == "skip":
+                print(f"[{k}/{len(jobs)}] skip {name}: already rendered", flush=True)
+            elif isinstance(res, str):
+                failed.append(res)
+                print(f"[{k}/{len(jobs)}] error: {res}", file=sys.stderr, flush=True)
+            else:
+                print(f"[{k}/{len(jobs)}] {name}: {res['navigable_cells']} cells, "
+                      f"{res['views']} views, {res['maps']} maps in {res['seconds']:.1f} s "
+                      f"({res['renderer']})", flush=True)
     summary = write_summary(out)
     print(f"{out}/summary.json: {summary['scenes']} scenes, {summary['views']} views, "
           f"{summary['maps']} maps" + (f"; {len(failed)} scene(s) failed" if failed else ""))

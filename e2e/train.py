@@ -268,17 +268,23 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     return float(loss.detach()), len(used)
 
 
-def split_scenes(names: list[str], fraction: float, seed: int) -> list[str]:
+def split_scenes(names: list[str], fraction: float, seed: int,
+                 buildings: list[str] | None = None) -> list[str]:
     """The validation scenes of a split by scene: ``max(1, round(fraction n))`` of the ``n``
-    names, drawn with ``seed``, sorted; at least one scene is left to train on."""
-    if len(names) < 2:
-        raise RenderedDataError(f"a split by scene needs two scenes or more, found {names}: "
-                                "render more meshes, or give --val DIR")
+    buildings, drawn with ``seed``, all their scenes, sorted; at least one building is left
+    to train on. ``buildings[i]`` names scene i's building (its storeys share one; default:
+    each scene its own), so no building is both trained and validated on."""
+    buildings = list(names) if buildings is None else list(buildings)
+    unique = sorted(set(buildings))
+    if len(unique) < 2:
+        raise RenderedDataError(f"a split by scene needs two buildings or more, found "
+                                f"{unique}: render more meshes, or give --val DIR")
     if not 0 < fraction < 1:
         raise ValueError(f"--val-fraction must lie in (0, 1), got {fraction}")
-    k = min(len(names) - 1, max(1, round(fraction * len(names))))
-    pick = np.random.default_rng([seed, 7]).choice(len(names), k, replace=False)
-    return sorted(names[i] for i in pick)
+    k = min(len(unique) - 1, max(1, round(fraction * len(unique))))
+    pick = {unique[i] for i in np.random.default_rng([seed, 7]).choice(len(unique), k,
+                                                                       replace=False)}
+    return sorted(n for n, b in zip(names, buildings, strict=True) if b in pick)
 
 
 class NavTask:
@@ -289,9 +295,12 @@ class NavTask:
         train, val = cfg.data, cfg.val
         names = None
         if not cfg.val:  # validate on a share of the training folders' scenes
-            every = RenderedScenes(cfg.data, cache_gb=0.0).names
+            found = RenderedScenes(cfg.data, cache_gb=0.0)
+            every = found.names
             if not cfg.val_scenes:
-                cfg.val_scenes = split_scenes(every, cfg.val_fraction, cfg.seed)
+                cfg.val_scenes = split_scenes(every, cfg.val_fraction, cfg.seed,
+                                              [i.get("building", n) for n, i in
+                                               zip(every, found.info, strict=True)])
             unknown = sorted(set(cfg.val_scenes) - set(every))
             if unknown:
                 raise RenderedDataError(f"{cfg.data[0]}: no scenes {unknown} to validate on")

@@ -1,8 +1,9 @@
 """Top-down navigable maps of indoor meshes: ``python -m scenes.slice MESH --out OUT.npz``.
 
-The floor is the lowest large horizontal upward-facing surface (``--floor`` picks
-another level). A cell is an obstacle when any geometry lies 0.1-1.5 m above the floor
-(``--band``), and navigable when floor lies under its centre and it is no obstacle.
+The floor is the lowest large horizontal upward-facing surface (``--floor K`` picks
+another level; ``--floor all`` slices every storey, see ``storeys``). A cell is an obstacle
+when any geometry lies 0.1-1.5 m above the floor (``--band``), and navigable when floor
+lies under its centre and it is no obstacle.
 Cell (i, j) covers x in [x0 + j*cell, x0 + (j+1)*cell), y in [y0 + i*cell, y0 + (i+1)*cell).
 """
 
@@ -24,6 +25,12 @@ HORIZONTAL = 0.985  # |cos| of the angle to vertical under which a face counts a
 
 #: Heights above the floor (m) where geometry makes a cell an obstacle.
 BAND = (0.1, 1.5)
+
+#: A floor level above the lowest is a storey when at least this many cells are navigable on
+#: it (14 m^2 at 0.25 m: one 15x15 crop's area), and it lies at least MIN_STOREY_HEIGHT (m)
+#: above the storey below (a raised platform is no storey).
+MIN_STOREY_CELLS = 225
+MIN_STOREY_HEIGHT = 2.0
 
 
 class NoFloorError(MeshFileError):
@@ -93,8 +100,9 @@ def floor_levels(tris: np.ndarray, min_fraction: float = 0.2,
     window = np.convolve(hist, np.ones(3), mode="same")  # a floor may straddle two bins
     levels = []
     for b in np.flatnonzero(window >= min_fraction * footprint):
-        if window[b] < window[max(b - 1, 0): b + 2].max():
-            continue  # keep local maxima only
+        if window[b] < window[max(b - 1, 0): b + 2].max() or (b > 0 and
+                                                             window[b - 1] == window[b]):
+            continue  # keep local maxima only, the first bin of a plateau
         near = np.abs(bins - first - b) <= 1
         levels.append((float(np.average(z[near], weights=a[near])), float(window[b])))
     return levels
@@ -184,6 +192,34 @@ def slice_mesh(mesh: SceneMesh, cell: float = 0.25, band: tuple[float, float] = 
                       float(cell), float(floor_z))
 
 
+def storeys(mesh: SceneMesh, cell: float = 0.25, band: tuple[float, float] = BAND,
+            min_floor_fraction: float = 0.2,
+            min_cells: int = MIN_STOREY_CELLS) -> list[tuple[int, SceneSlice]]:
+    """The floor levels of a building one can stand and walk on, each as (level index for
+    ``slice_mesh(floor=)``, its slice), lowest first. The lowest level is always one; a
+    level above it counts when it lies MIN_STOREY_HEIGHT or more above the storey below, the
+    mesh rises at least ``band[1]`` above it (so it is not a roof or the top of a ceiling
+    slab) and at least ``min_cells`` of its cells are navigable.
+    Raises NoFloorError where the mesh has no floor level at all."""
+    levels = floor_levels(mesh.triangles, min_floor_fraction)
+    if not levels:
+        return [(0, slice_mesh(mesh, cell, band, 0, None, min_floor_fraction))]  # raises
+    top = float(mesh.bounds[1, 2])
+    out = []
+    for k, (z, _) in enumerate(levels):
+        if k > 0 and (top < z + band[1] or z < out[-1][1].floor_z + MIN_STOREY_HEIGHT):
+            continue
+        s = slice_mesh(mesh, cell, band, k, None, min_floor_fraction)
+        if k == 0 or int(s.navigable.sum()) >= min_cells:
+            out.append((k, s))
+    return out
+
+
+def storey_name(name: str, s: SceneSlice) -> str:
+    """The scene name of one storey of a building of several: ``NAME_z<floor height>``."""
+    return f"{name}_z{s.floor_z:.2f}"
+
+
 def save_png(s: SceneSlice, path: str | Path, title: str = "") -> None:
     """Navigable white, obstacle dark, no floor grey; +y up, metres on the axes."""
     import matplotlib
@@ -209,6 +245,19 @@ def save_png(s: SceneSlice, path: str | Path, title: str = "") -> None:
     plt.close(fig)
 
 
+def floor_arg(text: str) -> int | str:
+    """``--floor``'s value: a level index (0 = lowest) or 'all'."""
+    if text == "all":
+        return text
+    try:
+        k = int(text)
+        assert k >= 0
+    except (ValueError, AssertionError):
+        raise argparse.ArgumentTypeError(
+            f"expected a level index >= 0 or 'all', got '{text}'") from None
+    return k
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m scenes.slice", description=__doc__)
     ap.add_argument("mesh", help="a .glb, .gltf, .obj or .ply file")
@@ -219,7 +268,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="obstacle heights above the floor, metres (0.1 1.5)")
     ap.add_argument("--up", choices=("z", "y"), default="z",
                     help="the file's up axis (default z, as the project's meshes are)")
-    ap.add_argument("--floor", type=int, default=0, help="floor level, 0 = lowest large one")
+    ap.add_argument("--floor", type=floor_arg, default=0, metavar="K|all",
+                    help="floor level, 0 = the lowest large one; 'all': every storey "
+                    "(see storeys()), each written as OUT_z<height>.npz")
     ap.add_argument("--assume-floor", type=float, metavar="Z",
                     help="for meshes without a floor: take the floor at height Z everywhere")
     ap.add_argument("--min-floor-fraction", type=float, default=0.2,
@@ -228,18 +279,29 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         mesh = load_mesh(args.mesh, up=args.up)
-        s = slice_mesh(mesh, args.cell, tuple(args.band), args.floor, args.assume_floor,
-                       args.min_floor_fraction)
+        if args.floor == "all" and args.assume_floor is None:
+            found = [s for _, s in storeys(mesh, args.cell, tuple(args.band),
+                                           args.min_floor_fraction)]
+        else:
+            found = [slice_mesh(mesh, args.cell, tuple(args.band),
+                                0 if args.floor == "all" else args.floor, args.assume_floor,
+                                args.min_floor_fraction)]
     except MeshFileError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    s.save(args.out)
-    if args.png:
-        save_png(s, args.png, f"{Path(args.mesh).parent.name}: navigable "
-                              f"{s.navigable.mean():.0%}, floor z = {s.floor_z:.2f} m")
-    print(f"wrote {args.out}: {s.navigable.shape[0]}x{s.navigable.shape[1]} cells of "
-          f"{args.cell} m, {int(s.navigable.sum())} navigable, floor z = {s.floor_z:.2f} m, "
-          f"{time.perf_counter() - t0:.1f} s")
+    out, png = Path(args.out), args.png and Path(args.png)
+    for s in found:
+        if len(found) > 1:  # one file per storey, named by its height
+            out = Path(args.out).with_name(storey_name(Path(args.out).stem, s) + ".npz")
+            png = args.png and Path(args.png).with_name(
+                storey_name(Path(args.png).stem, s) + Path(args.png).suffix)
+        s.save(out)
+        if png:
+            save_png(s, png, f"{Path(args.mesh).parent.name}: navigable "
+                             f"{s.navigable.mean():.0%}, floor z = {s.floor_z:.2f} m")
+        print(f"wrote {out}: {s.navigable.shape[0]}x{s.navigable.shape[1]} cells of "
+              f"{args.cell} m, {int(s.navigable.sum())} navigable, floor z = {s.floor_z:.2f} m")
+    print(f"{len(found)} floor(s) in {time.perf_counter() - t0:.1f} s")
     return 0
 
 

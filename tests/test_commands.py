@@ -84,7 +84,7 @@ def test_a_split_by_scene_needs_two_scenes(tmp_path, monkeypatch, capsys):
     write_room(tmp_path / "scenes" / "alone.glb", 4.0, seed=1)
     assert render_dataset.main(["scenes/", *SMALL_RENDER]) == 0
     assert e2e_train.main(["--planner", "spt", "--freeze", *SMALL_TRAIN]) == 2
-    assert "a split by scene needs two scenes or more" in capsys.readouterr().err
+    assert "a split by scene needs two buildings or more" in capsys.readouterr().err
 
 
 def test_the_split_is_seeded_and_leaves_a_scene_to_train_on():
@@ -93,6 +93,18 @@ def test_the_split_is_seeded_and_leaves_a_scene_to_train_on():
     assert a == e2e_train.split_scenes(names, 0.2, 0) and len(a) == 2 and a == sorted(a)
     assert any(e2e_train.split_scenes(names, 0.2, s) != a for s in range(1, 5))
     assert e2e_train.split_scenes(["a", "b"], 0.9, 0) in (["a"], ["b"])
+
+
+def test_the_storeys_of_a_building_stay_on_one_side_of_the_split():
+    names = ["house_z0.00", "house_z3.00", "office", "shop", "tower_z0.00", "tower_z4.00"]
+    buildings = ["house", "house", "office", "shop", "tower", "tower"]
+    for seed in range(20):
+        val = e2e_train.split_scenes(names, 0.5, seed, buildings)
+        picked = {b for n, b in zip(names, buildings, strict=True) if n in val}
+        assert val == sorted(n for n, b in zip(names, buildings, strict=True) if b in picked)
+        assert len(picked) == 2  # half of the four buildings
+    # one scene per building: the same draw as without buildings
+    assert e2e_train.split_scenes(names, 0.3, 1, names) == e2e_train.split_scenes(names, 0.3, 1)
 
 
 def test_the_recipe_fills_only_the_flags_not_given():

@@ -215,6 +215,73 @@ def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_p
     assert linfo["kept"] == "the final weights"
 
 
+def test_test_time_threshold_and_mirror_act_on_the_view_logits():
+    torch.manual_seed(0)
+    mapper = NavMapper(16).eval()
+    images = torch.randint(0, 255, (5, 16, 16, 3), dtype=torch.uint8)
+    with torch.no_grad():
+        plain = mapper.view_logits(images)
+        mirrored = mapper.view_logits(images.flip(-2))
+        mapper.cfg.mirror = True
+        torch.testing.assert_close(mapper.view_logits(images), (plain + mirrored) / 2)
+        mapper.cfg.mirror, mapper.cfg.threshold = False, 0.8
+        p = torch.sigmoid(mapper.view_logits(images))  # p >= 0.5 iff the plain p >= 0.8
+        torch.testing.assert_close(p, torch.sigmoid(plain - np.log(4.0)))
+    with pytest.raises(ValueError, match="threshold lies in"):
+        NavMapper(16, threshold=1.0)
+
+
+def test_the_calibration_rule():
+    from e2e.evaluate import calibration_choice
+
+    def r(m, p, f):
+        return {"map_accuracy": m, "plan_accuracy": p, "false_obstacle_rate_faced": f}
+
+    scores = {"0.3 plain": r(0.95, 0.99, 0.05), "0.5 plain": r(0.9, 0.95, 0.008),
+              "0.7 plain": r(0.88, 0.97, 0.004), "0.7 mirror": r(0.89, 0.97, 0.003),
+              "0.9 plain": r(0.8, 0.98, 0.001)}
+    assert calibration_choice(scores, 0.85) == "0.7 plain"  # 0.3: too many false obstacles;
+    assert calibration_choice(scores, 0.79) == "0.9 plain"  # 0.9: maps below the trivial
+    assert calibration_choice(scores, 0.95) == "0.5 plain"  # none qualifies: as trained
+    scores["0.9 plain"]["plan_accuracy"] = 0.95
+    assert calibration_choice(scores, 0.79) == "0.7 plain"  # a tie: the earlier listed
+
+
+def test_calibration_on_validation_is_recorded_and_followed(rendered, tmp_path, capsys):
+    from e2e import evaluate
+
+    train(config(rendered, tmp_path, epochs=1), progress=False)
+    ck = str(tmp_path / "ck" / "e2e")
+    other = tmp_path / "other"
+    shutil.copytree(rendered / "r16", other)
+    assert evaluate.main(["--checkpoint", ck, "--data", str(other), "--calibrate"]) == 2
+    assert "decides on the run's validation set" in capsys.readouterr().err
+    assert evaluate.main(["--checkpoint", ck, "--data", str(rendered / "r16"),
+                          "--calibrate"]) == 0
+    info = json.loads((tmp_path / "ck" / "e2e.json").read_text())
+    cal = info["calibration"]
+    assert len(cal["scores"]) == 2 * len(evaluate.THRESHOLDS)
+    assert cal["chosen"] == evaluate.calibration_choice(cal["scores"],
+                                                        cal["trivial"]["map_accuracy"])
+    t, how = cal["chosen"].split()
+    assert info["mapper"]["threshold"] == float(t) and info["mapper"]["mirror"] == (how == "mirror")
+    # every setting scored from the cached logits is what evaluating with it gives
+    for key in ("0.5 plain", "0.3 mirror", "0.8 plain", cal["chosen"]):
+        t, how = key.split()
+        out = tmp_path / "e.json"
+        assert evaluate.main(["--checkpoint", ck, "--data", str(rendered / "r16"), "--threshold",
+                              t, "--mirror" if how == "mirror" else "--no-mirror",
+                              "--json", str(out)]) == 0
+        res = json.loads(out.read_text())
+        assert res["test_time"] == {"threshold": float(t), "mirror": how == "mirror"}
+        for k in ("map_accuracy", "plan_accuracy", "false_obstacle_rate_faced"):
+            assert res[k] == pytest.approx(cal["scores"][key][k], abs=1e-9), (key, k)
+    assert evaluate.main(["--checkpoint", ck, "--data", str(rendered / "r16"), "--json",
+                          str(out)]) == 0  # no flags: the recorded choice
+    assert json.loads(out.read_text())["plan_accuracy"] == pytest.approx(
+        cal["scores"][cal["chosen"]]["plan_accuracy"], abs=1e-9)
+
+
 def test_fine_tuning_changes_the_planner(rendered, tmp_path):
     train(config(rendered, tmp_path, freeze=False, epochs=1, eval_binary=True), progress=False)
     mapper, planner, info = load_e2e(tmp_path / "ck" / "e2e")

@@ -340,6 +340,81 @@ def test_a_floorless_mesh_gets_a_drawn_floor_that_looks_like_its_floor(tmp_path,
     assert data.views(0)[:, :, 24:].mean() > 40  # the views' floor rows are not black
 
 
+def write_two_storeys(path, size=5.0, storey=3.0):
+    """Two rooms stacked: a ground floor (brown, a red box) and an upper floor 3 m up (blue,
+    a green box in another corner), each walled to 2.5 m, and a flat roof on top."""
+    import trimesh
+
+    parts = []
+    floors = (((150, 120, 90), (200, 30, 30), (1.0, 1.0)),
+              ((60, 90, 170), (30, 180, 40), (2.5, 2.5)))
+    for k, (floor_rgb, box_rgb, (bx, by)) in enumerate(floors):
+        z, top = k * storey, k * storey + 2.5
+        parts.append(colored_box((0, 0, z - 0.2), (size, size, z), floor_rgb))
+        for lo, hi in (((0, 0, z), (0.1, size, top)), ((size - 0.1, 0, z), (size, size, top)),
+                       ((0, 0, z), (size, 0.1, top)), ((0, size - 0.1, z), (size, size, top))):
+            parts.append(colored_box(lo, hi, (180, 180, 170)))
+        parts.append(colored_box((bx, by, z), (bx + 0.5, by + 0.5, z + 0.8), box_rgb))
+    parts.append(colored_box((0, 0, 2 * storey - 0.2), (size, size, 2 * storey), (90, 90, 90)))
+    trimesh.Scene(parts).export(path)
+    return path
+
+
+def test_every_storey_of_a_building_is_a_scene_of_its_own(tmp_path, capsys):
+    """--floor all (the default) slices and renders each storey, named by its floor height,
+    each with its own obstacles and views of its own floor; the roof is no storey; --floor K
+    renders one; the ground floor renders as a one-storey mesh would (same seed)."""
+    from e2e import render_dataset
+    from e2e.dataset import RenderedScenes
+    from scenes import slice as slicer
+    from scenes.mesh import load_mesh
+
+    (tmp_path / "scenes").mkdir()
+    write_two_storeys(tmp_path / "scenes" / "tower.glb")
+    mesh = load_mesh(tmp_path / "scenes" / "tower.glb")
+    assert [round(z, 2) for z, _ in slicer.floor_levels(mesh.triangles)] == [0.0, 3.0, 6.0]
+    found = slicer.storeys(mesh)
+    assert [k for k, _ in found] == [0, 1]  # the roof at 6 m is left out
+    ground, upper = (s for _, s in found)
+    assert ground.floor_z == pytest.approx(0) and upper.floor_z == pytest.approx(3)
+    # each floor's box where it stands: cell (row, col) of (x, y) = (1.25, 1.25) and (2.75, 2.75)
+    assert ground.obstacle[5, 5] and not ground.obstacle[11, 11]
+    assert upper.obstacle[11, 11] and not upper.obstacle[5, 5]
+    assert ground.navigable.sum() == upper.navigable.sum()  # same walls, same-sized boxes
+
+    out = tmp_path / "r"
+    small = ["--size", "6", "--maps-per-scene", "3", "--image-size", "32", "--encoding", "raw"]
+    assert render_dataset.main([str(tmp_path / "scenes"), "--out", str(out), *small]) == 0
+    assert "2 storeys, floors at z = 0.00, 3.00 m" in capsys.readouterr().out
+    data = RenderedScenes(out)
+    assert data.names == ["tower_z0.00", "tower_z3.00"]
+    assert [i["building"] for i in data.info] == ["tower", "tower"]
+    assert [i["floor_level"] for i in data.info] == [0, 1]
+    # the rows that look down at the floor: warm on the ground floor, blue upstairs
+    red_minus_blue = [float(np.mean(data.views(s)[:, :, 28:, :, 0].astype(float)
+                                    - data.views(s)[:, :, 28:, :, 2])) for s in (0, 1)]
+    assert red_minus_blue[0] > 20 and red_minus_blue[1] < -20, red_minus_blue
+    # a rerun skips both storeys
+    assert render_dataset.main([str(tmp_path / "scenes"), "--out", str(out), *small]) == 0
+    assert capsys.readouterr().out.count("already rendered") == 2
+    # --floor 1: the upper storey alone, under the mesh's name; --floor 0 is the ground floor
+    # of the default run, crops and views alike
+    for k, twin in ((0, "tower_z0.00"), (1, None)):
+        one = tmp_path / f"floor{k}"
+        assert render_dataset.main([str(tmp_path / "scenes"), "--out", str(one), "--floor",
+                                    str(k), *small]) == 0
+        got = RenderedScenes(one)
+        assert got.names == ["tower"] and got.info[0]["floor_z"] == pytest.approx(3.0 * k)
+        if twin:
+            np.testing.assert_array_equal(got.views(0), data.views(0))
+            with np.load(one / "tower" / "crops.npz") as a, \
+                    np.load(out / twin / "crops.npz") as b:
+                np.testing.assert_array_equal(a["maps"], b["maps"])
+    assert render_dataset.main([str(tmp_path / "scenes"), "--out", str(tmp_path / "x"),
+                                "--floor", "5", *small]) == 1
+    assert "--floor 5 asked, but only 3 floor level(s)" in capsys.readouterr().err
+
+
 def test_a_y_up_export_renders_and_scores_as_its_z_up_original(tmp_path):
     """A Y-up GLB (as Habitat-style datasets export them) through render_dataset --up y and
     e2e.evaluate: the same slice, crops and views as the Z-up original, the same scores."""

@@ -127,3 +127,26 @@ def test_cli_writes_npz_and_png(meshes, tmp_path):
         assert set(z.files) == {"navigable", "obstacle", "origin", "cell", "floor_z"}
         assert z["navigable"].dtype == bool and z["origin"].shape == (2,)
     assert png.stat().st_size > 2000
+
+
+def test_cli_slices_every_storey_and_the_shared_meshes_have_one(meshes, tmp_path, capsys):
+    from test_rendering import write_two_storeys
+
+    mesh = write_two_storeys(tmp_path / "tower.glb")
+    assert slicer.main([str(mesh), "--out", str(tmp_path / "t.npz"), "--floor", "all"]) == 0
+    assert sorted(p.name for p in tmp_path.glob("t_z*.npz")) == ["t_z0.00.npz", "t_z3.00.npz"]
+    assert slicer.SceneSlice.load(tmp_path / "t_z3.00.npz").floor_z == pytest.approx(3.0)
+    assert slicer.main([str(mesh), "--out", str(tmp_path / "one.npz"), "--floor", "1"]) == 0
+    assert slicer.SceneSlice.load(tmp_path / "one.npz").floor_z == pytest.approx(3.0)
+    with pytest.raises(SystemExit):
+        slicer.main([str(mesh), "--out", str(tmp_path / "x.npz"), "--floor", "top"])
+    assert "expected a level index >= 0 or 'all'" in capsys.readouterr().err
+    # a floor's plateau over two height bins is one level: every shared mesh with a floor is
+    # one storey, sliced as --floor 0 slices it (so --floor all leaves their datasets as
+    # they were)
+    for name in ("cafe", "clearpath_office", "rmf_office", "simple_room"):
+        m = load_mesh(next((meshes / name).glob("*.glb")))
+        (k, s), = slicer.storeys(m)
+        ref = slicer.slice_mesh(m)
+        assert k == 0 and s.floor_z == ref.floor_z
+        np.testing.assert_array_equal(s.navigable, ref.navigable)
