@@ -4,8 +4,10 @@
 # are skipped. Usage: bash scripts/e2e_data.sh [train|train_light|val|val_light|test|unseen|all]
 # (default all). train_light / val_light (not in all): the training / validation scenes and
 # crops again, each scene's light strengths drawn at random (render_dataset --light-jitter 1.7).
-# unseen (not in all): three buildings no run, choice or test has used, one of them the
-# vertex-coloured copy of another (flat colours, no textures): a second held-out set.
+# unseen (not in all): buildings no run, choice or test has used: the Clearpath office (and its
+# vertex-coloured copy: flat colours, no textures), the floorless TurtleBot3 house, and five
+# Open-RMF buildings (scenes/rmf_maps; the clinic has two storeys), one of them also without
+# its floors.
 # Views are rendered at 128x128 (the paper's size) and stored as PNG; training at 64 px
 # resizes them on load.
 set -euo pipefail
@@ -61,4 +63,14 @@ if [[ $what == unseen ]]; then  # held out too: scored for the final table only
     # no floor mesh: the slicer is told where the floor is
     link $SHARED/turtlebot3_house/scene.glb $D/scenes_unseen_nofloor turtlebot3_house
     render $D/scenes_unseen_nofloor $D/unseen 200 13 --assume-floor 0
+    # Open-RMF buildings (scenes/rmf_maps; meshes built by scenes.rmf): the two-storey clinic
+    # (a scene per storey), an airport terminal, a home, two small offices, and one office
+    # again without its floors (a floor is assumed and drawn); only the crops' cells rendered
+    for b in clinic airport_terminal battle_royale triple_H home_world; do
+        [[ -f $D/scenes_unseen_rmf/$b.glb ]] || $PY -m scenes.rmf scenes/rmf_maps/$b.building.yaml \
+            --out $D/scenes_unseen_rmf/$b.glb
+    done
+    [[ -f $D/scenes_unseen_rmf/triple_H_nofloor.glb ]] || $PY -m scenes.rmf \
+        scenes/rmf_maps/triple_H.building.yaml --no-floors --out $D/scenes_unseen_rmf/triple_H_nofloor.glb
+    render $D/scenes_unseen_rmf $D/unseen 200 14 --only-crop-cells
 fi

@@ -1,0 +1,2563 @@
+coordinate_system: reference_image
+crowd_sim:
+  agent_groups:
+    - {agents_name: [deliveryRobot_1, deliveryRobot_2, tinyRobot_1, tinyRobot_2], agents_number: 4, group_id: 0, profile_selector: external_agent, state_selector: external_static, x: 0, y: 0}
+  agent_profiles:
+    - {ORCA_tau: 1, ORCA_tauObst: 0.4, class: 1, max_accel: 0, max_angle_vel: 0, max_neighbors: 10, max_speed: 0, name: external_agent, neighbor_dist: 5, obstacle_set: 1, pref_speed: 0, r: 0.25}
+  enable: 0
+  goal_sets: []
+  model_types: []
+  obstacle_set: {class: 1, file_name: L1_navmesh.nav, type: nav_mesh}
+  states:
+    - {final: 1, goal_set: -1, name: external_static, navmesh_file_name: ""}
+  transitions: []
+  update_time_step: 0.1
+graphs:
+  {}
+levels:
+  L1:
+    doors:
+      - [23, 32, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_clinic_a], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, double_sliding]}]
+      - [206, 207, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_13_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [212, 213, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_12_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [176, 181, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_5_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [174, 175, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_4_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [172, 173, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_3_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [170, 171, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_2_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [169, 168, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_1_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [228, 227, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_7_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [225, 224, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_8_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [222, 221, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_9_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [219, 218, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_10_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [216, 215, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_11_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [325, 324, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_7_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [322, 321, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_8_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [319, 318, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_9_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [316, 315, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_10_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [313, 312, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_11_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [310, 309, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_12_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [307, 306, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_13_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [271, 272, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_1_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [274, 275, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_2_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [277, 278, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_3_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [280, 281, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_4_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [283, 284, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_5_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [286, 287, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_6_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [355, 356, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_clinic_b], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, double_sliding]}]
+      - [183, 184, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_6_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [97, 98, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_treatment_1], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [124, 118, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_negative_air_pressure], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [105, 100, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_treatment_2], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [107, 108, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_counsel_1], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [120, 121, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_counsel_4], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [114, 113, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_counsel_3], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [110, 113, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_counsel_2], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [133, 134, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_procedure], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [161, 160, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_treatment], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [159, 165, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_counsel], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [153, 145, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [144, 146, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_negative_air_pressure], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [96, 95, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_existing_ahu], plugin: [1, none], right_left_ratio: [3, 1], type: [1, double_hinged]}]
+      - [198, 199, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_2_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [385, 31, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, -1], name: [1, L1_wc_1], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [17, 16, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_hr], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [130, 129, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_dis_wc_2], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [127, 128, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_dis_wc_1], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [211, 210, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_13_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [209, 252, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_12_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [250, 249, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_11_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [247, 246, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_10_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [244, 243, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_9_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [242, 241, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_8_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [186, 188, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_6_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [189, 190, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_5_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [192, 193, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_4_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [240, 239, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_7_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [201, 202, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_1_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [195, 196, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_consult_rm_3_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [90, 91, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_cleaning_supplies], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [92, 87, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_wc_2], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [339, 338, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_8_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [289, 290, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_6_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [337, 329, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_7_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [341, 340, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_9_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [292, 293, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_5_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [295, 296, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_4_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [344, 343, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_10_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [347, 346, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_11_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [298, 299, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_3_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [300, 301, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_2_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [350, 349, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_12_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [302, 303, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_1_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [353, 352, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_consult_rm_13_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [435, 436, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_existing_single_ahu], plugin: [1, none], right_left_ratio: [3, 1], type: [1, double_hinged]}]
+      - [441, 440, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_left_inner], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [443, 442, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L1_right_inner], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+    drawing:
+      filename: clinic.png
+    elevation: 0
+    fiducials:
+      - [422.069, 221.683, 1]
+      - [1154.882, 952.5599999999999, 5]
+      - [1882.855, 221.683, 3]
+      - [1154, 224, 2]
+      - [1155, 585, 4]
+    flattened_x_offset: 0
+    flattened_y_offset: 0
+    floors:
+      - parameters: {ceiling_scale: [3, 1], ceiling_texture: [1, blue_linoleum], indoor: [2, 0], texture_name: [1, blue_linoleum], texture_rotation: [3, 0], texture_scale: [3, 1]}
+        vertices: [2, 72, 73, 50, 49, 54, 53, 74, 75, 76, 77, 78, 60, 55, 56, 57, 79, 80, 81, 82, 83, 62, 61, 66, 65, 84, 85, 89, 67, 70, 39, 40, 41, 43, 44, 45, 46, 48, 137, 138, 139, 140, 141, 38, 37, 36, 35, 446, 359, 360, 361, 358, 357, 3, 11, 10, 9, 8, 7, 6, 5, 4]
+      - parameters: {ceiling_scale: [3, 1], ceiling_texture: [1, blue_linoleum], indoor: [2, 0], texture_name: [1, brown_marble], texture_rotation: [3, 0], texture_scale: [3, 1]}
+        vertices: [359, 446, 35, 36, 37, 38, 382, 383, 360]
+    lanes:
+      - [363, 386, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [387, 388, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [391, 392, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [391, 393, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [393, 384, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [393, 394, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [394, 395, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [396, 397, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [399, 401, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [401, 402, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [404, 370, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [405, 404, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [401, 405, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [405, 406, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [408, 409, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [408, 410, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [410, 411, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [412, 413, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [414, 415, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [415, 387, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [417, 418, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [417, 419, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [419, 420, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [413, 420, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [420, 414, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [416, 421, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [421, 422, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [421, 423, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [423, 424, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [423, 417, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [425, 426, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [426, 412, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [410, 427, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [427, 428, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [427, 412, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [429, 430, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [431, 432, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [388, 432, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [432, 430, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [430, 389, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [416, 399, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [389, 433, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [433, 391, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [433, 390, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [394, 396, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [397, 398, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [402, 403, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [399, 400, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [444, 445, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [393, 394, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [394, 396, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [396, 397, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [397, 398, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [393, 391, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [391, 433, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [433, 389, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [388, 387, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [389, 430, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [430, 432, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [432, 388, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [363, 386, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [387, 415, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [387, 447, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [447, 386, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [386, 447, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [447, 387, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [415, 414, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [414, 420, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [420, 413, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [413, 412, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [412, 427, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [427, 410, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [410, 408, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [408, 448, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [448, 406, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [448, 407, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [408, 448, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [448, 406, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [406, 405, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [405, 404, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [404, 370, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [405, 401, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [401, 402, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [401, 399, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [399, 400, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [396, 444, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [444, 416, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [396, 444, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [444, 416, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [416, 399, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [402, 403, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+    layers:
+      {}
+    measurements:
+      - [0, 1, {distance: [3, 0.7]}]
+    models:
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 992.989, y: 1539.645, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1084.49, y: 1539.645, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1175.725, y: 1539.645, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1267.226, y: 1541.241, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1039.005, y: 1490.436, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1128.644, y: 1490.436, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1221.209, y: 1489.904, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1083.426, y: 1429.524, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1175.725, y: 1429.524, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1927.091, y: 1509.158, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2024.263, y: 1509.451, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2023.971, y: 1456.767, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2023.385, y: 1404.083, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1927.383, y: 1404.083, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1927.383, y: 1456.767, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1641.097, y: 1587.555, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1671.445, y: 1536.787, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1656.216, y: 1659.9, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1312.368, y: 332.465, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1216.237, y: 332.465, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1216.237, y: 278.23, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1311.507, y: 278.804, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1312.942, y: 226.577, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1216.523, y: 226.577, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 693.569, y: 269.117, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 627.307, y: 268.773, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 627.913, y: 353.649, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 693.022, y: 353.649, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 748.177, y: 353.38, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 747.783, y: 269.461, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 801.136, y: 300.613, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 854.66, y: 355.084, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 256.098, y: 1113.459, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 300.86, y: 1110.96, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 351.528, y: 1112.096, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CoffeeTable, name: OpenRobotics/CoffeeTable, static: true, x: 790.548, y: 1319.123, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/CoffeeTable, name: OpenRobotics/CoffeeTable, static: true, x: 1521.207, y: 1318.269, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Toilet, name: OpenRobotics/Toilet, static: true, x: 317.336, y: 1326.845, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/Toilet, name: OpenRobotics/Toilet, static: true, x: 416.766, y: 1397.904, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/Toilet, name: OpenRobotics/Toilet, static: true, x: 1514.633, y: 304.677, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1747.463, y: 1535.753, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1719.912, y: 1588.188, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 998.586, y: 989.083, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 998.901, y: 1118.546, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1311.664, y: 915.972, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1310.864, y: 1042.756, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1348.46, y: 1298.725, yaw: 0.3823, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1712.015, y: 1250.731, yaw: 2.7684, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1730.813, y: 1116.747, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1730.413, y: 861.179, yaw: -0.0029, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1728.413, y: 735.994, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1692.818, y: 607.61, yaw: -2.7959, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 2012.778, y: 596.4109999999999, yaw: 0.0092, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 664.2809999999999, y: 539.458, yaw: -0.7084, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 998.169, y: 734.663, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 996.927, y: 606.718, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 579.354, y: 1041.083, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 617.46, y: 1298.847, yaw: 0.3826, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 289.298, y: 651.378, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/MetalCabinet, name: OpenRobotics/MetalCabinet, static: true, x: 261.376, y: 685.87, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/MetalCabinet, name: OpenRobotics/MetalCabinet, static: true, x: 292.912, y: 685.87, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1509.808, y: 1158.716, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1532.324, y: 1158.043, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1532.15, y: 1103.952, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1509.089, y: 1103.674, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 778.227, y: 1104.273, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 801.403, y: 1104.273, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 800.75, y: 1158.785, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 777.574, y: 1158.458, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1311.681, y: 659.345, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1323.738, y: 519.485, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/MetalCabinet, name: OpenRobotics/MetalCabinet, static: true, x: 315.249, y: 926.985, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 334.631, y: 425.702, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 964.6079999999999, y: 1363.777, yaw: -2.1716, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 846.362, y: 1415.661, yaw: -2.5278, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1575.396, y: 1423.466, yaw: -2.8065, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1692.786, y: 1355.331, yaw: -2.4507, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 2012.929, y: 554.897, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1670.184, y: 659.5359999999999, yaw: 0.3883, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1615.783, y: 564.958, yaw: 0.7491, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1688.151, y: 775.326, yaw: 0.0053, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1687.403, y: 901.347, yaw: 0.0072, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1689.648, y: 1029.365, yaw: 0.0098, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1686.841, y: 1156.705, yaw: 0.0034, z: 0}
+      - {model_name: OpenRobotics/MetalCabinet, name: OpenRobotics/MetalCabinet, static: true, x: 283.96, y: 926.865, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 255.181, y: 749.039, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 255.258, y: 891.125, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 641.323, y: 1244.732, yaw: -2.7383, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 957.221, y: 1158.332, yaw: 0.0036, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 956.273, y: 1030.448, yaw: 0.004, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 622.487, y: 1130.896, yaw: -3.1371, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 622.747, y: 1001.027, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 623.579, y: 874.5599999999999, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 624.181, y: 747.2089999999999, yaw: 3.1309, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 651.91, y: 635.8680000000001, yaw: 2.7367, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 955.961, y: 500.577, yaw: -0.0073, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 957.571, y: 646.797, yaw: 0.0011, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 959.285, y: 775.492, yaw: -0.0008, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 959.12, y: 902.229, yaw: 0.0073, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1355.125, y: 618.985, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1354.684, y: 746.9589999999999, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1353.077, y: 875.165, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1353.479, y: 1002.165, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1354.684, y: 1129.164, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1371.564, y: 1244.509, yaw: -2.7739, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1429.437, y: 1344.18, yaw: -2.3763, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1966.012, y: 1222.767, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1965.108, y: 1087.705, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 2048.673, y: 916.732, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 697.478, y: 1347.126, yaw: -2.37, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 729.872, y: 1450.413, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 445.32, y: 933.817, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 446.507, y: 693.951, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 2048.38, y: 823.856, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1463.945, y: 1446.705, yaw: -3.1045, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 384.743, y: 692.348, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 385.201, y: 925.573, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 345.234, y: 955.404, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 387.605, y: 557.646, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 791.921, y: 1016.918, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 1524.354, y: 1018.029, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 790.784, y: 806.877, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 1524.847, y: 827.581, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 720.309, y: 1425.293, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 803.0410000000001, y: 1407.241, yaw: -0.7706, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 845.144, y: 1374.002, yaw: -1.489, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 916.609, y: 1371.786, yaw: -0.3695, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 952.341, y: 1320.265, yaw: -1.0979, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 314.137, y: 449.725, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 363.181, y: 450.887, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 288.476, y: 506.914, yaw: 3.085, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 377.922, y: 618.6849999999999, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 365.505, y: 719.818, yaw: 1.6366, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 286.012, y: 734.229, yaw: 3.135, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 287.911, y: 899.645, yaw: 3.0982, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 366.322, y: 898.263, yaw: -1.5817, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 336.012, y: 981.078, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 615.373, y: 1104.021, yaw: -1.5664, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 623.432, y: 1225.303, yaw: -1.204, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 674.478, y: 1333.152, yaw: -1.1703, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 960.524, y: 1183.041, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 960.237, y: 1056.492, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 962.037, y: 926.472, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 618.059, y: 976.598, yaw: -1.5444, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 615.756, y: 847.256, yaw: -1.6217, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 962.298, y: 671.599, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 621.897, y: 722.903, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 658.359, y: 610.449, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 961.1799999999999, y: 528.3150000000001, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1348.822, y: 722.136, yaw: -1.6777, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1341.914, y: 848.407, yaw: -1.3396, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1351.893, y: 979.284, yaw: -1.5526, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1637.059, y: 580.896, yaw: 2.263, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1684.267, y: 683.755, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1695.014, y: 800.048, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1692.327, y: 929.006, yaw: 1.6647, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1693.478, y: 1053.742, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1695.014, y: 1184.62, yaw: 1.6796, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1405.625, y: 1331.233, yaw: -0.7454, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1357.266, y: 1224.151, yaw: -1.1263, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1355.347, y: 1104.021, yaw: -1.7595, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1450.147, y: 1413.367, yaw: -1.4389, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1537.27, y: 1399.166, yaw: -1.1243, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1591.003, y: 1386.117, yaw: -1.3139, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1653.563, y: 1350.807, yaw: -0.786, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1686.954, y: 1314.345, yaw: -0.9053, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1971.011, y: 1198.607, yaw: -1.6575, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1963.335, y: 1063.423, yaw: -1.4394, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 2027.303, y: 527.803, yaw: -1.715, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 958.422, y: 801.764, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1933.222, y: 918.833, yaw: -1.7281, z: 0}
+      - {model_name: OpenRobotics/Table, name: OpenRobotics/Table, static: true, x: 1931.84, y: 947.253, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/Table, name: OpenRobotics/Table, static: true, x: 260.878, y: 508.562, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Table, name: OpenRobotics/Table, static: true, x: 2029.903, y: 733.548, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 723.689, y: 1471.127, yaw: -3.1182, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 838.205, y: 1446.178, yaw: -2.6428, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 870.381, y: 1423.328, yaw: -2.3511, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 969.274, y: 1392.424, yaw: -2.1035, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 992.761, y: 1359.46, yaw: -1.8657, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1464.976, y: 1466.594, yaw: -3.0604, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1561.809, y: 1449.7, yaw: -2.8514, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1603.467, y: 1436.249, yaw: -2.5536, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1691.606, y: 1381.711, yaw: -2.4327, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1726.631, y: 1352.455, yaw: -2.3371, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1987.05, y: 891.777, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1987.05, y: 736.845, yaw: -0.016, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1952.025, y: 545.239, yaw: 3.1246, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1666.471, y: 529.581, yaw: 0.9370000000000001, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1728.691, y: 644.957, yaw: 0.4229, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1747.234, y: 784.231, yaw: -0.09, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1747.234, y: 909.908, yaw: -0.1276, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1750.118, y: 1038.057, yaw: 0.1131, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1749.294, y: 1165.382, yaw: -0.0522, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1380.093, y: 1380.063, yaw: -2.4168, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1312.928, y: 1259.33, yaw: -2.7661, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1296.122, y: 1122.409, yaw: -3.1148, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1292.142, y: 994.059, yaw: -3.12, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1293.973, y: 867.6950000000001, yaw: -3.0188, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1294.431, y: 739.042, yaw: -3.0358, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1293.973, y: 611.3049999999999, yaw: -3.0878, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1015.424, y: 510.627, yaw: 0.0294, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 599.249, y: 604.163, yaw: 2.6429, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 273.725, y: 435.633, yaw: -0.0108, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 397.342, y: 435.633, yaw: 0.0021, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 264.595, y: 552.904, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 330.864, y: 594.496, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 286.004, y: 964.367, yaw: 0.2197, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 562.198, y: 1123.134, yaw: -3.1022, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 582.8680000000001, y: 1259.031, yaw: -3.0466, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1017.484, y: 1167.442, yaw: -0.0881, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1017.896, y: 1038.469, yaw: 0.1464, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1018.308, y: 911.556, yaw: -0.0415, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1018.72, y: 785.467, yaw: 0.0101, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1018.308, y: 656.082, yaw: 0.0035, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1904.639, y: 1079.262, yaw: -3.1011, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1905.875, y: 1214.416, yaw: -3.0151, z: 0}
+      - {model_name: OpenRobotics/Table, name: OpenRobotics/Table, static: true, x: 373.085, y: 591.071, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/Table, name: OpenRobotics/Table, static: true, x: 1887.489, y: 637.8390000000001, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Table, name: OpenRobotics/Table, static: true, x: 1887.991, y: 818.705, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1891.041, y: 681.629, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1891.041, y: 775.578, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 647.079, y: 1380.416, yaw: -2.375, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 561.752, y: 993.967, yaw: -3.0521, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 562.9880000000001, y: 739.317, yaw: 3.1056, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 562.9880000000001, y: 864.994, yaw: -3.1369, z: 0}
+      - {model_name: OpenRobotics/Table, name: OpenRobotics/Table, static: true, x: 1985.004, y: 934.641, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1457.238, y: 1446.059, yaw: -1.5494, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1554.839, y: 1429.945, yaw: -1.2654, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1596.043, y: 1415.673, yaw: -1.3255, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1674.538, y: 1369.405, yaw: -0.8439, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1712.059, y: 1338.559, yaw: -0.922, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1969.386, y: 1222.096, yaw: -1.498, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 951.967, y: 1382.164, yaw: -0.5974, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 974.418, y: 1349.428, yaw: -0.6149, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 827.6079999999999, y: 1428.47, yaw: -0.9838, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 858.119, y: 1406.825, yaw: -0.9674, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 723.033, y: 1449.594, yaw: -1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 337.456, y: 956.799, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 256.221, y: 895.7619999999999, yaw: -3.0596, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 255.229, y: 734.063, yaw: 3.1083, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 366.583, y: 693.143, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 371.791, y: 587.4930000000001, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 257.213, y: 509.867, yaw: -3.0738, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 312.766, y: 425.794, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 358.151, y: 426.042, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 649.673, y: 633.419, yaw: -1.9526, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 618.227, y: 746.009, yaw: -1.5544, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 615.808, y: 873.991, yaw: -1.5565, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 619.106, y: 999.995, yaw: -1.5981, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 960.201, y: 501.472, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 959.972, y: 647.982, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 959.514, y: 776.865, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 960.654, y: 902.741, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 958.6079999999999, y: 1031.093, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 959.8869999999999, y: 1158.934, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 632.801, y: 1248.006, yaw: -1.0917, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 616.342, y: 1129.294, yaw: -1.5318, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 688.609, y: 1354.407, yaw: -0.8187, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1349.812, y: 1129.047, yaw: -1.5637, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1363.939, y: 1246.406, yaw: -1.2791, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1421.328, y: 1351.91, yaw: -0.783, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1687.131, y: 1157.285, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1688.001, y: 1029.661, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1348.454, y: 1001.907, yaw: -1.5641, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1347.132, y: 874.8819999999999, yaw: -1.4799, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1688.653, y: 901.802, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1687.402, y: 775.694, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1348.575, y: 746.2329999999999, yaw: -1.5616, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1349.423, y: 618.546, yaw: -1.5427, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1618.246, y: 563.688, yaw: 2.255, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1671.755, y: 659.2859999999999, yaw: 1.9445, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 2022.562, y: 553.36, yaw: -1.5706, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1931.154, y: 946.936, yaw: -1.5242, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1959.073, y: 1087.059, yaw: -1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1529.354, y: 1019.795, yaw: 0, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1529.805, y: 827.1900000000001, yaw: 0, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 786.451, y: 808.246, yaw: -0, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 784.647, y: 1020.246, yaw: 0.0351, z: 0.86}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1349.078, y: 590.2809999999999, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 396.614, y: 1050.797, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 573.009, y: 914.015, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 592.842, y: 653.701, yaw: -0.3822, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 1737.692, y: 990.865, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 1937.403, y: 991.726, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 573.009, y: 787.577, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 575.4880000000001, y: 1169.372, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 986.537, y: 1253.168, yaw: 2.7245, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 1005.251, y: 862.422, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 1304.053, y: 786.707, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 1305.217, y: 1169.176, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 2012.079, y: 688.369, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 1975.748, y: 1130.237, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 329.727, y: 1051.021, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 657.957, y: 693.532, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 577.096, y: 828.122, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 665.405, y: 930.794, yaw: -2.3833, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 655.297, y: 1187.207, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 922.349, y: 1233.489, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 937.245, y: 863.2329999999999, yaw: -0.3436, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1366.55, y: 821.207, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1368.146, y: 1195.718, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1667.649, y: 928.134, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1956.047, y: 695.208, yaw: 0.2102, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1990.345, y: 528.828, yaw: 2.6285, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1473.943, y: 1423.424, yaw: -0.3588, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1561.269, y: 1380.997, yaw: -1.3217, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 684.249, y: 1644.865, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 867.602, y: 1374.36, yaw: -0.7854, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 920.693, y: 1346.899, yaw: -0.7854, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 759.13, y: 813.696, yaw: 0.2119, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1487.765, y: 1111.649, yaw: 0.17, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 627.576, y: 1642.644, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 738.078, y: 1517.261, yaw: 2.2598, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 1103.483, y: 1380.563, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 1298.558, y: 1504.073, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 1559.582, y: 1607.955, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 1908.343, y: 1392.154, yaw: -3.0094, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 1561.503, y: 1453.896, yaw: -2.8854, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 1622.093, y: 1576.017, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 1148.467, y: 1480.444, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 872.888, y: 1425.736, yaw: -2.3047, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 360.844, y: 1092.555, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 311.766, y: 1129.591, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 454.601, y: 913.794, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 654.888, y: 1657.542, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 973.828, y: 1508.379, yaw: 2.2996, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 1630.69, y: 1619.3, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 576.072, y: 253.582, yaw: 0.7956, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 793.581, y: 395.7, yaw: -2.3562, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 1207.242, y: 367.734, yaw: -0.9067, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 615.845, y: 268.192, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 790.083, y: 319.752, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1331.434, y: 342.194, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1926.917, y: 1445.288, yaw: 3.0639, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1660.856, y: 1577.258, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1156.089, y: 1418.64, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1084.006, y: 1418.883, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1059.399, y: 1479.943, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 310.63, y: 1092.101, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 267.005, y: 1094.373, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 359.254, y: 1130.954, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 454.905, y: 933.698, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1175.991, y: 1531.013, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1109.247, y: 1481.258, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1202.203, y: 1481.744, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1195.408, y: 1422.281, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1747.78, y: 1527.3, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1727.617, y: 1527.972, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1927.563, y: 1395.145, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1216.256, y: 340.442, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1313.657, y: 340.442, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 683.875, y: 334.278, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 619.578, y: 287.927, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 687.851, y: 287.749, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 619.034, y: 353.38, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 850.475, y: 269.587, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 910.246, y: 1534.687, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 1600.196, y: 1653.769, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 503.913, y: 1521.688, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/IVStand, name: OpenRobotics/IVStand, static: true, x: 1912.026, y: 1022.644, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/IVStand, name: OpenRobotics/IVStand, static: true, x: 1752.695, y: 960.7809999999999, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/IVStand, name: OpenRobotics/IVStand, static: true, x: 414.253, y: 1019.751, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 879.4400000000001, y: 1536.901, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 1361.228, y: 1536.581, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 1566.979, y: 1655.431, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 2049.087, y: 1313.259, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 1186.208, y: 378.77, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 852.567, y: 300.079, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 455.787, y: 1270.846, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 752.1660000000001, y: 1336.975, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/OpScrubs, name: OpenRobotics/OpScrubs, static: true, x: 1994.604, y: 659.725, yaw: -1.1219, z: 0}
+      - {model_name: OpenRobotics/OpScrubs, name: OpenRobotics/OpScrubs, static: true, x: 2022.979, y: 659.049, yaw: -1.3103, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 684.413, y: 353.111, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 739.298, y: 333.202, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1128.664, y: 1482.229, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1103.665, y: 1419.854, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1175.663, y: 1421.664, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 971.6559999999999, y: 1395.416, yaw: 2.5917, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1640.959, y: 1580.083, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1605.404, y: 1439.692, yaw: 1.9601, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 2003.776, y: 1448.018, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1947.348, y: 1446.578, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1236.538, y: 340.943, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 900.611, y: 1420.365, yaw: 1.9049, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 1324.284, y: 1496.063, yaw: 1.9552, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 1375.199, y: 322.074, yaw: -2.2818, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 791.908, y: 368.471, yaw: -0.7854, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 1957.309, y: 671.032, yaw: -0.0141, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 759.457, y: 1005.382, yaw: -0.4618, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 760.563, y: 1027.501, yaw: 0.2369, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 1503.34, y: 828.663, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/Pine Tree, name: OpenRobotics/Pine Tree, static: true, x: 1978.679, y: 1594.162, yaw: -3.0821, z: 0}
+      - {model_name: OpenRobotics/MopCart2, name: OpenRobotics/MopCart2, static: true, x: 1475.763, y: 238.614, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MopCart2, name: OpenRobotics/MopCart2, static: true, x: 1440.365, y: 239.488, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MopCart2, name: OpenRobotics/MopCart2, static: true, x: 416.333, y: 1103.001, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Playground, name: OpenRobotics/Playground, static: true, x: 1833.474, y: 1782.391, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/Oak tree, name: OpenRobotics/Oak tree, static: true, x: 1285.59, y: 1776.341, yaw: -2.9876, z: 0}
+      - {model_name: OpenRobotics/Pine Tree, name: OpenRobotics/Pine Tree, static: true, x: 1498.951, y: 1863.55, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Ambulance2, name: OpenRobotics/Ambulance2, static: true, x: 1071.441, y: 1766.061, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SUV, name: OpenRobotics/SUV, static: true, x: 951.689, y: 1758.616, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 1550.935, y: 1734.038, yaw: -0.593, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1562.379, y: 1776.692, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 335.013, y: 1677.552, yaw: -0.7854, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 355.021, y: 1654.567, yaw: 1.5708, z: 0}
+    vertices:
+      - [1229.032, 1518.047, 0, ""]
+      - [1255.033, 1518.047, 0, ""]
+      - [240.204, 207.552, 0, ""]
+      - [240.886, 1302.365, 0, ""]
+      - [241.363, 412.822, 0, ""]
+      - [241.363, 572.029, 0, ""]
+      - [241.559, 698.902, 0, ""]
+      - [241.363, 810.202, 0, ""]
+      - [241.363, 941.388, 0, ""]
+      - [241.363, 1077.669, 0, ""]
+      - [241.363, 1210.766, 0, ""]
+      - [241.241, 1264.402, 0, ""]
+      - [274.832, 1302.365, 0, ""]
+      - [340.958, 1302.365, 0, ""]
+      - [357, 1302.365, 0, ""]
+      - [438.445, 1302.365, 0, ""]
+      - [465.593, 1302.365, 0, ""]
+      - [467.321, 1352.554, 0, ""]
+      - [438.938, 1352.554, 0, ""]
+      - [438.938, 1374.026, 0, ""]
+      - [340.958, 1374.026, 0, ""]
+      - [438.938, 1440.416, 0, ""]
+      - [438.938, 1551.478, 0, ""]
+      - [566.535, 1551.478, 0, ""]
+      - [322.694, 1374.026, 0, ""]
+      - [322.694, 1469.045, 0, ""]
+      - [296.286, 1467.565, 0, ""]
+      - [322.694, 1384.639, 0, ""]
+      - [296.286, 1384.639, 0, ""]
+      - [309.614, 1480.645, 0, ""]
+      - [392.786, 1374.026, 0, ""]
+      - [392.786, 1451.522, 0, ""]
+      - [697.158, 1551.478, 0, ""]
+      - [1157.585, 1551.478, 0, ""]
+      - [1382.909, 1551.459, 0, ""]
+      - [1382.157, 1671.08, 0, ""]
+      - [1889.981, 1671.08, 0, ""]
+      - [1889.981, 1521.742, 0, ""]
+      - [2065.651, 1521.742, 0, ""]
+      - [1864.632, 205.38, 0, ""]
+      - [1899.122, 205.38, 0, ""]
+      - [1899.122, 240.685, 0, ""]
+      - [1864.815, 241.447, 0, ""]
+      - [1884.728, 241.771, 0, ""]
+      - [1884.728, 342.525, 0, ""]
+      - [1898.85, 342.525, 0, ""]
+      - [1898.85, 370.769, 0, ""]
+      - [1884.728, 371.04, 0, ""]
+      - [2063.967, 370.769, 0, ""]
+      - [406.185, 204.524, 0, ""]
+      - [406.185, 219.194, 0, ""]
+      - [406.185, 239.569, 0, ""]
+      - [440.143, 239.569, 0, ""]
+      - [440.143, 218.107, 0, ""]
+      - [440.143, 203.981, 0, ""]
+      - [771.737, 206.25, 0, ""]
+      - [807.574, 206.25, 0, ""]
+      - [807.294, 217.729, 0, ""]
+      - [807.574, 239.567, 0, ""]
+      - [772.297, 239.567, 0, ""]
+      - [772.297, 218.009, 0, ""]
+      - [1137.306, 206.694, 0, ""]
+      - [1137.306, 217.057, 0, ""]
+      - [1137.306, 241.097, 0, ""]
+      - [1171.916, 241.097, 0, ""]
+      - [1171.916, 217.471, 0, ""]
+      - [1171.916, 206.487, 0, ""]
+      - [1501.49, 205.534, 0, ""]
+      - [1501.015, 240.337, 0, ""]
+      - [1535.786, 240.337, 0, ""]
+      - [1535.862, 205.534, 0, ""]
+      - [1864.632, 221.323, 0, ""]
+      - [371.34, 207.552, 0, ""]
+      - [369.918, 219.068, 0, ""]
+      - [476.516, 218.107, 0, ""]
+      - [476.516, 207.884, 0, ""]
+      - [527.347, 207.884, 0, ""]
+      - [737.693, 207.884, 0, ""]
+      - [737.693, 218.235, 0, ""]
+      - [842.127, 217.729, 0, ""]
+      - [841.7569999999999, 206.775, 0, ""]
+      - [868.928, 206.775, 0, ""]
+      - [1102.379, 206.775, 0, ""]
+      - [1102.564, 217.126, 0, ""]
+      - [1210.51, 217.471, 0, ""]
+      - [1210.51, 206.59, 0, ""]
+      - [1404.462, 333.849, 0, ""]
+      - [1404.179, 319.626, 0, ""]
+      - [1498.826, 333.611, 0, ""]
+      - [1401.698, 205.423, 0, ""]
+      - [1401.643, 217.871, 0, ""]
+      - [1401.643, 259.687, 0, ""]
+      - [1401.643, 274.75, 0, ""]
+      - [1884.651, 357.978, 0, ""]
+      - [527.347, 413.124, 0, ""]
+      - [516.567, 412.873, 0, ""]
+      - [438.534, 412.945, 0, ""]
+      - [438.534, 478.021, 0, ""]
+      - [438.534, 531.067, 0, ""]
+      - [438.352, 571.535, 0, ""]
+      - [438.534, 602.523, 0, ""]
+      - [407.181, 602.523, 0, ""]
+      - [407.728, 571.352, 0, ""]
+      - [270.101, 572.029, 0, ""]
+      - [303.095, 572.029, 0, ""]
+      - [438.534, 659.799, 0, ""]
+      - [438.416, 678.5839999999999, 0, ""]
+      - [438.534, 729.571, 0, ""]
+      - [438.534, 784.2, 0, ""]
+      - [390.112, 781.9, 0, ""]
+      - [334.908, 766.5650000000001, 0, ""]
+      - [334.908, 698.327, 0, ""]
+      - [334.908, 678.967, 0, ""]
+      - [334.908, 809.759, 0, ""]
+      - [334.908, 852.609, 0, ""]
+      - [334.908, 939.605, 0, ""]
+      - [405.015, 939.605, 0, ""]
+      - [405.015, 967.671, 0, ""]
+      - [439.949, 967.671, 0, ""]
+      - [440.074, 939.511, 0, ""]
+      - [440.074, 890.451, 0, ""]
+      - [440.074, 835.635, 0, ""]
+      - [383.004, 839.014, 0, ""]
+      - [439.458, 1077.669, 0, ""]
+      - [439.458, 1026.67, 0, ""]
+      - [439.458, 1153.003, 0, ""]
+      - [274.482, 1210.766, 0, ""]
+      - [292.6, 1210.766, 0, ""]
+      - [342.713, 1210.766, 0, ""]
+      - [356.976, 1210.624, 0, ""]
+      - [409.596, 1210.766, 0, ""]
+      - [438.7, 1210.766, 0, ""]
+      - [274.482, 1263.628, 0, ""]
+      - [1884.728, 480.075, 0, ""]
+      - [1884.728, 526.802, 0, ""]
+      - [1884.728, 568.918, 0, ""]
+      - [1901.369, 568.918, 0, ""]
+      - [2063.069, 568.918, 0, ""]
+      - [2063.069, 714.718, 0, ""]
+      - [2063.069, 967.183, 0, ""]
+      - [2063.069, 1101.754, 0, ""]
+      - [2063.069, 1237.842, 0, ""]
+      - [2020.667, 1101.754, 0, ""]
+      - [1864.472, 1101.754, 0, ""]
+      - [1864.835, 1121.808, 0, ""]
+      - [1864.472, 1041.659, 0, ""]
+      - [1864.723, 1180.08, 0, ""]
+      - [1864.723, 1236.716, 0, ""]
+      - [1965.006, 967.183, 0, ""]
+      - [1899.361, 967.183, 0, ""]
+      - [1862.063, 967.183, 0, ""]
+      - [1862.063, 932.648, 0, ""]
+      - [1899.361, 932.946, 0, ""]
+      - [1862.063, 993.22, 0, ""]
+      - [1965.006, 904.003, 0, ""]
+      - [1961.127, 878.64, 0, ""]
+      - [1939.643, 856.5599999999999, 0, ""]
+      - [1916.071, 851.487, 0, ""]
+      - [1868.031, 851.487, 0, ""]
+      - [1867.136, 878.64, 0, ""]
+      - [1868.031, 756.601, 0, ""]
+      - [1868.031, 705.577, 0, ""]
+      - [1868.031, 605.021, 0, ""]
+      - [1868.031, 568.6180000000001, 0, ""]
+      - [1901.354, 605.128, 0, ""]
+      - [1867.132, 932.785, 0, ""]
+      - [1023.313, 486.454, 0, ""]
+      - [1046.692, 505.582, 0, ""]
+      - [1046.692, 530.023, 0, ""]
+      - [1046.692, 585.635, 0, ""]
+      - [1046.692, 656.833, 0, ""]
+      - [1046.692, 708.903, 0, ""]
+      - [1046.692, 784.706, 0, ""]
+      - [1046.692, 838.193, 0, ""]
+      - [1046.692, 913.641, 0, ""]
+      - [1046.692, 963.783, 0, ""]
+      - [1046.692, 1041.317, 0, ""]
+      - [1046.692, 631.6559999999999, 0, ""]
+      - [1046.692, 762.931, 0, ""]
+      - [1046.692, 887.854, 0, ""]
+      - [1046.692, 1015.277, 0, ""]
+      - [1047.781, 1092.714, 0, ""]
+      - [1047.781, 1144.339, 0, ""]
+      - [1044.913, 1186.131, 0, ""]
+      - [1037.538, 1236.117, 0, ""]
+      - [1018.281, 1294.297, 0, ""]
+      - [852.345, 1225.054, 0, ""]
+      - [868.49, 1144.339, 0, ""]
+      - [861.876, 1179.117, 0, ""]
+      - [868.49, 1092.874, 0, ""]
+      - [868.49, 1056.749, 0, ""]
+      - [868.49, 1016.553, 0, ""]
+      - [868.49, 966.52, 0, ""]
+      - [868.49, 925.8150000000001, 0, ""]
+      - [868.49, 888.785, 0, ""]
+      - [868.49, 837.3390000000001, 0, ""]
+      - [868.49, 799.179, 0, ""]
+      - [868.49, 762.149, 0, ""]
+      - [868.49, 709.572, 0, ""]
+      - [868.49, 672.259, 0, ""]
+      - [868.49, 633.533, 0, ""]
+      - [868.49, 582.9349999999999, 0, ""]
+      - [868.49, 546.188, 0, ""]
+      - [868.49, 487.11, 0, ""]
+      - [643.693, 487.11, 0, ""]
+      - [775.6799999999999, 602.72, 0, ""]
+      - [611.123, 524.976, 0, ""]
+      - [580.135, 569.1799999999999, 0, ""]
+      - [559.856, 613.383, 0, ""]
+      - [726.873, 682.423, 0, ""]
+      - [747.836, 650.752, 0, ""]
+      - [773.128, 612.472, 0, ""]
+      - [543.096, 664.6, 0, ""]
+      - [534.4880000000001, 715.234, 0, ""]
+      - [531.45, 762.577, 0, ""]
+      - [531.45, 817.009, 0, ""]
+      - [531.45, 867.39, 0, ""]
+      - [531.45, 888.15, 0, ""]
+      - [531.45, 948.152, 0, ""]
+      - [531.45, 996.8, 0, ""]
+      - [529.515, 1016.443, 0, ""]
+      - [531.45, 1069.036, 0, ""]
+      - [531.45, 1121.476, 0, ""]
+      - [531.45, 1145.091, 0, ""]
+      - [534.6319999999999, 1201.004, 0, ""]
+      - [546.093, 1250.666, 0, ""]
+      - [560.331, 1293.035, 0, ""]
+      - [584.294, 1343.391, 0, ""]
+      - [612.077, 1383.677, 0, ""]
+      - [642.985, 1418.405, 0, ""]
+      - [662.433, 1440.631, 0, ""]
+      - [752.843, 1313.448, 0, ""]
+      - [772.1849999999999, 1293.03, 0, ""]
+      - [779.134, 1300.937, 0, ""]
+      - [794.228, 1355.804, 0, ""]
+      - [780.092, 1360.117, 0, ""]
+      - [838.074, 1329.688, 0, ""]
+      - [789.676, 1293.509, 0, ""]
+      - [810.042, 1299.02, 0, ""]
+      - [752.376, 1266.045, 0, ""]
+      - [728.02, 1223.868, 0, ""]
+      - [720.298, 1190.997, 0, ""]
+      - [711.955, 1144.046, 0, ""]
+      - [711.981, 1104.663, 0, ""]
+      - [711.981, 1068.031, 0, ""]
+      - [711.981, 1015.557, 0, ""]
+      - [711.981, 975.954, 0, ""]
+      - [711.981, 940.312, 0, ""]
+      - [712.046, 887.9640000000001, 0, ""]
+      - [711.981, 847.641, 0, ""]
+      - [711.981, 811.603, 0, ""]
+      - [711.981, 761.307, 0, ""]
+      - [717.478, 725.2619999999999, 0, ""]
+      - [1131.259, 925.559, 0, ""]
+      - [1180.336, 925.559, 0, ""]
+      - [1180.336, 974.3390000000001, 0, ""]
+      - [1131.854, 974.3390000000001, 0, ""]
+      - [1131.028, 554.125, 0, ""]
+      - [1179.609, 554.125, 0, ""]
+      - [1179.609, 600.393, 0, ""]
+      - [1131.689, 599.732, 0, ""]
+      - [1095.732, 1339.414, 0, ""]
+      - [1133.213, 1339.414, 0, ""]
+      - [1133.213, 1294.437, 0, ""]
+      - [1175.604, 1294.437, 0, ""]
+      - [1175.604, 1339.155, 0, ""]
+      - [1215.153, 1339.155, 0, ""]
+      - [1261.907, 513.217, 0, ""]
+      - [1281.597, 492.964, 0, ""]
+      - [1442.5, 492.964, 0, ""]
+      - [1673.21, 492.964, 0, ""]
+      - [1696.883, 519.51, 0, ""]
+      - [1725.465, 559.928, 0, ""]
+      - [1750.582, 612.76, 0, ""]
+      - [1766.172, 657.22, 0, ""]
+      - [1776.565, 708.898, 0, ""]
+      - [1780.318, 761.441, 0, ""]
+      - [1780.318, 783.96, 0, ""]
+      - [1780.318, 835.0599999999999, 0, ""]
+      - [1780.318, 887.3150000000001, 0, ""]
+      - [1780.318, 913.01, 0, ""]
+      - [1780.318, 963.532, 0, ""]
+      - [1780.318, 1015.787, 0, ""]
+      - [1780.318, 1040.038, 0, ""]
+      - [1780.318, 1091.427, 0, ""]
+      - [1780.318, 1142.239, 0, ""]
+      - [1778.008, 1184.966, 0, ""]
+      - [1768.77, 1236.067, 0, ""]
+      - [1749.972, 1294.16, 0, ""]
+      - [1584.129, 1224.871, 0, ""]
+      - [1593.432, 1179, 0, ""]
+      - [1598.885, 1144.677, 0, ""]
+      - [1598.885, 1093.352, 0, ""]
+      - [1598.885, 1055.821, 0, ""]
+      - [1598.885, 1016.365, 0, ""]
+      - [1598.885, 965.361, 0, ""]
+      - [1598.885, 927.83, 0, ""]
+      - [1598.885, 887.4109999999999, 0, ""]
+      - [1598.885, 838.011, 0, ""]
+      - [1598.885, 801.122, 0, ""]
+      - [1598.885, 762.628, 0, ""]
+      - [1590.866, 714.191, 0, ""]
+      - [1583.488, 679.867, 0, ""]
+      - [1559.108, 642.978, 0, ""]
+      - [1538.258, 612.183, 0, ""]
+      - [1568.732, 589.407, 0, ""]
+      - [1261.907, 546.4880000000001, 0, ""]
+      - [1261.907, 601.051, 0, ""]
+      - [1261.907, 633.6130000000001, 0, ""]
+      - [1261.907, 681.576, 0, ""]
+      - [1261.907, 740.099, 0, ""]
+      - [1261.907, 761.6609999999999, 0, ""]
+      - [1261.907, 817.984, 0, ""]
+      - [1261.907, 866.827, 0, ""]
+      - [1261.907, 890.588, 0, ""]
+      - [1261.907, 940.752, 0, ""]
+      - [1261.907, 994.4349999999999, 0, ""]
+      - [1261.907, 1016.876, 0, ""]
+      - [1261.907, 1068.799, 0, ""]
+      - [1261.907, 1120.282, 0, ""]
+      - [1261.907, 1143.604, 0, ""]
+      - [1265.047, 1200.807, 0, ""]
+      - [1277.367, 1247.45, 0, ""]
+      - [1291.448, 1293.213, 0, ""]
+      - [1315.65, 1340.736, 0, ""]
+      - [1342.931, 1385.178, 0, ""]
+      - [1373.293, 1418.62, 0, ""]
+      - [1387.374, 1434.021, 0, ""]
+      - [1503.101, 1292.333, 0, ""]
+      - [1482.42, 1263.291, 0, ""]
+      - [1509.261, 1301.133, 0, ""]
+      - [1522.022, 1293.213, 0, ""]
+      - [1540.943, 1297.613, 0, ""]
+      - [1566.905, 1324.895, 0, ""]
+      - [1526.422, 1354.376, 0, ""]
+      - [1511.902, 1358.777, 0, ""]
+      - [1481.1, 1313.454, 0, ""]
+      - [1458.658, 1225.009, 0, ""]
+      - [1452.938, 1190.247, 0, ""]
+      - [1443.257, 1142.724, 0, ""]
+      - [1443.257, 1102.241, 0, ""]
+      - [1443.257, 1067.919, 0, ""]
+      - [1443.257, 1015.116, 0, ""]
+      - [1443.257, 974.634, 0, ""]
+      - [1443.257, 936.7910000000001, 0, ""]
+      - [1443.257, 887.948, 0, ""]
+      - [1443.257, 847.466, 0, ""]
+      - [1443.257, 812.704, 0, ""]
+      - [1443.257, 761.6609999999999, 0, ""]
+      - [1443.257, 718.098, 0, ""]
+      - [1443.257, 683.336, 0, ""]
+      - [1443.257, 632.7329999999999, 0, ""]
+      - [1443.257, 590.49, 0, ""]
+      - [1443.257, 556.6079999999999, 0, ""]
+      - [1951.11, 714.718, 0, ""]
+      - [1382.909, 1580.118, 0, ""]
+      - [1382.909, 1641.559, 0, ""]
+      - [240.479, 1405.853, 0, ""]
+      - [191.645, 1453.217, 0, ""]
+      - [363.643, 1625.016, 0, ""]
+      - [274.805, 1714.797, 0, ""]
+      - [104.37, 1541.427, 0, ""]
+      - [194, 1537, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_24]}]
+      - [280, 1623, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_25]}]
+      - [277.436, 1538.01, 0, ""]
+      - [188.666, 1627.453, 0, ""]
+      - [216.457, 1477.702, 0, ""]
+      - [253.675, 1514.594, 0, ""]
+      - [303.01, 1563.221, 0, ""]
+      - [339.43, 1600.69, 0, ""]
+      - [1600, 276, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_1]}]
+      - [1735, 276, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_2]}]
+      - [1535.786, 274.147, 0, ""]
+      - [1535.645, 333.804, 0, ""]
+      - [1573.845, 333.811, 0, ""]
+      - [1665.902, 205.534, 0, ""]
+      - [1666.136, 333.933, 0, ""]
+      - [1625.778, 333.788, 0, ""]
+      - [1708.656, 333.788, 0, ""]
+      - [1802.679, 205.638, 0, ""]
+      - [1802.633, 333.788, 0, ""]
+      - [1761.122, 333.788, 0, ""]
+      - [2064.826, 1929.318, 0, ""]
+      - [466.735, 1928.045, 0, ""]
+      - [375.127, 505.417, 0, L1_left_treatment_1, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [439.315, 1451.34, 0, ""]
+      - [356.964, 1540.511, 0, ""]
+      - [627.861, 1601.084, 0, ""]
+      - [627.408, 1497.723, 0, ""]
+      - [499.965, 1254.912, 0, ""]
+      - [297.418, 1178.746, 0, L1_sub_waiting_area_1, {is_charger: [4, true], is_holding_point: [4, true], is_parking_spot: [4, true], spawn_robot_name: [1, deliveryRobot_1], spawn_robot_type: [1, Open-RMF/DeliveryRobot]}]
+      - [490.668, 994.175, 0, ""]
+      - [379.739, 997.569, 0, L1_left_negative_air_pressure, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [491.752, 501.971, 0, ""]
+      - [577.26, 431.925, 0, ""]
+      - [566.194, 382.071, 0, L1_sub_waiting_area_2, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [796.952, 430.722, 0, ""]
+      - [797.929, 549.851, 0, ""]
+      - [799.486, 728.99, 0, L1_left_nurse_center, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1368.681, 427.591, 0, ""]
+      - [1369.498, 372.678, 0, L1_sub_waiting_area_3, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [1524.204, 426.739, 0, ""]
+      - [1520.237, 579.945, 0, ""]
+      - [1519.393, 750.879, 0, L1_right_nurse_center, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1598.871, 388.003, 0, ""]
+      - [1599.272, 426.328, 0, ""]
+      - [1815.006, 425.146, 0, ""]
+      - [1943.079, 499.601, 0, L1_right_procedure, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [1815.358, 736.521, 0, ""]
+      - [1914.743, 735.042, 0, L1_right_treatment, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [1820.613, 1154.315, 0, ""]
+      - [1896.752, 1153.905, 0, L1_right_negative_air_pressure, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [1822.989, 1380.765, 0, ""]
+      - [1557.836, 1543.736, 0, ""]
+      - [1450.332, 1609.811, 0, ""]
+      - [1311.819, 1610.258, 0, ""]
+      - [1224.912, 428.378, 0, ""]
+      - [1219.136, 1248.494, 0, ""]
+      - [1148.814, 1249.472, 0, L1_sub_waiting_sucks_6, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1359.193, 1469.527, 0, ""]
+      - [1492.655, 1583.798, 0, ""]
+      - [1223.589, 643.224, 0, ""]
+      - [1151.093, 642.947, 0, L1_sub_waiting_area_4, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1221.797, 886.849, 0, ""]
+      - [1153.569, 887.2, 0, L1_sub_waiting_area_5, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1849.818, 1619.119, 0, L1_sub_waiting_area_8, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1849.818, 1458.643, 0, ""]
+      - [1821.809, 1281.113, 0, ""]
+      - [1890.779, 1284.05, 0, L1_sub_waiting_area_7, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [472.318, 1384.18, 0, deliveryRobot_1_charger, {is_holding_point: [4, true], is_parking_spot: [4, false]}]
+      - [558.784, 1366.977, 0, ""]
+      - [476.654, 1431.796, 0, deliveryRobot_2_charger, {is_charger: [4, true], is_holding_point: [4, true], is_parking_spot: [4, true], spawn_robot_name: [1, deliveryRobot_2], spawn_robot_type: [1, Open-RMF/DeliveryRobot]}]
+      - [583.551, 1414.165, 0, ""]
+      - [494.469, 1178.4, 0, ""]
+      - [868.928, 394.56, 0, ""]
+      - [890.471, 394.56, 0, ""]
+      - [965.152, 394.56, 0, ""]
+      - [1169.564, 394.56, 0, ""]
+      - [1289.481, 394.56, 0, ""]
+      - [1404.462, 392.853, 0, ""]
+      - [753.359, 487.11, 0, ""]
+      - [831.38, 487.11, 0, ""]
+      - [1573.085, 492.798, 0, ""]
+      - [1477.473, 492.765, 0, ""]
+      - [1149.483, 428.791, 0, ""]
+      - [1150.449, 517.735, 0, L1_sub_waiting_area_4, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [434.749, 1671.08, 0, ""]
+      - [415.759, 1598.696, 0, ""]
+      - [1812.642, 507.302, 0, ""]
+    walls:
+      - [2, 4, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [4, 5, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [5, 6, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [6, 7, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [7, 8, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [8, 9, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [9, 10, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [10, 11, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [11, 3, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [3, 12, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [12, 13, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [13, 14, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [14, 15, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [15, 16, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [17, 18, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [18, 19, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [20, 13, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [19, 21, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [21, 22, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [22, 23, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [20, 24, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [25, 26, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [24, 27, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [27, 28, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [27, 25, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [26, 29, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [29, 25, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [20, 30, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [30, 31, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [30, 19, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [32, 33, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [33, 34, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [35, 36, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [36, 37, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [37, 38, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [39, 40, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [40, 41, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [41, 42, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [43, 44, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [44, 45, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [45, 46, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [47, 46, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [46, 48, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [49, 50, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [50, 51, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [51, 52, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [52, 53, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [53, 54, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [54, 49, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [55, 56, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [56, 57, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [57, 58, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [58, 59, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [59, 60, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [60, 55, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [61, 62, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [62, 63, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [63, 64, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [64, 65, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [65, 66, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [66, 61, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [67, 68, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [70, 67, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [2, 72, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [72, 73, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [73, 50, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [53, 74, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [74, 75, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [75, 76, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [76, 77, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [77, 78, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [78, 60, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [57, 79, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [79, 80, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [80, 81, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [81, 82, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [82, 83, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [83, 62, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [65, 84, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [84, 85, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [86, 87, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [86, 88, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [85, 89, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [89, 90, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [91, 92, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [93, 44, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [47, 93, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [76, 94, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [94, 95, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [4, 96, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [96, 97, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [98, 99, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [99, 100, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [100, 101, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [101, 102, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [102, 99, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [5, 103, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [104, 102, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [105, 106, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [106, 107, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [108, 109, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [109, 110, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [110, 111, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [111, 112, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [112, 106, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [6, 111, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [114, 115, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [115, 8, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [115, 116, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [116, 117, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [117, 118, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [118, 119, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [119, 116, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [119, 120, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [121, 122, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [122, 114, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [7, 113, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [9, 123, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [123, 124, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [123, 125, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [10, 126, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [126, 127, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [128, 129, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [130, 131, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [131, 15, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [129, 14, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [126, 132, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [132, 11, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [132, 12, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [47, 133, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [134, 135, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [135, 136, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [136, 137, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [48, 137, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [137, 138, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [138, 139, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [139, 140, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [140, 141, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [141, 38, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [142, 143, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [143, 144, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [143, 145, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [146, 147, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [147, 141, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [139, 148, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [148, 149, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [149, 150, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [150, 151, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [152, 149, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [150, 153, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [148, 154, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [154, 155, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [155, 156, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [156, 157, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [157, 158, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [158, 159, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [158, 160, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [161, 162, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [162, 163, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [163, 135, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [162, 164, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [164, 136, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [151, 165, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [165, 152, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [166, 167, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [167, 168, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [169, 177, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [177, 170, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [171, 178, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [178, 172, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [173, 179, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [179, 174, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [175, 180, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [180, 176, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [181, 182, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [182, 183, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [184, 185, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [185, 186, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [182, 187, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [187, 188, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [187, 189, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [190, 191, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [191, 192, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [193, 194, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [194, 195, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [196, 197, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [197, 198, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [199, 200, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [200, 201, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [202, 203, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [203, 166, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [200, 177, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [197, 178, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [194, 179, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [191, 180, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [204, 205, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [204, 206, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [207, 208, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [208, 209, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [209, 210, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [211, 205, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [208, 212, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [213, 214, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [214, 215, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [216, 217, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [217, 218, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [219, 220, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [220, 221, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [222, 223, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [223, 224, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [225, 226, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [226, 227, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [228, 229, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [229, 230, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [229, 231, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [231, 232, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [232, 233, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [231, 234, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [234, 235, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [233, 237, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [237, 238, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [238, 236, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [232, 239, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [226, 240, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [240, 241, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [223, 242, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [242, 243, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [244, 245, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [245, 246, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [247, 248, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [248, 249, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [250, 251, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [251, 252, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [214, 251, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [217, 248, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [220, 245, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [253, 254, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [254, 255, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [255, 256, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [256, 253, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [257, 258, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [258, 259, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [259, 260, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [260, 257, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [261, 262, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [262, 263, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [263, 264, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [264, 265, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [265, 266, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [262, 265, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [267, 268, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [268, 269, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [270, 271, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [272, 273, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [273, 274, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [275, 276, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [276, 277, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [278, 279, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [279, 280, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [281, 282, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [282, 283, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [284, 285, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [285, 286, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [287, 288, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [288, 289, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [290, 291, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [291, 292, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [293, 294, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [294, 295, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [296, 297, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [297, 298, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [299, 300, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [301, 302, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [303, 304, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [304, 305, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [305, 270, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [302, 273, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [300, 276, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [297, 279, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [294, 282, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [291, 285, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [267, 306, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [307, 308, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [308, 309, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [310, 311, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [311, 312, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [313, 314, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [314, 315, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [316, 317, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [317, 318, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [319, 320, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [320, 321, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [322, 323, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [323, 324, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [325, 326, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [326, 327, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [328, 329, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [328, 330, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [330, 331, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [331, 332, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [332, 333, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [334, 335, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [328, 336, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [336, 334, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [336, 326, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [337, 338, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [339, 340, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [341, 342, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [342, 343, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [344, 345, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [345, 346, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [347, 348, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [348, 349, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [350, 351, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [351, 352, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [353, 269, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [308, 351, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [311, 348, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [314, 345, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [317, 342, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [320, 339, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [323, 337, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [138, 354, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [34, 355, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [356, 35, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [366, 358, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [358, 361, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [361, 365, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [365, 364, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [364, 367, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [368, 364, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [369, 359, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [359, 360, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [360, 365, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [89, 67, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [70, 69, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [69, 68, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [69, 372, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [372, 373, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [373, 88, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [372, 92, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [373, 374, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [70, 375, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [375, 376, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [376, 377, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [376, 378, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [375, 379, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [379, 380, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [380, 381, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [379, 39, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [81, 434, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [434, 435, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [436, 437, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [437, 438, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [86, 439, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [64, 437, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [204, 440, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [441, 203, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [270, 442, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [443, 269, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+  L2:
+    doors:
+      - [14, 15, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_clinic_a], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, double_sliding]}]
+      - [120, 121, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_13_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [124, 125, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_12_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [91, 96, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_5_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [89, 90, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_4_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [87, 88, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_3_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [85, 86, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_2_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [84, 83, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_1_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [140, 139, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_7_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [137, 136, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_8_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [134, 133, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_9_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [131, 130, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_10_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [128, 127, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_11_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [237, 236, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_7_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [234, 233, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_8_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [231, 230, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_9_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [228, 227, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_10_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [225, 224, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_11_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [222, 221, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_12_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [219, 218, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_13_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [183, 184, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_1_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [186, 187, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_2_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [189, 190, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_3_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [192, 193, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_4_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [195, 196, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_5_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [198, 199, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_6_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [266, 267, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_clinic_b], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, double_sliding]}]
+      - [98, 99, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_6_outer], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [123, 164, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_12_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [162, 161, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_11_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [159, 158, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_10_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [156, 155, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_9_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [154, 153, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_8_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [152, 151, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_7_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [101, 103, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_6_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [104, 105, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_5_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [107, 108, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_4_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [110, 111, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_3_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [113, 114, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_2_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [116, 117, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_left_consult_rm_1_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [265, 264, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_13_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [214, 215, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_1_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [262, 261, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_12_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [259, 258, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_11_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [256, 255, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_10_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [253, 252, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_9_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [251, 250, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_8_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [249, 241, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_7_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [201, 202, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_6_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [204, 205, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_5_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [207, 208, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_4_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [210, 211, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_3_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [212, 213, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_consult_rm_2_inner], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [70, 71, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_cleaning_supplies], plugin: [1, none], right_left_ratio: [3, 1], type: [1, hinged]}]
+      - [325, 324, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, m], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+      - [327, 326, {motion_axis: [1, start], motion_degrees: [3, 90], motion_direction: [2, 1], name: [1, L2_right_inner], plugin: [1, normal], right_left_ratio: [3, 1], type: [1, sliding]}]
+    drawing:
+      filename: clinic.png
+    elevation: 10
+    fiducials:
+      - [422.069, 221.683, 1]
+      - [1154.882, 952.5599999999999, 5]
+      - [1882.855, 221.683, 3]
+      - [1154, 224, 2]
+      - [1155, 585, 4]
+    flattened_x_offset: 0
+    flattened_y_offset: 0
+    floors:
+      - parameters: {ceiling_scale: [3, 1], ceiling_texture: [1, blue_linoleum], indoor: [2, 0], texture_name: [1, blue_linoleum], texture_rotation: [3, 0], texture_scale: [3, 1]}
+        vertices: [2, 54, 55, 33, 32, 37, 36, 56, 57, 58, 59, 60, 43, 38, 39, 40, 61, 62, 63, 64, 65, 45, 44, 49, 48, 66, 67, 69, 50, 53, 22, 23, 24, 26, 27, 28, 29, 31, 75, 76, 77, 78, 79, 21, 20, 19, 18, 80, 269, 270, 278, 271, 268, 272, 3, 11, 10, 9, 8, 7, 6, 5, 4]
+    lanes:
+      - [291, 292, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [292, 293, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [295, 296, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [298, 299, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [298, 295, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [295, 300, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [300, 301, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [301, 302, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [301, 303, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [303, 304, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [303, 305, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [305, 306, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [306, 307, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [307, 280, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [306, 308, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [308, 309, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [310, 311, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [311, 312, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [312, 313, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [312, 314, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [310, 315, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [315, 316, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [298, 318, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [318, 292, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [316, 319, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [317, 320, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [320, 321, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [320, 322, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [322, 323, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [322, 318, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [309, 315, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [293, 294, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [330, 331, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [280, 307, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [307, 306, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [306, 305, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [306, 308, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [308, 309, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [309, 315, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [315, 310, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [310, 311, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [311, 312, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [312, 313, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [312, 314, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [329, 314, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [328, 334, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [334, 314, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [291, 292, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [292, 293, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [292, 318, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [293, 294, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [318, 322, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [322, 323, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [322, 320, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [320, 321, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [320, 317, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [317, 330, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [330, 316, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [317, 330, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [330, 316, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [316, 319, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [316, 315, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [318, 298, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [298, 299, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [298, 295, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [295, 296, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [295, 300, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [300, 301, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [301, 302, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [301, 303, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [303, 304, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [303, 305, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [291, 334, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [291, 334, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [291, 281, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [291, 281, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [296, 297, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 0], orientation: [1, ""], speed_limit: [3, 0]}]
+      - [296, 297, {bidirectional: [4, true], demo_mock_floor_name: [1, ""], demo_mock_lift_name: [1, ""], graph_idx: [2, 1], orientation: [1, ""], speed_limit: [3, 0]}]
+    layers:
+      {}
+    measurements:
+      - [0, 1, {distance: [3, 0.7]}]
+    models:
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1927.091, y: 1509.158, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2024.263, y: 1509.451, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2023.971, y: 1456.767, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2023.385, y: 1404.083, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1927.383, y: 1404.083, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1927.383, y: 1456.767, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1641.097, y: 1587.555, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1671.445, y: 1536.787, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1656.216, y: 1659.9, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1312.368, y: 332.465, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1216.237, y: 332.465, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1216.237, y: 278.23, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1311.507, y: 278.804, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1312.942, y: 226.577, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1216.523, y: 226.577, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 675.617, y: 269.144, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 610.89, y: 269.836, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 729.6130000000001, y: 270.182, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 783.264, y: 301.68, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 266.332, y: 1068.877, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 323.555, y: 1022.569, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 322.563, y: 1126.1, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CoffeeTable, name: OpenRobotics/CoffeeTable, static: true, x: 790.548, y: 1319.123, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/CoffeeTable, name: OpenRobotics/CoffeeTable, static: true, x: 1880.212, y: 1316.989, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/CoffeeTable, name: OpenRobotics/CoffeeTable, static: true, x: 1521.207, y: 1318.269, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1747.463, y: 1535.753, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1719.912, y: 1588.188, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 998.586, y: 989.083, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 998.901, y: 1118.546, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1311.664, y: 915.972, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1310.864, y: 1042.756, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1348.46, y: 1298.725, yaw: 0.3823, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1712.015, y: 1250.731, yaw: 2.7684, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1730.813, y: 1116.747, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1730.413, y: 861.179, yaw: -0.0029, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1728.413, y: 735.994, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1692.818, y: 607.61, yaw: -2.7959, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 998.169, y: 734.663, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 996.927, y: 606.718, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 579.354, y: 1041.083, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 617.46, y: 1298.847, yaw: 0.3826, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1509.808, y: 1158.716, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1532.324, y: 1158.043, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1532.15, y: 1103.952, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 1509.089, y: 1103.674, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 778.227, y: 1104.273, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 801.403, y: 1104.273, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 800.75, y: 1158.785, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/SurgicalTrolleyMed, name: OpenRobotics/SurgicalTrolleyMed, static: true, x: 777.574, y: 1158.458, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1311.681, y: 659.345, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/CGMVanguard, name: OpenRobotics/CGMVanguard, static: true, x: 1323.738, y: 519.485, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 964.6079999999999, y: 1363.777, yaw: -2.1716, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 846.362, y: 1415.661, yaw: -2.5278, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1575.396, y: 1423.466, yaw: -2.8065, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1692.786, y: 1355.331, yaw: -2.4507, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1670.184, y: 659.5359999999999, yaw: 0.3883, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1615.783, y: 564.958, yaw: 0.7491, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1688.151, y: 775.326, yaw: 0.0053, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1687.403, y: 901.347, yaw: 0.0072, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1689.648, y: 1029.365, yaw: 0.0098, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1686.841, y: 1156.705, yaw: 0.0034, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 641.323, y: 1244.732, yaw: -2.7383, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 957.221, y: 1158.332, yaw: 0.0036, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 956.273, y: 1030.448, yaw: 0.004, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 622.487, y: 1130.896, yaw: -3.1371, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 622.747, y: 1001.027, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 623.579, y: 874.5599999999999, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 624.181, y: 747.2089999999999, yaw: 3.1309, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 955.961, y: 500.577, yaw: -0.0073, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 957.571, y: 646.797, yaw: 0.0011, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 959.285, y: 775.492, yaw: -0.0008, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 959.12, y: 902.229, yaw: 0.0073, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1355.125, y: 618.985, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1354.684, y: 746.9589999999999, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1353.077, y: 875.165, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1353.479, y: 1002.165, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1354.684, y: 1129.164, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1371.564, y: 1244.509, yaw: -2.7739, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1429.437, y: 1344.18, yaw: -2.3763, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 697.478, y: 1347.126, yaw: -2.37, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 729.872, y: 1450.413, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseTable, name: OpenRobotics/NurseTable, static: true, x: 1463.945, y: 1446.705, yaw: -3.1045, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 791.921, y: 1016.918, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 1524.354, y: 1018.029, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 790.784, y: 806.877, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MainTable, name: OpenRobotics/MainTable, static: true, x: 1524.847, y: 827.581, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 720.309, y: 1425.293, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 803.0410000000001, y: 1407.241, yaw: -0.7706, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 845.144, y: 1374.002, yaw: -1.489, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 916.609, y: 1371.786, yaw: -0.3695, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 952.341, y: 1320.265, yaw: -1.0979, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 615.373, y: 1104.021, yaw: -1.5664, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 623.432, y: 1225.303, yaw: -1.204, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 674.478, y: 1333.152, yaw: -1.1703, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 960.524, y: 1183.041, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 960.237, y: 1056.492, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 962.037, y: 926.472, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 618.059, y: 976.598, yaw: -1.5444, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 615.756, y: 847.256, yaw: -1.6217, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 962.298, y: 671.599, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 621.897, y: 722.903, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 961.1799999999999, y: 528.3150000000001, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1348.822, y: 722.136, yaw: -1.6777, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1341.914, y: 848.407, yaw: -1.3396, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1351.893, y: 979.284, yaw: -1.5526, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1637.059, y: 580.896, yaw: 2.263, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1684.267, y: 683.755, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1695.014, y: 800.048, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1692.327, y: 929.006, yaw: 1.6647, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1693.478, y: 1053.742, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1695.014, y: 1184.62, yaw: 1.6796, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1405.625, y: 1331.233, yaw: -0.7454, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1357.266, y: 1224.151, yaw: -1.1263, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1355.347, y: 1104.021, yaw: -1.7595, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1450.147, y: 1413.367, yaw: -1.4389, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1537.27, y: 1399.166, yaw: -1.1243, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1591.003, y: 1386.117, yaw: -1.3139, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1653.563, y: 1350.807, yaw: -0.786, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1686.954, y: 1314.345, yaw: -0.9053, z: 0}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 958.422, y: 801.764, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 723.689, y: 1471.127, yaw: -3.1182, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 838.205, y: 1446.178, yaw: -2.6428, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 870.381, y: 1423.328, yaw: -2.3511, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 969.274, y: 1392.424, yaw: -2.1035, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 992.761, y: 1359.46, yaw: -1.8657, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1464.976, y: 1466.594, yaw: -3.0604, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1561.809, y: 1449.7, yaw: -2.8514, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1603.467, y: 1436.249, yaw: -2.5536, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1691.606, y: 1381.711, yaw: -2.4327, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1726.631, y: 1352.455, yaw: -2.3371, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1666.471, y: 529.581, yaw: 0.9370000000000001, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1728.691, y: 644.957, yaw: 0.4229, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1747.234, y: 784.231, yaw: -0.09, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1747.234, y: 909.908, yaw: -0.1276, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1750.118, y: 1038.057, yaw: 0.1131, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1749.294, y: 1165.382, yaw: -0.0522, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1380.093, y: 1380.063, yaw: -2.4168, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1312.928, y: 1259.33, yaw: -2.7661, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1296.122, y: 1122.409, yaw: -3.1148, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1292.142, y: 994.059, yaw: -3.12, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1293.973, y: 867.6950000000001, yaw: -3.0188, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1294.431, y: 739.042, yaw: -3.0358, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1293.973, y: 611.3049999999999, yaw: -3.0878, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1015.424, y: 510.627, yaw: 0.0294, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 562.198, y: 1123.134, yaw: -3.1022, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 582.8680000000001, y: 1259.031, yaw: -3.0466, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1017.484, y: 1167.442, yaw: -0.0881, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1017.896, y: 1038.469, yaw: 0.1464, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1018.308, y: 911.556, yaw: -0.0415, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1018.72, y: 785.467, yaw: 0.0101, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 1018.308, y: 656.082, yaw: 0.0035, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 647.079, y: 1380.416, yaw: -2.375, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 561.752, y: 993.967, yaw: -3.0521, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 562.9880000000001, y: 739.317, yaw: 3.1056, z: 0}
+      - {model_name: OpenRobotics/OfficeChairGrey, name: OpenRobotics/OfficeChairGrey, static: true, x: 562.9880000000001, y: 864.994, yaw: -3.1369, z: 0}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1457.238, y: 1446.059, yaw: -1.5494, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1554.839, y: 1429.945, yaw: -1.2654, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1596.043, y: 1415.673, yaw: -1.3255, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1674.538, y: 1369.405, yaw: -0.8439, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1712.059, y: 1338.559, yaw: -0.922, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 951.967, y: 1382.164, yaw: -0.5974, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 974.418, y: 1349.428, yaw: -0.6149, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 827.6079999999999, y: 1428.47, yaw: -0.9838, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 858.119, y: 1406.825, yaw: -0.9674, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 723.033, y: 1449.594, yaw: -1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 618.227, y: 746.009, yaw: -1.5544, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 615.808, y: 873.991, yaw: -1.5565, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 619.106, y: 999.995, yaw: -1.5981, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 960.201, y: 501.472, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 959.972, y: 647.982, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 959.514, y: 776.865, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 960.654, y: 902.741, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 958.6079999999999, y: 1031.093, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 959.8869999999999, y: 1158.934, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 632.801, y: 1248.006, yaw: -1.0917, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 616.342, y: 1129.294, yaw: -1.5318, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 688.609, y: 1354.407, yaw: -0.8187, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1349.812, y: 1129.047, yaw: -1.5637, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1363.939, y: 1246.406, yaw: -1.2791, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1421.328, y: 1351.91, yaw: -0.783, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1687.131, y: 1157.285, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1688.001, y: 1029.661, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1348.454, y: 1001.907, yaw: -1.5641, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1347.132, y: 874.8819999999999, yaw: -1.4799, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1688.653, y: 901.802, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1687.402, y: 775.694, yaw: 1.5708, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1348.575, y: 746.2329999999999, yaw: -1.5616, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1349.423, y: 618.546, yaw: -1.5427, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1618.246, y: 563.688, yaw: 2.255, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1671.755, y: 659.2859999999999, yaw: 1.9445, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1529.354, y: 1019.795, yaw: 0, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 1529.805, y: 827.1900000000001, yaw: 0, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 786.451, y: 808.246, yaw: -0, z: 0.86}
+      - {model_name: OpenRobotics/MonitorAndKeyboard, name: OpenRobotics/MonitorAndKeyboard, static: true, x: 784.647, y: 1020.246, yaw: 0.0351, z: 0.86}
+      - {model_name: OpenRobotics/DeskChair, name: OpenRobotics/DeskChair, static: true, x: 1349.078, y: 590.2809999999999, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 573.009, y: 914.015, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 592.842, y: 653.701, yaw: -0.3822, z: 0}
+      - {model_name: OpenRobotics/ElderMalePatient, name: OpenRobotics/ElderMalePatient, static: true, x: 1737.692, y: 990.865, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 573.009, y: 787.577, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 575.4880000000001, y: 1169.372, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 986.537, y: 1253.168, yaw: 2.7245, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 1005.251, y: 862.422, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 1304.053, y: 786.707, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/ElderLadyPatient, name: OpenRobotics/ElderLadyPatient, static: true, x: 1305.217, y: 1169.176, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 657.957, y: 693.532, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 577.096, y: 828.122, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 665.405, y: 930.794, yaw: -2.3833, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 655.297, y: 1187.207, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 922.349, y: 1233.489, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 937.245, y: 863.2329999999999, yaw: -0.3436, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1366.55, y: 821.207, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1368.146, y: 1195.718, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1667.649, y: 928.134, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1473.943, y: 1423.424, yaw: -0.3588, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1561.269, y: 1380.997, yaw: -1.3217, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 712.317, y: 1592.1, yaw: 2.4228, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 867.602, y: 1374.36, yaw: -0.7854, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 920.693, y: 1346.899, yaw: -0.7854, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 759.13, y: 813.696, yaw: 0.2119, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1487.765, y: 1111.649, yaw: 0.17, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 738.078, y: 1517.261, yaw: 2.2598, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 1559.582, y: 1607.955, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 1962.447, y: 1347.046, yaw: -2.4574, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitor, name: OpenRobotics/FemaleVisitor, static: true, x: 1781.524, y: 1497.636, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 1908.343, y: 1392.154, yaw: -3.0094, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 1561.503, y: 1453.896, yaw: -2.8854, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 1622.093, y: 1576.017, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 872.888, y: 1425.736, yaw: -2.3047, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 332.486, y: 1107.577, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/FemaleVisitorSit, name: OpenRobotics/FemaleVisitorSit, static: true, x: 333.147, y: 1125.77, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 1630.69, y: 1619.3, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 2022.381, y: 1367.994, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 576.072, y: 253.582, yaw: 0.7956, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorOnPhone, name: OpenRobotics/MaleVisitorOnPhone, static: true, x: 1207.242, y: 367.734, yaw: -0.9067, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 624.389, y: 269.49, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 790.083, y: 319.752, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1331.434, y: 342.194, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1926.917, y: 1445.288, yaw: 3.0639, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 1660.856, y: 1577.258, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 333.809, y: 1004.377, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MaleVisitorSit, name: OpenRobotics/MaleVisitorSit, static: true, x: 277.578, y: 1069.208, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 330.501, y: 1145.285, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1747.78, y: 1527.3, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1727.617, y: 1527.972, yaw: -3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1927.563, y: 1395.145, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1216.256, y: 340.442, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 1313.657, y: 340.442, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 620.928, y: 289.565, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VisitorKidSit, name: OpenRobotics/VisitorKidSit, static: true, x: 683.578, y: 289.219, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 832.76, y: 236.607, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 910.246, y: 1534.687, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 1600.196, y: 1653.769, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/VendingMachine, name: OpenRobotics/VendingMachine, static: true, x: 2046.169, y: 1285.213, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/IVStand, name: OpenRobotics/IVStand, static: true, x: 1678.22, y: 983.755, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 879.4400000000001, y: 1536.901, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 1361.228, y: 1536.581, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 1566.979, y: 1655.431, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 2049.087, y: 1313.259, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 864.604, y: 239.723, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/LitterBin, name: OpenRobotics/LitterBin, static: true, x: 752.1660000000001, y: 1336.975, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 971.6559999999999, y: 1395.416, yaw: 2.5917, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1640.959, y: 1580.083, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1605.404, y: 1439.692, yaw: 1.9601, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 2003.776, y: 1448.018, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1947.348, y: 1446.578, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientFSit, name: OpenRobotics/PatientFSit, static: true, x: 1236.538, y: 340.943, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 900.611, y: 1420.365, yaw: 1.9049, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 1781.428, y: 1471.274, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 1913.59, y: 1311.388, yaw: -3.0041, z: 0}
+      - {model_name: OpenRobotics/PatientWheelChair, name: OpenRobotics/PatientWheelChair, static: true, x: 1361.231, y: 352.961, yaw: -2.2818, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 759.457, y: 1005.382, yaw: -0.4618, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 760.563, y: 1027.501, yaw: 0.2369, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 1503.34, y: 828.663, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/MopCart2, name: OpenRobotics/MopCart2, static: true, x: 1475.763, y: 238.614, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/MopCart2, name: OpenRobotics/MopCart2, static: true, x: 1440.365, y: 239.488, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/NurseDesk, name: OpenRobotics/NurseDesk, static: true, x: 1158.043, y: 1490.693, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/NurseDesk, name: OpenRobotics/NurseDesk, static: true, x: 991.037, y: 274.878, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/NurseDesk, name: OpenRobotics/NurseDesk, static: true, x: 299.779, y: 775.3390000000001, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/NurseDesk, name: OpenRobotics/NurseDesk, static: true, x: 2001.881, y: 931.361, yaw: -1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 280.818, y: 810.266, yaw: -0.2001, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 278.053, y: 777.773, yaw: 0.4243, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 977.675, y: 254.44, yaw: -1.7639, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 1124.236, y: 1502.283, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 2012.59, y: 960.975, yaw: 3.067, z: 0}
+      - {model_name: OpenRobotics/Nurse, name: OpenRobotics/Nurse, static: true, x: 2007.75, y: 927.7910000000001, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 282.094, y: 746.027, yaw: 0.4028, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 1159.951, y: 1504.834, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 1190.35, y: 1500.869, yaw: 1.5708, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 2017.095, y: 891.55, yaw: -2.1881, z: 0}
+      - {model_name: OpenRobotics/Scrubs, name: OpenRobotics/Scrubs, static: true, x: 1014.56, y: 260.421, yaw: -2.5713, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 266.001, y: 986.846, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 267.324, y: 1171.085, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 276.359, y: 401.193, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 336.752, y: 449.888, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 275.41, y: 497.633, yaw: -0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 275.094, y: 588.698, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 336.436, y: 545.6950000000001, yaw: 0, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2020.628, y: 556.979, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2018.675, y: 655.384, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 2019.066, y: 748.713, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1978.844, y: 604.619, yaw: 3.1416, z: 0}
+      - {model_name: OpenRobotics/PotatoChipChair, name: OpenRobotics/PotatoChipChair, static: true, x: 1977.673, y: 703.806, yaw: 3.1416, z: 0}
+    vertices:
+      - [1229.032, 1518.047, 0, ""]
+      - [1255.033, 1518.047, 0, ""]
+      - [240.204, 207.552, 0, ""]
+      - [240.886, 1302.365, 0, ""]
+      - [241.363, 412.822, 0, ""]
+      - [241.363, 572.029, 0, ""]
+      - [241.559, 698.902, 0, ""]
+      - [241.363, 810.202, 0, ""]
+      - [241.363, 941.388, 0, ""]
+      - [241.363, 1077.669, 0, ""]
+      - [241.363, 1210.766, 0, ""]
+      - [241.241, 1264.402, 0, ""]
+      - [438.445, 1302.365, 0, ""]
+      - [438.938, 1551.478, 0, ""]
+      - [566.535, 1551.478, 0, ""]
+      - [697.158, 1551.478, 0, ""]
+      - [1157.585, 1551.478, 0, ""]
+      - [1382.909, 1551.459, 0, ""]
+      - [1382.157, 1671.08, 0, ""]
+      - [1889.981, 1671.08, 0, ""]
+      - [1889.981, 1521.742, 0, ""]
+      - [2065.651, 1521.742, 0, ""]
+      - [1864.632, 205.38, 0, ""]
+      - [1899.122, 205.38, 0, ""]
+      - [1899.122, 240.685, 0, ""]
+      - [1864.815, 241.447, 0, ""]
+      - [1884.728, 241.771, 0, ""]
+      - [1884.728, 342.525, 0, ""]
+      - [1898.85, 342.525, 0, ""]
+      - [1898.85, 370.769, 0, ""]
+      - [1884.728, 371.04, 0, ""]
+      - [2063.967, 370.769, 0, ""]
+      - [406.185, 204.524, 0, ""]
+      - [406.185, 219.194, 0, ""]
+      - [406.185, 239.569, 0, ""]
+      - [440.143, 239.569, 0, ""]
+      - [440.143, 218.107, 0, ""]
+      - [440.143, 203.981, 0, ""]
+      - [771.737, 206.25, 0, ""]
+      - [807.574, 206.25, 0, ""]
+      - [807.294, 217.729, 0, ""]
+      - [807.574, 239.567, 0, ""]
+      - [772.297, 239.567, 0, ""]
+      - [772.297, 218.009, 0, ""]
+      - [1137.306, 206.694, 0, ""]
+      - [1137.306, 217.057, 0, ""]
+      - [1137.306, 241.097, 0, ""]
+      - [1171.916, 241.097, 0, ""]
+      - [1171.916, 217.471, 0, ""]
+      - [1171.916, 206.487, 0, ""]
+      - [1500.933, 206.068, 0, ""]
+      - [1501.015, 240.337, 0, ""]
+      - [1535.786, 240.337, 0, ""]
+      - [1535.783, 205.796, 0, ""]
+      - [371.34, 207.552, 0, ""]
+      - [369.918, 219.068, 0, ""]
+      - [476.516, 218.107, 0, ""]
+      - [476.516, 207.884, 0, ""]
+      - [527.347, 207.884, 0, ""]
+      - [737.693, 207.884, 0, ""]
+      - [737.693, 218.235, 0, ""]
+      - [842.127, 217.729, 0, ""]
+      - [841.7569999999999, 206.775, 0, ""]
+      - [868.928, 206.775, 0, ""]
+      - [1102.379, 206.775, 0, ""]
+      - [1102.564, 217.126, 0, ""]
+      - [1210.51, 217.471, 0, ""]
+      - [1210.51, 206.59, 0, ""]
+      - [1536.212, 333.547, 0, ""]
+      - [1401.829, 206.068, 0, ""]
+      - [1401.643, 217.871, 0, ""]
+      - [1401.643, 259.687, 0, ""]
+      - [1401.643, 274.75, 0, ""]
+      - [1536.048, 274.449, 0, ""]
+      - [1884.651, 357.978, 0, ""]
+      - [2063.069, 568.918, 0, ""]
+      - [2063.069, 714.718, 0, ""]
+      - [2063.069, 967.183, 0, ""]
+      - [2063.069, 1101.754, 0, ""]
+      - [2063.069, 1237.842, 0, ""]
+      - [413.748, 1673.194, 0, ""]
+      - [1023.313, 486.454, 0, ""]
+      - [1046.692, 505.582, 0, ""]
+      - [1046.692, 530.023, 0, ""]
+      - [1046.692, 585.635, 0, ""]
+      - [1046.692, 656.833, 0, ""]
+      - [1046.692, 708.903, 0, ""]
+      - [1046.692, 784.706, 0, ""]
+      - [1046.692, 838.193, 0, ""]
+      - [1046.692, 913.641, 0, ""]
+      - [1046.692, 963.783, 0, ""]
+      - [1046.692, 1041.317, 0, ""]
+      - [1046.692, 631.6559999999999, 0, ""]
+      - [1046.692, 762.931, 0, ""]
+      - [1046.692, 887.854, 0, ""]
+      - [1046.692, 1015.277, 0, ""]
+      - [1047.781, 1092.714, 0, ""]
+      - [1047.781, 1144.339, 0, ""]
+      - [1044.913, 1186.131, 0, ""]
+      - [1037.538, 1236.117, 0, ""]
+      - [1018.281, 1294.297, 0, ""]
+      - [852.345, 1225.054, 0, ""]
+      - [868.49, 1144.339, 0, ""]
+      - [861.876, 1179.117, 0, ""]
+      - [868.49, 1092.874, 0, ""]
+      - [868.49, 1056.749, 0, ""]
+      - [868.49, 1016.553, 0, ""]
+      - [868.49, 966.52, 0, ""]
+      - [868.49, 925.8150000000001, 0, ""]
+      - [868.49, 888.785, 0, ""]
+      - [868.49, 837.3390000000001, 0, ""]
+      - [868.49, 799.179, 0, ""]
+      - [868.49, 762.149, 0, ""]
+      - [868.49, 709.572, 0, ""]
+      - [868.49, 672.259, 0, ""]
+      - [868.49, 633.533, 0, ""]
+      - [868.49, 582.9349999999999, 0, ""]
+      - [868.49, 546.188, 0, ""]
+      - [868.49, 487.11, 0, ""]
+      - [643.693, 487.11, 0, ""]
+      - [611.123, 524.976, 0, ""]
+      - [580.135, 569.1799999999999, 0, ""]
+      - [559.856, 613.383, 0, ""]
+      - [726.873, 682.423, 0, ""]
+      - [543.096, 664.6, 0, ""]
+      - [534.4880000000001, 715.234, 0, ""]
+      - [531.45, 762.577, 0, ""]
+      - [531.45, 817.009, 0, ""]
+      - [531.45, 867.39, 0, ""]
+      - [531.45, 888.15, 0, ""]
+      - [531.45, 948.152, 0, ""]
+      - [531.45, 996.8, 0, ""]
+      - [529.515, 1016.443, 0, ""]
+      - [531.45, 1069.036, 0, ""]
+      - [531.45, 1121.476, 0, ""]
+      - [531.45, 1145.091, 0, ""]
+      - [534.6319999999999, 1201.004, 0, ""]
+      - [546.093, 1250.666, 0, ""]
+      - [560.331, 1293.035, 0, ""]
+      - [584.294, 1343.391, 0, ""]
+      - [612.077, 1383.677, 0, ""]
+      - [642.985, 1418.405, 0, ""]
+      - [662.433, 1440.631, 0, ""]
+      - [752.843, 1313.448, 0, ""]
+      - [772.1849999999999, 1293.03, 0, ""]
+      - [779.134, 1300.937, 0, ""]
+      - [794.228, 1355.804, 0, ""]
+      - [780.092, 1360.117, 0, ""]
+      - [838.074, 1329.688, 0, ""]
+      - [789.676, 1293.509, 0, ""]
+      - [810.042, 1299.02, 0, ""]
+      - [752.376, 1266.045, 0, ""]
+      - [728.02, 1223.868, 0, ""]
+      - [720.298, 1190.997, 0, ""]
+      - [711.955, 1144.046, 0, ""]
+      - [711.981, 1104.663, 0, ""]
+      - [711.981, 1068.031, 0, ""]
+      - [711.981, 1015.557, 0, ""]
+      - [711.981, 975.954, 0, ""]
+      - [711.981, 940.312, 0, ""]
+      - [712.046, 887.9640000000001, 0, ""]
+      - [711.981, 847.641, 0, ""]
+      - [711.981, 811.603, 0, ""]
+      - [711.981, 761.307, 0, ""]
+      - [717.478, 725.2619999999999, 0, ""]
+      - [1131.259, 925.559, 0, ""]
+      - [1180.336, 925.559, 0, ""]
+      - [1180.336, 974.3390000000001, 0, ""]
+      - [1131.854, 974.3390000000001, 0, ""]
+      - [1131.028, 554.125, 0, ""]
+      - [1179.609, 554.125, 0, ""]
+      - [1179.609, 600.393, 0, ""]
+      - [1131.689, 599.732, 0, ""]
+      - [1095.732, 1339.414, 0, ""]
+      - [1133.213, 1339.414, 0, ""]
+      - [1133.213, 1294.437, 0, ""]
+      - [1175.604, 1294.437, 0, ""]
+      - [1175.604, 1339.155, 0, ""]
+      - [1215.153, 1339.155, 0, ""]
+      - [1261.907, 513.217, 0, ""]
+      - [1281.597, 492.964, 0, ""]
+      - [1442.5, 492.964, 0, ""]
+      - [1673.21, 492.964, 0, ""]
+      - [1696.883, 519.51, 0, ""]
+      - [1725.465, 559.928, 0, ""]
+      - [1750.582, 612.76, 0, ""]
+      - [1766.172, 657.22, 0, ""]
+      - [1776.565, 708.898, 0, ""]
+      - [1780.318, 761.441, 0, ""]
+      - [1780.318, 783.96, 0, ""]
+      - [1780.318, 835.0599999999999, 0, ""]
+      - [1780.318, 887.3150000000001, 0, ""]
+      - [1780.318, 913.01, 0, ""]
+      - [1780.318, 963.532, 0, ""]
+      - [1780.318, 1015.787, 0, ""]
+      - [1780.318, 1040.038, 0, ""]
+      - [1780.318, 1091.427, 0, ""]
+      - [1780.318, 1142.239, 0, ""]
+      - [1778.008, 1184.966, 0, ""]
+      - [1768.77, 1236.067, 0, ""]
+      - [1749.972, 1294.16, 0, ""]
+      - [1584.129, 1224.871, 0, ""]
+      - [1593.432, 1179, 0, ""]
+      - [1598.885, 1144.677, 0, ""]
+      - [1598.885, 1093.352, 0, ""]
+      - [1598.885, 1055.821, 0, ""]
+      - [1598.885, 1016.365, 0, ""]
+      - [1598.885, 965.361, 0, ""]
+      - [1598.885, 927.83, 0, ""]
+      - [1598.885, 887.4109999999999, 0, ""]
+      - [1598.885, 838.011, 0, ""]
+      - [1598.885, 801.122, 0, ""]
+      - [1598.885, 762.628, 0, ""]
+      - [1590.866, 714.191, 0, ""]
+      - [1583.488, 679.867, 0, ""]
+      - [1559.108, 642.978, 0, ""]
+      - [1538.258, 612.183, 0, ""]
+      - [1568.732, 589.407, 0, ""]
+      - [1261.907, 546.4880000000001, 0, ""]
+      - [1261.907, 601.051, 0, ""]
+      - [1261.907, 633.6130000000001, 0, ""]
+      - [1261.907, 681.576, 0, ""]
+      - [1261.907, 740.099, 0, ""]
+      - [1261.907, 761.6609999999999, 0, ""]
+      - [1261.907, 817.984, 0, ""]
+      - [1261.907, 866.827, 0, ""]
+      - [1261.907, 890.588, 0, ""]
+      - [1261.907, 940.752, 0, ""]
+      - [1261.907, 994.4349999999999, 0, ""]
+      - [1261.907, 1016.876, 0, ""]
+      - [1261.907, 1068.799, 0, ""]
+      - [1261.907, 1120.282, 0, ""]
+      - [1261.907, 1143.604, 0, ""]
+      - [1265.047, 1200.807, 0, ""]
+      - [1277.367, 1247.45, 0, ""]
+      - [1291.448, 1293.213, 0, ""]
+      - [1315.65, 1340.736, 0, ""]
+      - [1342.931, 1385.178, 0, ""]
+      - [1373.293, 1418.62, 0, ""]
+      - [1387.374, 1434.021, 0, ""]
+      - [1503.101, 1292.333, 0, ""]
+      - [1482.42, 1263.291, 0, ""]
+      - [1509.261, 1301.133, 0, ""]
+      - [1522.022, 1293.213, 0, ""]
+      - [1540.943, 1297.613, 0, ""]
+      - [1566.905, 1324.895, 0, ""]
+      - [1526.422, 1354.376, 0, ""]
+      - [1511.902, 1358.777, 0, ""]
+      - [1481.1, 1313.454, 0, ""]
+      - [1458.658, 1225.009, 0, ""]
+      - [1452.938, 1190.247, 0, ""]
+      - [1443.257, 1142.724, 0, ""]
+      - [1443.257, 1102.241, 0, ""]
+      - [1443.257, 1067.919, 0, ""]
+      - [1443.257, 1015.116, 0, ""]
+      - [1443.257, 974.634, 0, ""]
+      - [1443.257, 936.7910000000001, 0, ""]
+      - [1443.257, 887.948, 0, ""]
+      - [1443.257, 847.466, 0, ""]
+      - [1443.257, 812.704, 0, ""]
+      - [1443.257, 761.6609999999999, 0, ""]
+      - [1443.257, 718.098, 0, ""]
+      - [1443.257, 683.336, 0, ""]
+      - [1443.257, 632.7329999999999, 0, ""]
+      - [1443.257, 590.49, 0, ""]
+      - [1443.257, 556.6079999999999, 0, ""]
+      - [1382.909, 1580.118, 0, ""]
+      - [1382.909, 1641.559, 0, ""]
+      - [188.74, 1450.398, 0, ""]
+      - [365.467, 1625.499, 0, ""]
+      - [277.347, 1714.623, 0, ""]
+      - [103.343, 1538.537, 0, ""]
+      - [240.796, 1402.349, 0, ""]
+      - [194, 1537, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_24]}]
+      - [339.346, 1600.622, 0, ""]
+      - [302.412, 1563.783, 0, ""]
+      - [253.517, 1514.793, 0, ""]
+      - [278.012, 1539.097, 0, ""]
+      - [189.567, 1626.869, 0, ""]
+      - [216.201, 1477.764, 0, ""]
+      - [280, 1623, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_25]}]
+      - [1600, 276, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_1]}]
+      - [1735, 276, 0, "", {is_passthrough_point: [4, true], lift_cabin: [1, lift_2]}]
+      - [1667.831, 205.796, 0, ""]
+      - [1667.132, 333.713, 0, ""]
+      - [1626.105, 333.713, 0, ""]
+      - [1573.904, 333.547, 0, ""]
+      - [1708.659, 333.713, 0, ""]
+      - [1760.958, 333.944, 0, ""]
+      - [1804.658, 334.047, 0, ""]
+      - [1803.69, 206.068, 0, ""]
+      - [1602.01, 399.353, 0, ""]
+      - [1521.424, 399.253, 0, ""]
+      - [1512.116, 635.98, 0, ""]
+      - [1507.683, 756.646, 0, L2_right_nurse_center, {is_parking_spot: [4, true]}]
+      - [782.939, 398.332, 0, ""]
+      - [788.876, 585.107, 0, ""]
+      - [799.163, 735.9829999999999, 0, L2_left_nurse_center, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1116.308, 398.747, 0, ""]
+      - [1117.452, 302.496, 0, L2_north_counter, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [545.737, 398.036, 0, ""]
+      - [448.228, 648.471, 0, ""]
+      - [307.132, 650.842, 0, L2_west_counter, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [460.914, 1248.895, 0, ""]
+      - [301.735, 1249.737, 0, L2_sub_waiting_area_1, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [633.928, 1501.354, 0, ""]
+      - [635.211, 1618.429, 0, ""]
+      - [344.954, 1560.678, 0, ""]
+      - [1327.592, 1616.631, 0, ""]
+      - [1452.02, 1616.307, 0, ""]
+      - [1661.15, 1475.384, 0, ""]
+      - [1825.957, 1364.327, 0, ""]
+      - [1825.839, 1047.346, 0, ""]
+      - [2030.233, 1054.39, 0, L2_east_counter, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1825.628, 479.953, 0, ""]
+      - [1513.075, 1575.165, 0, ""]
+      - [1304.19, 1456.587, 0, ""]
+      - [1208.511, 1141.891, 0, ""]
+      - [1216.914, 398.873, 0, ""]
+      - [1304.19, 1511.257, 0, L2_south_counter, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1209.978, 1020.626, 0, ""]
+      - [1152.906, 1019.841, 0, L2_sub_waiting_area_3, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1214.573, 640.687, 0, ""]
+      - [1151.378, 640.927, 0, L2_sub_waiting_area_2, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [749.991, 487.11, 0, ""]
+      - [824.093, 487.11, 0, ""]
+      - [1553.612, 492.964, 0, ""]
+      - [1483.768, 492.964, 0, ""]
+      - [2034.143, 401.161, 0, tinyRobot_1_charger, {is_charger: [4, true], is_holding_point: [4, true], is_parking_spot: [4, true], spawn_robot_name: [1, tinyRobot_1], spawn_robot_type: [1, Open-RMF/TinyRobot]}]
+      - [2035.112, 479.953, 0, tinyRobot_2_charger, {is_charger: [4, true], is_holding_point: [4, true], is_parking_spot: [4, true], spawn_robot_name: [1, tinyRobot_2], spawn_robot_type: [1, Open-RMF/TinyRobot]}]
+      - [1241.583, 1250.668, 0, ""]
+      - [1156.279, 1254.687, 0, L2_sub_waiting_area_4, {is_holding_point: [4, true], is_parking_spot: [4, true]}]
+      - [1317.592, 832.211, 0, ""]
+      - [1322.789, 1209.32, 0, ""]
+      - [1825.598, 399.632, 0, ""]
+    walls:
+      - [2, 4, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [4, 5, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [5, 6, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [6, 7, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [7, 8, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [8, 9, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [9, 10, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [10, 11, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [11, 3, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [13, 14, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [15, 16, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [16, 17, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [18, 19, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [19, 20, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [20, 21, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [22, 23, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [23, 24, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [24, 25, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [26, 27, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [27, 28, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [28, 29, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [30, 29, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [29, 31, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [32, 33, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [33, 34, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [34, 35, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [35, 36, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [36, 37, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [37, 32, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [38, 39, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [39, 40, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [40, 41, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [41, 42, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [42, 43, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [43, 38, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [44, 45, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [45, 46, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [46, 47, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [47, 48, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [48, 49, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [49, 44, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [50, 51, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [53, 50, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [2, 54, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [54, 55, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [55, 33, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [36, 56, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [56, 57, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [57, 58, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [58, 59, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [59, 60, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [60, 43, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [40, 61, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [61, 62, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [62, 63, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [63, 64, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [64, 65, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [65, 45, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [48, 66, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [66, 67, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [67, 69, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [69, 70, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [71, 72, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [72, 73, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [73, 68, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [74, 27, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [30, 74, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [31, 75, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [75, 76, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [76, 77, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [77, 78, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [78, 79, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [79, 21, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [81, 82, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [82, 83, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [84, 92, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [92, 85, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [86, 93, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [93, 87, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [88, 94, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [94, 89, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [90, 95, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [95, 91, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [96, 97, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [97, 98, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [99, 100, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [100, 101, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [97, 102, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [102, 103, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [102, 104, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [105, 106, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [106, 107, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [108, 109, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [109, 110, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [111, 112, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [112, 113, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [114, 115, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [115, 116, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [117, 118, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [118, 81, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [115, 92, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [112, 93, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [109, 94, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [106, 95, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [119, 120, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [121, 122, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [122, 123, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [122, 124, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [125, 126, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [126, 127, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [128, 129, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [129, 130, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [131, 132, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [132, 133, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [134, 135, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [135, 136, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [137, 138, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [138, 139, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [140, 141, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [141, 142, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [141, 143, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [143, 144, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [144, 145, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [143, 146, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [146, 147, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [145, 149, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [149, 150, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [150, 148, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [144, 151, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [138, 152, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [152, 153, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [135, 154, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [154, 155, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [156, 157, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [157, 158, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [159, 160, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [160, 161, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [162, 163, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [163, 164, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [126, 163, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [129, 160, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [132, 157, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [165, 166, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [166, 167, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [167, 168, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [168, 165, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [169, 170, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [170, 171, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [171, 172, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [172, 169, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [173, 174, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [174, 175, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [175, 176, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [176, 177, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [177, 178, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [174, 177, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [179, 180, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [180, 181, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [182, 183, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [184, 185, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [185, 186, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [187, 188, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [188, 189, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [190, 191, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [191, 192, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [193, 194, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [194, 195, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [196, 197, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [197, 198, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [199, 200, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [200, 201, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [202, 203, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [203, 204, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [205, 206, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [206, 207, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [208, 209, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [209, 210, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [211, 212, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [213, 214, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [215, 216, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [216, 217, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [217, 182, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [214, 185, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [212, 188, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [209, 191, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [206, 194, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [203, 197, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [179, 218, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [219, 220, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [220, 221, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [222, 223, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [223, 224, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [225, 226, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [226, 227, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [228, 229, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [229, 230, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [231, 232, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [232, 233, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [234, 235, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [235, 236, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [237, 238, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [238, 239, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [240, 241, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [240, 242, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [242, 243, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [243, 244, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [244, 245, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [246, 247, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [240, 248, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [248, 246, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [248, 238, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [249, 250, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [251, 252, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [253, 254, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [254, 255, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [256, 257, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [257, 258, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [259, 260, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [260, 261, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [262, 263, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [263, 264, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [265, 181, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [220, 263, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [223, 260, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [226, 257, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [229, 254, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [232, 251, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [235, 249, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [17, 266, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [267, 18, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [279, 268, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [268, 271, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [271, 278, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [278, 277, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [277, 276, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [275, 277, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [274, 269, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [269, 270, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [270, 278, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [51, 52, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [52, 73, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [69, 50, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [53, 52, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [22, 25, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [53, 283, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [283, 284, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [284, 285, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [68, 286, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [284, 287, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [288, 289, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [289, 290, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [283, 290, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [290, 22, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [3, 12, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [12, 13, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [119, 324, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [325, 118, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [182, 326, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+      - [327, 181, {alpha: [3, 1], texture_height: [3, 2.5], texture_name: [1, default], texture_scale: [3, 1], texture_width: [3, 1]}]
+lifts:
+  lift_1:
+    depth: 3
+    doors:
+      lift_1_door:
+        door_type: 2
+        motion_axis_orientation: 0
+        width: 1.4
+        x: 0
+        y: 1.62
+    highest_floor: L2
+    initial_floor_name: L1
+    level_doors:
+      L1: [lift_1_door]
+      L2: [lift_1_door]
+    lowest_floor: L1
+    plugins: true
+    reference_floor_name: L1
+    width: 2.5
+    x: 1600
+    y: 276
+    yaw: 3.14
+  lift_2:
+    depth: 3
+    doors:
+      name:
+        door_type: 2
+        motion_axis_orientation: 0
+        width: 1.4
+        x: 0
+        y: 1.62
+    highest_floor: L2
+    initial_floor_name: L1
+    level_doors:
+      L1: [name]
+      L2: [name]
+    lowest_floor: L1
+    plugins: false
+    reference_floor_name: L1
+    width: 2.5
+    x: 1735
+    y: 276
+    yaw: 3.14
+  lift_24:
+    depth: 3
+    doors:
+      lift_24_door:
+        door_type: 2
+        motion_axis_orientation: 0
+        width: 1.4
+        x: 0
+        y: 1.63
+    highest_floor: L2
+    initial_floor_name: L1
+    level_doors:
+      L1: [lift_24_door]
+      L2: [lift_24_door]
+    lowest_floor: L1
+    plugins: false
+    reference_floor_name: L1
+    width: 2.5
+    x: 194
+    y: 1537
+    yaw: -0.785
+  lift_25:
+    depth: 3
+    doors:
+      lift_25_door:
+        door_type: 2
+        motion_axis_orientation: 0
+        width: 1.4
+        x: 0
+        y: 1.63
+    highest_floor: L2
+    initial_floor_name: L1
+    level_doors:
+      L1: [lift_25_door]
+      L2: [lift_25_door]
+    lowest_floor: L1
+    plugins: true
+    reference_floor_name: L1
+    width: 2.5
+    x: 280
+    y: 1623
+    yaw: -0.785
+name: clinic
