@@ -1,7 +1,9 @@
 """What one end-to-end training step costs: plain per-crop training against ``e2e.train``'s
-encode-once step, in the same process, on the same crops.
+encode-once step, in the same process, on the same crops; with ``--evaluate CHECKPOINT``,
+what ``e2e.evaluate`` costs per crop, the mapper's plain trunk against its folded one.
 
     python -m e2e.benchmark --data data/e2e/train --image-size 64 --steps 4
+    python -m e2e.benchmark --data data/e2e/val --evaluate checkpoints/e2e_spt_nav15
 
 *Plain*: every crop's views go through the mapper with gradient (the crop's navigable cells'
 views plus one all-zero image; ``NavMapper.forward``), then the planner and the loss.
@@ -69,6 +71,40 @@ def time_encode_once(mapper, planner, data: RenderedScenes, cfg: E2EConfig, step
             "seconds": seconds}
 
 
+def bench_evaluate(args: argparse.Namespace) -> dict:
+    """ms per crop of ``e2e.evaluate`` (views decoded and encoded, planned, scored) of a
+    checkpoint on the first ``--max-maps`` crops of each scene: the mapper's plain trunk
+    (the path before 1.1) against its folded trunk (``NavMapper.folded_trunk``), alternating,
+    best of ``--repeats``, same crops; the scores of the two must agree."""
+    from e2e.model import evaluate_scenes, load_e2e, mapper_bf16
+
+    mapper, planner, _ = load_e2e(args.evaluate)
+    bf16 = mapper_bf16(args.bf16, mapper, torch.device("cpu"))
+    data = RenderedScenes(args.data, image_size=mapper.cfg.image_size, cache_gb=8)
+    for s in range(len(data)):
+        data.views(s)  # decoded once, outside the clock: both paths share it
+    best: dict = {}
+    scores: dict = {}
+    for _ in range(args.repeats):
+        for name, fold in (("plain trunk", False), ("folded trunk", True)):
+            mapper.fold = fold
+            t0 = time.perf_counter()
+            r = evaluate_scenes(mapper, planner, data, args.max_maps, bf16=bf16)
+            ms = 1000 * (time.perf_counter() - t0) / r["maps"]
+            best[name] = min(best.get(name, ms), ms)
+            scores[name] = {k: r[k] for k in ("map_accuracy", "plan_accuracy", "maps")}
+    mapper.fold = True
+    ratio = best["plain trunk"] / best["folded trunk"]
+    print(f"{args.evaluate} on {scores['plain trunk']['maps']} crops of {len(data)} scenes, "
+          f"bf16 {bf16}, {args.threads} threads (views decoded beforehand)")
+    print("| path | ms / crop | map accuracy | plan accuracy |\n|---|---|---|---|")
+    for name in best:
+        print(f"| {name} | {best[name]:.1f} | {scores[name]['map_accuracy']:.4f} | "
+              f"{scores[name]['plan_accuracy']:.4f} |")
+    print(f"the folded trunk is {ratio:.2f}x faster per crop")
+    return {"ms_per_crop": best, "scores": scores, "speedup": ratio, "bf16": bf16}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m e2e.benchmark", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -85,9 +121,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--evaluate", metavar="CHECKPOINT", default=None,
+                    help="time e2e.evaluate of this checkpoint instead (plain against folded "
+                    "trunk) on --max-maps crops per scene")
+    ap.add_argument("--max-maps", type=int, default=20)
+    ap.add_argument("--repeats", type=int, default=2)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     args.bf16 = use_bf16(args.bf16, "cpu")
+    if args.evaluate:
+        out = bench_evaluate(args)
+        if args.json:
+            atomic_write(Path(args.json), lambda t: Path(t).write_text(json.dumps(
+                {**out, "args": vars(args)}, indent=2)))
+        return 0
     data = RenderedScenes(args.data, image_size=args.image_size, cache_gb=8)
     ds = RenderedDataset(args.data[0], image_size=args.image_size, cache_gb=8)  # one crop
     # at a time, from the first folder

@@ -21,6 +21,7 @@ evaluation): alone in a batch, its batch statistics would be degenerate.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -138,6 +139,7 @@ class NavMapper(nn.Module):
         self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen, binary,
                                 float(threshold), bool(mirror))
         self.config = asdict(self.cfg)
+        self.fold = True  # encode() through folded_trunk() where it can (e2e.benchmark: off)
         self.trunk = make_trunk(norm)
         layers: list[nn.Module] = []
         width = 512
@@ -158,28 +160,54 @@ class NavMapper(nn.Module):
                     m.eval()
         return self
 
-    def view_logits(self, images: torch.Tensor) -> torch.Tensor:
-        """(N,) logits for uint8 images (N, S, S, 3), S = ``image_size``."""
+    def view_logits(self, images: torch.Tensor, trunk: nn.Module | None = None
+                    ) -> torch.Tensor:
+        """(N,) logits for uint8 images (N, S, S, 3), S = ``image_size`` (through ``trunk``
+        in place of the mapper's own, where given: ``folded_trunk``)."""
         if images.shape[-3:] != (self.cfg.image_size, self.cfg.image_size, 3):
             raise ValueError(f"views are {tuple(images.shape[-3:])}, the mapper takes "
                              f"{self.cfg.image_size}x{self.cfg.image_size}x3")
+        trunk = self.trunk if trunk is None else trunk
         x = normalise(images, self.mean, self.std, self.cfg.norm)
-        logits = self.head(self.trunk(x)).view(-1).float()
+        logits = self.head(trunk(x)).view(-1).float()
         if self.cfg.mirror:  # the mirror image looks at the same cell
-            logits = (logits + self.head(self.trunk(x.flip(-1))).view(-1).float()) / 2
+            logits = (logits + self.head(trunk(x.flip(-1))).view(-1).float()) / 2
         if self.cfg.threshold != 0.5:
             logits = logits - logit_shift(self.cfg.threshold)
         return logits
+
+    def folded_trunk(self) -> nn.Module | None:
+        """A copy of the trunk with each BatchNorm folded into the convolution before it
+        (the same function up to rounding, about 1.3x faster on a CPU), while every
+        BatchNorm runs on its running statistics (eval mode, or ``norm="frozen"``); None
+        otherwise (GroupNorm, or BatchNorm on batch statistics)."""
+        from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+        norms = [m for m in self.trunk.modules() if isinstance(m, nn.BatchNorm2d)]
+        if not norms or any(m.training for m in norms):
+            return None
+        with torch.no_grad():
+            t = copy.deepcopy(self.trunk).eval()  # convolutions act the same in both modes
+            t.conv1, t.bn1 = fuse_conv_bn_eval(t.conv1, t.bn1), nn.Identity()
+            for layer in (t.layer1, t.layer2, t.layer3, t.layer4):
+                for b in layer:
+                    b.conv1, b.bn1 = fuse_conv_bn_eval(b.conv1, b.bn1), nn.Identity()
+                    b.conv2, b.bn2 = fuse_conv_bn_eval(b.conv2, b.bn2), nn.Identity()
+                    if b.downsample is not None:
+                        b.downsample = fuse_conv_bn_eval(*b.downsample)
+        return t.to(memory_format=torch.channels_last)
 
     @torch.no_grad()
     def encode(self, images: torch.Tensor, chunk: int = 256, bf16: bool = False
                ) -> torch.Tensor:
         """``view_logits`` without gradient, ``chunk`` images at a time (bf16 autocast if
-        asked)."""
+        asked), through ``folded_trunk`` where BatchNorm allows it."""
+        fold = self.fold and len(images) >= 128  # where the copy pays off
+        trunk = self.folded_trunk() if fold else None
         out = [torch.zeros(0, device=images.device)]
         for i in range(0, len(images), chunk):
             with torch.autocast(images.device.type, torch.bfloat16, enabled=bf16):
-                out.append(self.view_logits(images[i: i + chunk]))
+                out.append(self.view_logits(images[i: i + chunk], trunk))
         return torch.cat(out)
 
     def zero_logit(self) -> torch.Tensor:

@@ -264,8 +264,11 @@ def _pillars(room: Room, rng: np.random.Generator, keep_clear: list[tuple],
 
 
 def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
-                   min_room: float = 2.5):
-    """A trimesh.Scene and a description of its layout (with its ``style``)."""
+                   min_room: float = 2.5, floorless: float = 0.0):
+    """A trimesh.Scene and a description of its layout (with its ``style``). With
+    probability ``floorless`` (drawn on a stream of its own, so the rest of the scene is the
+    same either way) the floor mesh is left out, as in meshes that have none; the renderer
+    then assumes and draws one (``e2e.render_dataset``)."""
     import trimesh
     from trimesh.visual.material import SimpleMaterial
 
@@ -277,6 +280,8 @@ def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
     min_side = rng.uniform(4.0, 6.0) if style.open_plan else min_room
     _split(Room(0.0, 0.0, w, d), rng, min_side, rooms, walls, style.corridor)
     parts = _floor(w, d, rng, style)
+    no_floor = bool(np.random.default_rng([seed, 2]).random() < floorless)
+    floor_parts = len(parts)
     # a few wall materials per scene (the renderer draws one mesh per material)
     materials = [SimpleMaterial(image=_texture(rng, style.colour(rng), ("stripes", "bricks",
                                                                          "plaster", "tiles")))
@@ -303,9 +308,12 @@ def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
             parts += _clutter(room, rng, doors_at, style)
             if style.open_plan and min(room.x1 - room.x0, room.y1 - room.y0) > 5.0:
                 parts += _pillars(room, rng, doors_at, outer)
+    if no_floor:
+        parts = parts[floor_parts:]
     scene = trimesh.Scene(parts)
     layout = {"seed": seed, "size_m": [w, d], "rooms": len(rooms), "walls": len(walls),
-              "doors": len(doors_at), "parts": len(parts), "style": asdict(style)}
+              "doors": len(doors_at), "parts": len(parts), "style": asdict(style),
+              "floor": not no_floor}
     return scene, layout
 
 
@@ -316,17 +324,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--size", type=float, nargs=2, default=(8.0, 16.0), metavar=("MIN", "MAX"),
                     help="building side in metres, uniform in MIN..MAX (8 16)")
+    ap.add_argument("--floorless", type=float, default=0.0, metavar="P",
+                    help="the share of scenes left without a floor mesh (0)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     seeds = np.random.SeedSequence(args.seed).generate_state(args.count)
     for k, s in enumerate(seeds):
-        scene, layout = generate_scene(int(s), tuple(args.size))
+        scene, layout = generate_scene(int(s), tuple(args.size), floorless=args.floorless)
         path = out / f"generated_{k:04d}" / "scene.glb"
         atomic_write(path, lambda t, scene=scene: scene.export(t, file_type="glb"))
         (path.parent / "layout.json").write_text(json.dumps(
             {**layout, "run_seed": args.seed, "index": k}, indent=2))
         print(f"{path}: {layout['size_m'][0]:.2f} x {layout['size_m'][1]:.2f} m, "
-              f"{layout['rooms']} rooms, {layout['doors']} doorways, {layout['parts']} parts")
+              f"{layout['rooms']} rooms, {layout['doors']} doorways, {layout['parts']} parts"
+              + ("" if layout["floor"] else ", no floor"))
     return 0
 
 

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The end-to-end navigation datasets: generated + real training scenes, real validation
 # scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
-# are skipped. Usage: bash scripts/e2e_data.sh [train|train_light|val|val_light|test|unseen|all]
-# (default all). train_light / val_light (not in all): the training / validation scenes and
+# are skipped. Usage: bash scripts/e2e_data.sh [train|train_wide|train_light|val|val_light|test|
+# unseen|all] (default all). train_wide (not in all): 24 more generated training scenes, half of
+# them floorless. train_light / val_light (not in all): the training / validation scenes and
 # crops again, each scene's light strengths drawn at random (render_dataset --light-jitter 1.7).
 # unseen (not in all): buildings no run, choice or test has used: the Clearpath office (and its
 # vertex-coloured copy: flat colours, no textures), the floorless TurtleBot3 house, and five
@@ -37,6 +38,12 @@ if [[ $what == train || $what == all ]]; then
     done
     render $D/scenes_train $D/train 500 10
 fi
+if [[ $what == train_wide ]]; then  # more training variety (not in all): 24 more generated
+    # scenes, half of them without a floor mesh (render_dataset assumes and draws a floor)
+    $PY -m scenes.generate --count 24 --seed 3000 --floorless 0.5 --out $D/generated_wide >/dev/null
+    for g in $D/generated_wide/generated_*/; do link "$g/scene.glb" $D/scenes_wide "wide_$(basename "$g")"; done
+    render $D/scenes_wide $D/train_wide 500 15
+fi
 if [[ $what == train_light ]]; then  # same scenes (linked by train) and crops, other light
     [[ -d $D/scenes_train ]] || { echo "run: bash scripts/e2e_data.sh train" >&2; exit 2; }
     render $D/scenes_train $D/train_light 500 10 --light-jitter 1.7
@@ -65,12 +72,13 @@ if [[ $what == unseen ]]; then  # held out too: scored for the final table only
     render $D/scenes_unseen_nofloor $D/unseen 200 13 --assume-floor 0
     # Open-RMF buildings (scenes/rmf_maps; meshes built by scenes.rmf): the two-storey clinic
     # (a scene per storey), an airport terminal, a home, two small offices, and one office
-    # again without its floors (a floor is assumed and drawn); only the crops' cells rendered
+    # again without its floors (a floor is assumed and drawn); 100 crops each, only their
+    # cells rendered (a crop of a large building shares few cells with the others)
     for b in clinic airport_terminal battle_royale triple_H home_world; do
         [[ -f $D/scenes_unseen_rmf/$b.glb ]] || $PY -m scenes.rmf scenes/rmf_maps/$b.building.yaml \
             --out $D/scenes_unseen_rmf/$b.glb
     done
     [[ -f $D/scenes_unseen_rmf/triple_H_nofloor.glb ]] || $PY -m scenes.rmf \
         scenes/rmf_maps/triple_H.building.yaml --no-floors --out $D/scenes_unseen_rmf/triple_H_nofloor.glb
-    render $D/scenes_unseen_rmf $D/unseen 200 14 --only-crop-cells
+    render $D/scenes_unseen_rmf $D/unseen 100 14 --only-crop-cells
 fi

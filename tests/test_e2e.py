@@ -231,6 +231,28 @@ def test_test_time_threshold_and_mirror_act_on_the_view_logits():
         NavMapper(16, threshold=1.0)
 
 
+def test_the_folded_trunk_computes_what_the_trunk_does():
+    """BatchNorm folded into the convolutions (encode's fast path) where it runs on running
+    statistics: in eval mode and for norm="frozen" in training too; not on batch statistics
+    or GroupNorm."""
+    torch.manual_seed(0)
+    images = torch.randint(0, 255, (130, 16, 16, 3), dtype=torch.uint8)
+    for norm in ("batch", "frozen"):
+        mapper = NavMapper(16, norm)
+        for m in mapper.trunk.modules():  # running statistics away from 0 / 1
+            if isinstance(m, torch.nn.BatchNorm2d):
+                m.running_mean.uniform_(-0.5, 0.5)
+                m.running_var.uniform_(0.5, 2.0)
+        mapper.eval()
+        with torch.no_grad():
+            ref = mapper.view_logits(images)
+        torch.testing.assert_close(mapper.encode(images, 64), ref, atol=1e-4, rtol=1e-4)
+        assert mapper.folded_trunk() is not None
+        mapper.train()
+        assert (mapper.folded_trunk() is None) == (norm == "batch")
+    assert NavMapper(16, "group").eval().folded_trunk() is None
+
+
 def test_the_calibration_rule():
     from e2e.evaluate import calibration_choice
 

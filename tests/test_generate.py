@@ -61,3 +61,31 @@ def test_styles_vary_across_scenes():
         assert {st[key] for st in styles} == {True, False}, key
     widths = [st["corridor"] for st in styles]
     assert min(widths) < 1.2 and max(widths) > 1.7
+
+
+def test_floorless_scenes_are_the_same_scenes_without_their_floor(tmp_path):
+    from scenes.slice import NoFloorError
+
+    assert generate.main(["--count", "4", "--out", str(tmp_path / "a"), "--seed", "3"]) == 0
+    assert generate.main(["--count", "4", "--out", str(tmp_path / "b"), "--seed", "3",
+                          "--floorless", "0.5"]) == 0
+    bare = 0
+    for k in range(4):
+        a, b = (tmp_path / n / f"generated_{k:04d}" for n in ("a", "b"))
+        la, lb = (json.loads((d / "layout.json").read_text()) for d in (a, b))
+        assert la["floor"] and la["style"] == lb["style"] and la["doors"] == lb["doors"]
+        if lb["floor"]:
+            assert (a / "scene.glb").read_bytes() == (b / "scene.glb").read_bytes()
+            continue
+        bare += 1
+        full, without = load_mesh(a / "scene.glb"), load_mesh(b / "scene.glb")
+        assert len(without.parts) == len(full.parts) - 2  # the floor and its slab
+        try:
+            slice_mesh(without)
+            raise AssertionError("a floorless scene has a floor level")
+        except NoFloorError:
+            pass
+        # standing on the assumed floor, the same cells are navigable
+        np.testing.assert_array_equal(slice_mesh(without, assume_floor=0.0).navigable,
+                                      slice_mesh(full).navigable)
+    assert bare == 2  # the draw for this seed; each scene's own stream
