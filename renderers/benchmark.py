@@ -30,14 +30,19 @@ BASELINE = {"prepare": False, "msaa": 4, "cluster": 0.0, "shading": "pbr"}
 
 
 def worker(mesh: str, gl: str, views: int, image_size: int, seed: int,
-           settings: dict) -> dict:
-    """Render ``views`` views in this process; returns timings (set-up excluded)."""
+           settings: dict, subdivide: int = 0) -> dict:
+    """Render ``views`` views in this process; returns timings (set-up excluded), the
+    mesh's faces and this process's peak resident memory."""
+    import resource
+
     from renderers.offscreen import ViewRenderer
     from scenes.mesh import load_mesh
     from scenes.slice import slice_mesh
 
     t0 = time.perf_counter()
     m = load_mesh(mesh)
+    for _ in range(subdivide):  # each face into four: a dense mesh, like a scan's
+        m.parts = [p.subdivide() for p in m.parts]
     t1 = time.perf_counter()
     s = slice_mesh(m)
     t2 = time.perf_counter()
@@ -55,14 +60,15 @@ def worker(mesh: str, gl: str, views: int, image_size: int, seed: int,
                 n += 1
         seconds = time.perf_counter() - start
     return {"views": n, "seconds": seconds, "load_s": t1 - t0, "slice_s": t2 - t1,
-            "start": start, "end": start + seconds}
+            "start": start, "end": start + seconds, "faces": len(m.triangles),
+            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
 def run(mesh: str, gl: str, workers: int, views: int, image_size: int, settings: dict,
-        lp_threads: int) -> dict:
+        lp_threads: int, subdivide: int = 0) -> dict:
     cmd = [sys.executable, "-m", "renderers.benchmark", mesh, "--worker", "--gl", gl,
            "--views", str(views), "--image-size", str(image_size),
-           "--settings", json.dumps(settings)]
+           "--settings", json.dumps(settings), "--subdivide", str(subdivide)]
     env = dict(os.environ)
     if lp_threads:
         env["LP_NUM_THREADS"] = str(lp_threads)
@@ -77,7 +83,8 @@ def run(mesh: str, gl: str, workers: int, views: int, image_size: int, settings:
     wall = max(o["end"] for o in outs) - min(o["start"] for o in outs)
     total = sum(o["views"] for o in outs)
     return {"views_per_s": total / wall, "views": total, "load_s": outs[0]["load_s"],
-            "slice_s": outs[0]["slice_s"]}
+            "slice_s": outs[0]["slice_s"], "faces": outs[0]["faces"],
+            "peak_mb": max(o["peak_mb"] for o in outs)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,6 +101,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lp-threads", type=int, default=1,
                     help="LP_NUM_THREADS, llvmpipe's raster threads per process when "
                          "several run at once (1; 0 = Mesa's default, one per core)")
+    ap.add_argument("--subdivide", type=int, default=0, metavar="K",
+                    help="split every face into four K times first (K = 2 makes the small "
+                    "house's 146k faces 2.3 million: a scan-like mesh)")
     ap.add_argument("--json", help="also write the figures here")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
@@ -104,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
 
         select_gl(args.gl[0])
         print(json.dumps(worker(args.mesh, args.gl[0], args.views, args.image_size, args.seed,
-                                json.loads(args.settings))))
+                                json.loads(args.settings), args.subdivide)))
         return 0
     ours = {"prepare": True, "msaa": args.msaa, "cluster": args.cluster,
             "shading": args.shading}
@@ -113,7 +123,8 @@ def main(argv: list[str] | None = None) -> int:
         for n in sorted({1, args.workers}):
             lp = args.lp_threads if n > 1 else 0
             results[f"{gl} x{n}"] = {
-                name: run(args.mesh, gl, n, views, args.image_size, settings, lp)
+                name: run(args.mesh, gl, n, views, args.image_size, settings, lp,
+                          args.subdivide)
                 for name, settings, views in (
                     ("baseline", BASELINE, args.baseline_views or args.views),
                     ("default", ours, args.views))}
@@ -122,20 +133,23 @@ def main(argv: list[str] | None = None) -> int:
           f"baseline); default: cluster {args.cluster} m, msaa "
           f"{args.msaa}, {args.shading} shading; baseline: parts as loaded, msaa 4, pbr; "
           f"LP_NUM_THREADS={args.lp_threads or 'default'} when processes > 1")
-    print("| GL | processes | baseline views/s | default views/s | ratio |")
-    print("|---|---|---|---|---|")
+    print("| GL | processes | baseline views/s | default views/s | ratio | peak MB per process "
+          "(baseline / default) |")
+    print("|---|---|---|---|---|---|")
     for key, r in results.items():
         gl, n = key.split(" x")
         base, new = r["baseline"], r["default"]
         if "error" in base or "error" in new:
-            print(f"| {gl} | {n} | {base.get('error', '')} | {new.get('error', '')} | |")
+            print(f"| {gl} | {n} | {base.get('error', '')} | {new.get('error', '')} | | |")
             continue
         print(f"| {gl} | {n} | {base['views_per_s']:.0f} | {new['views_per_s']:.0f} | "
-              f"{new['views_per_s'] / base['views_per_s']:.1f}x |")
+              f"{new['views_per_s'] / base['views_per_s']:.1f}x | {base['peak_mb']:.0f} / "
+              f"{new['peak_mb']:.0f} |")
     first = next((r["default"] for r in results.values() if "error" not in r["default"]),
                  None)
     if first:
-        print(f"load {first['load_s']:.2f} s, slice {first['slice_s']:.2f} s")
+        print(f"{first['faces']} faces; load{' and subdivide' if args.subdivide else ''} "
+              f"{first['load_s']:.2f} s, slice {first['slice_s']:.2f} s")
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
     return 0

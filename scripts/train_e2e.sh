@@ -150,14 +150,14 @@ case ${1:?name} in
             --flip-pos-weight 0.5 --select plan_accuracy --data $D/train_light \
             --image-size 128 --init-trunk checkpoints/depth_nav128 \
             --threads ${THREADS:-2} --out runs/cand/$1 --run-dir runs/$1 ;;
-    e2e_spt_nav15_128w|e2e_vin_nav15_64w|e2e_gppn_nav15_64w)  # wider training variety: the
-        # shipped recipes (_128l for SPT, _64l for VIN / GPPN) on the training scenes plus
+    e2e_spt_nav15_128w|e2e_spt_nav15_64w|e2e_vin_nav15_64w|e2e_gppn_nav15_64w)  # wider
+        # training variety: the shipped recipe (_128l / _64l) on the training scenes plus
         # train_wide (bash scripts/e2e_data.sh train_wide: 24 more generated scenes, 12 of them
         # floorless, so their views show the floor render_dataset draws), 0.2 epoch of the
         # 34,500 crops (216 steps, the shipped runs' 6,750 crops), through the same frozen
         # planners as the shipped mappers (checkpoints/archive/v1)
         p=${1#e2e_}; p=${p%%_*}
-        size=128; [[ $p == spt ]] || size=64
+        size=${1##*_}; size=${size%w}
         $PY -m e2e.train --planner $p --freeze "${common[@]}" "${frozen[@]}" \
             --flip-pos-weight 0.5 --select plan_accuracy --data $D/train $D/train_wide \
             --epochs 0.2 --image-size $size --init-trunk checkpoints/depth_nav$size \

@@ -442,3 +442,23 @@ def test_a_y_up_export_renders_and_scores_as_its_z_up_original(tmp_path):
         ["--baseline", "trivial", "--data", str(tmp_path / f"r{d}")])) for d in ("z", "y")]
     for key in ("map_accuracy", "plan_accuracy", "cells"):
         assert scores[0][key] == scores[1][key]
+
+
+@pytest.mark.slow
+def test_the_render_benchmark_reports_speed_faces_and_memory(tmp_path, capsys):
+    """renderers.benchmark on a small room, one EGL process, faces split once: the table has
+    views/s, the ratio to the baseline and each process's peak memory; the faces are 4x."""
+    from renderers import benchmark
+    from scenes.mesh import load_mesh
+
+    mesh = write_room(tmp_path / "room.glb", 3.0)
+    faces = len(load_mesh(mesh).triangles)
+    out = tmp_path / "bench.json"
+    assert benchmark.main([str(mesh), "--views", "8", "--gl", "egl", "--workers", "1",
+                           "--subdivide", "1", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if line.startswith("| egl | 1 |"))
+    assert row.count("|") == 7 and "x |" in row
+    assert f"{4 * faces} faces" in text
+    r = json.loads(out.read_text())["egl x1"]
+    assert r["default"]["faces"] == 4 * faces and 50 < r["default"]["peak_mb"] < 8000
