@@ -72,6 +72,54 @@ def table(results: Path, split: str) -> str:
     return "\n".join(lines)
 
 
+#: The rows of ``gain_figure``: (file stem, the trivial map's row through the same planner,
+#: label).
+GAIN_ROWS = (("spt", "trivial", "SPT mapper"), ("gppn", "trivial_gppn", "GPPN mapper"),
+             ("vin", "trivial_vin", "VIN mapper"), ("classical", "trivial", "Classical"))
+
+
+def gain_figure(results: Path, split: str, out: Path) -> list[str]:
+    """Per scene of a split, each mapper's map accuracy and plan accuracy where the map
+    matters minus the trivial map's through the same planner (points; above 0: the learned
+    map pays). Returns the rows drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    def load(stem):
+        f = results / f"{stem}_{split}.json"
+        return json.loads(f.read_text()) if f.exists() else None
+
+    rows = [(load(a), load(b), label) for a, b, label in GAIN_ROWS]
+    rows = [r for r in rows if r[0] and r[1]]
+    if not rows:
+        raise FileNotFoundError(f"{results}: no mapper and trivial-map results for {split}")
+    scenes = sorted({s for r, _, _ in rows for s in r["by_scene"]})
+    fig, axes = plt.subplots(2, 1, figsize=(max(6.0, 0.9 * len(scenes) + 2), 6.4), sharex=True)
+    width = 0.8 / len(rows)
+    x = np.arange(len(scenes))
+    for k, (r, t, label) in enumerate(rows):
+        for ax, key in zip(axes, ("map_accuracy", "plan_accuracy_where_map_matters"),
+                           strict=True):
+            gain = [100 * (r["by_scene"][s].get(key, np.nan) - t["by_scene"][s].get(key, np.nan))
+                    if s in r["by_scene"] and s in t["by_scene"] else np.nan for s in scenes]
+            ax.bar(x + (k - (len(rows) - 1) / 2) * width, gain, width, label=label)
+    for ax, what in zip(axes, ("map accuracy", "plan accuracy where the map matters"),
+                        strict=True):
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_ylabel(f"{what}\nminus the trivial map's (points)", fontsize=8)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=len(rows))
+    axes[1].set_xticks(x, scenes, rotation=30, ha="right", fontsize=8)
+    fig.suptitle(f"What a learned map adds to the trivial one ({split} scenes)", fontsize=10)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return [label for _, _, label in rows]
+
+
 #: The anytime study's rows: (planner, label, paper's success rate %).
 ANYTIME_ROWS = (
     ("spt", "SPT", 78.0), ("gppn", "GPPN", 47.2), ("vin", "VIN", 43.5),
@@ -492,6 +540,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--arm-errors", nargs=3, metavar=("CHECKPOINT", "DATA", "PNG"),
                     default=None, help="draw where a manipulation mapper's configuration "
                     "space is wrong, beside the geometric map's")
+    ap.add_argument("--gain-figure", default=None, metavar="PNG",
+                    help="with the table of --split: also draw each mapper's gain over the "
+                    "trivial map per scene to PNG")
     ap.add_argument("--curves", nargs="+", metavar="LOG", default=None,
                     help="draw learning curves of e2e.train logs (to --figure-out)")
     return ap
@@ -525,6 +576,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         marker = "e2e" if args.split == "test" else f"e2e_{args.split}"  # a table per split
         write_table(args.readme, table(Path(args.results), args.split), marker)
+        if args.gain_figure:
+            drawn = gain_figure(Path(args.results), args.split, Path(args.gain_figure))
+            print(f"wrote {args.gain_figure} ({', '.join(drawn)})")
         if args.figure:
             out = Path(args.figure_out or "docs/e2e_examples.png")
             figure(Path(args.figure[0]), Path(args.figure[1]), out, crops=args.figure_crops)

@@ -72,7 +72,7 @@ if [[ $what == unseen ]]; then  # held out too: scored for the final table only
     render $D/scenes_unseen_nofloor $D/unseen 200 13 --assume-floor 0
     # Open-RMF buildings (scenes/rmf_maps; meshes built by scenes.rmf): the two-storey clinic
     # (a scene per storey), an airport terminal, a home, two small offices, and one office
-    # again without its floors (a floor is assumed and drawn); 100 crops each, only their
+    # again without its floors (a floor is assumed and drawn); 50 crops each, only their
     # cells rendered (a crop of a large building shares few cells with the others)
     for b in clinic airport_terminal battle_royale triple_H home_world; do
         [[ -f $D/scenes_unseen_rmf/$b.glb ]] || $PY -m scenes.rmf scenes/rmf_maps/$b.building.yaml \
@@ -80,5 +80,5 @@ if [[ $what == unseen ]]; then  # held out too: scored for the final table only
     done
     [[ -f $D/scenes_unseen_rmf/triple_H_nofloor.glb ]] || $PY -m scenes.rmf \
         scenes/rmf_maps/triple_H.building.yaml --no-floors --out $D/scenes_unseen_rmf/triple_H_nofloor.glb
-    render $D/scenes_unseen_rmf $D/unseen 100 14 --only-crop-cells
+    render $D/scenes_unseen_rmf $D/unseen 50 14 --only-crop-cells
 fi

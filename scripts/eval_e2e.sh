@@ -34,5 +34,5 @@ done
 if [[ $S == test ]]; then
     $PY -m e2e.report --results $R --split test --figure "$CK" $T
 else
-    $PY -m e2e.report --results $R --split $S
+    $PY -m e2e.report --results $R --split $S --gain-figure docs/e2e_${S}_gain.png
 fi

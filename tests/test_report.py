@@ -259,6 +259,27 @@ def test_e2e_table_adds_where_the_map_matters_once_a_result_has_it(tmp_path):
     assert "| 50.00 / 50.00 | - |" in trivial and "| 25.00 (40 cells) |" in spt
 
 
+def test_gain_figure_draws_the_mappers_that_have_a_trivial_row(tmp_path, capsys):
+    from e2e import report as e2e_report
+
+    def put(stem, m, p):
+        scenes = {s: {"map_accuracy": m, "plan_accuracy": p, "plan_accuracy_where_map_matters": p}
+                  for s in ("house", "office")}
+        (tmp_path / f"{stem}_unseen.json").write_text(json.dumps(
+            {"map_accuracy": m, "plan_accuracy": p, "by_scene": scenes}))
+    put("trivial", 0.8, 0.2)
+    put("spt", 0.9, 0.4)
+    put("gppn", 0.85, 0.3)  # no trivial_gppn row: not drawn
+    readme = tmp_path / "page.md"
+    readme.write_text("<!-- e2e_unseen:start -->\n<!-- e2e_unseen:end -->\n")
+    png = tmp_path / "gain.png"
+    assert e2e_report.main(["--results", str(tmp_path), "--split", "unseen", "--readme",
+                            str(readme), "--gain-figure", str(png)]) == 0
+    assert "(SPT mapper)" in capsys.readouterr().out and png.stat().st_size > 10_000
+    with pytest.raises(FileNotFoundError, match="no mapper and trivial-map results"):
+        e2e_report.gain_figure(tmp_path, "test", png)
+
+
 def test_arm_supervision_figure_prefers_polar_and_marks_the_missing(tmp_path, capsys):
     """The by-supervision bars: the polar run's result where there is one, else the grid's;
     a planner without either is None ("not trained" on the figure); the paper's figures and
