@@ -71,14 +71,16 @@ def render_scene_depth(scene_dir: Path, out: Path, count: int, size: int, seed: 
     """Depth of the four views of ``count`` cells of one rendered scene, at its camera."""
     from renderers.offscreen import ViewRenderer
     from renderers.settings import ViewSettings
-    from scenes.mesh import load_mesh
+    from scenes.mesh import floor_part, load_mesh
 
     t0 = time.perf_counter()
     info = json.loads((scene_dir / "scene.json").read_text())
     grid, cells = scene_grid(scene_dir)
     pick = pick_cells(scene_dir.name, count, len(cells), seed)
     depth = np.zeros((len(pick), 4, size, size), np.float16)
-    mesh = load_mesh(info["mesh"])
+    mesh = load_mesh(info["mesh"], up=info.get("up", "z"))
+    if info.get("floor", "mesh").endswith("drawn"):  # the floor the views show, as rendered
+        mesh.parts.append(floor_part(mesh.bounds, grid.floor_z - 0.002))
     with ViewRenderer(mesh.parts, image_size=size, hfov=info["hfov"], gl=gl,
                       cluster=info.get("cluster", ViewSettings.cluster)) as renderer:
         for i, (r, c) in enumerate(cells[pick]):

@@ -157,7 +157,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
             "chunk": args.chunk, "renderer": f"pyrender/{gl}", "seed": seed,
             "encoding": args.encoding, "jpeg_quality": args.jpeg_quality,
             "only_crop_cells": bool(args.only_crop_cells), "floor": floor,
-            "floor_z": grid.floor_z, "floor_level": level,
+            "floor_z": grid.floor_z, "floor_level": level, "up": args.up,
             "building": building or out_dir.name, "seconds": time.perf_counter() - t0,
             "format_version": FORMAT_VERSION}
     (tmp / "scene.json").write_text(json.dumps(info, indent=2))

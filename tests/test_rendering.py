@@ -338,6 +338,13 @@ def test_a_floorless_mesh_gets_a_drawn_floor_that_looks_like_its_floor(tmp_path,
     data = RenderedScenes(out)
     assert data.info[0]["floor"] == "assumed at z = 0.000, drawn"
     assert data.views(0)[:, :, 24:].mean() > 40  # the views' floor rows are not black
+    # the depth targets see the drawn floor as the views do (no hit reads 0 without it)
+    from e2e import depth
+
+    assert depth.main(["render", str(out), "--out", str(tmp_path / "d"), "--cells", "4"]) == 0
+    with np.load(tmp_path / "d" / "bare.npz") as z:
+        floor_rows = z["depth"][:, :, 24:].astype(float)  # floor (or a wall) in front
+        assert floor_rows.min() > 0.1 and floor_rows.max() < 5
 
 
 def write_two_storeys(path, size=5.0, storey=3.0):
@@ -442,6 +449,15 @@ def test_a_y_up_export_renders_and_scores_as_its_z_up_original(tmp_path):
         ["--baseline", "trivial", "--data", str(tmp_path / f"r{d}")])) for d in ("z", "y")]
     for key in ("map_accuracy", "plan_accuracy", "cells"):
         assert scores[0][key] == scores[1][key]
+    # the depth targets of the Classical baseline too: the mesh loaded with its own up axis
+    from e2e import depth
+
+    for d in ("z", "y"):
+        assert depth.main(["render", str(tmp_path / f"r{d}"), "--out", str(tmp_path / f"d{d}"),
+                           "--cells", "6"]) == 0
+    with np.load(tmp_path / "dz" / "room.npz") as a, np.load(tmp_path / "dy" / "room.npz") as b:
+        np.testing.assert_array_equal(a["cells"], b["cells"])
+        assert np.abs(a["depth"].astype(float) - b["depth"].astype(float)).max() < 0.01
 
 
 @pytest.mark.slow
