@@ -50,7 +50,8 @@ class RenderedScenes:
         roots = [Path(r) for r in (roots if isinstance(roots, list | tuple) else [roots])]
         dirs = []
         for root in roots:
-            found = sorted(p.parent for p in root.glob("*/scene.json"))
+            found = sorted(p.parent for p in root.glob("*/scene.json")
+                           if not p.parent.name.startswith("."))  # not a scene in progress
             if not found:
                 raise RenderedDataError(f"{root}: no rendered scenes (*/scene.json)")
             dirs += found

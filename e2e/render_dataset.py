@@ -202,7 +202,8 @@ def render_mesh(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: 
 
 
 def write_summary(out: Path) -> dict:
-    scenes = [json.loads(p.read_text()) for p in sorted(out.glob("*/scene.json"))]
+    scenes = [json.loads(p.read_text()) for p in sorted(out.glob("*/scene.json"))
+              if not p.parent.name.startswith(".")]  # hidden: a scene still being written
     summary = {
         "scenes": len(scenes),
         "navigable_cells": sum(s["navigable_cells"] for s in scenes),
@@ -231,10 +232,22 @@ def iter_jobs(fn, jobs: list, workers: int):
         import multiprocessing as mp
 
         os.environ.setdefault("LP_NUM_THREADS", "1")
-        with mp.get_context("spawn").Pool(workers) as pool:
+        with mp.get_context("spawn").Pool(workers, initializer=die_with_parent) as pool:
             yield from pool.imap_unordered(fn, jobs)
     else:
         yield from map(fn, jobs)
+
+
+def die_with_parent() -> None:
+    """In a worker process: be killed when the process that started it dies (Linux), so a
+    killed run leaves no worker finishing a scene with the settings of the run before."""
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # not Linux: a killed run's workers finish their scene
 
 
 def map_jobs(fn, jobs: list, workers: int) -> list:

@@ -478,3 +478,45 @@ def test_the_render_benchmark_reports_speed_faces_and_memory(tmp_path, capsys):
     assert f"{4 * faces} faces" in text
     r = json.loads(out.read_text())["egl x1"]
     assert r["default"]["faces"] == 4 * faces and 50 < r["default"]["peak_mb"] < 8000
+
+
+def test_a_killed_render_leaves_no_worker_behind(tmp_path):
+    """Kill render_dataset (SIGKILL) while its two worker processes render: the workers die
+    with it, so no scene of the killed run is finished later behind a rerun's back."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    (tmp_path / "scenes").mkdir()
+    for k in range(3):
+        write_room(tmp_path / "scenes" / f"room{k}.glb", 6.0, seed=k)
+    out = tmp_path / "r"
+    proc = subprocess.Popen([sys.executable, "-m", "e2e.render_dataset", str(tmp_path / "scenes"),
+                             "--out", str(out), "--workers", "2", "--image-size", "64",
+                             "--maps-per-scene", "2", "--size", "6"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def children() -> list[int]:
+        try:
+            with open(f"/proc/{proc.pid}/task/{proc.pid}/children") as f:
+                return [int(p) for p in f.read().split()]
+        except FileNotFoundError:
+            return []
+
+    deadline = time.time() + 60
+    while len(children()) < 2 and time.time() < deadline:
+        time.sleep(0.2)
+    workers = children()
+    assert len(workers) >= 2, "the pool did not start"
+    while not list(out.glob(".*.tmp")) and time.time() < deadline:
+        time.sleep(0.2)  # a worker is writing a scene
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    time.sleep(3)
+    alive = [p for p in workers if os.path.exists(f"/proc/{p}") and
+             open(f"/proc/{p}/stat").read().split()[2] != "Z"]
+    for p in alive:  # do not leave them running if the test fails
+        os.kill(p, signal.SIGKILL)
+    assert not alive, f"workers {alive} outlived the killed run"
