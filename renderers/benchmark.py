@@ -26,6 +26,9 @@ from renderers.settings import COMPASS, ViewSettings
 
 DEFAULT_MESH = Path(__file__).resolve().parents[1] / "scenes" / "small_house" / "scene.glb"
 
+#: The baseline: pyrender as it draws a loaded mesh, except that its shader programs are kept
+#: across frames (stock pyrender compiles them again every frame on OSMesa and grows by
+#: megabytes a view: the out-of-memory kill once seen here; on EGL it keeps them itself).
 BASELINE = {"prepare": False, "msaa": 4, "cluster": 0.0, "shading": "pbr"}
 
 
@@ -131,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{Path(args.mesh).parent.name}, {args.image_size}x{args.image_size}, "
           f"{args.views} views per process ({args.baseline_views or args.views} for the "
           f"baseline); default: cluster {args.cluster} m, msaa "
-          f"{args.msaa}, {args.shading} shading; baseline: parts as loaded, msaa 4, pbr; "
+          f"{args.msaa}, {args.shading} shading; baseline: parts as loaded, msaa 4, pbr "
+          "(programs kept across frames); "
           f"LP_NUM_THREADS={args.lp_threads or 'default'} when processes > 1")
     print("| GL | processes | baseline views/s | default views/s | ratio | peak MB per process "
           "(baseline / default) |")

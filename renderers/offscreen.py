@@ -193,8 +193,10 @@ class ViewRenderer:
     pays for per sample; 0 (the default) renders one sample per pixel, ~1.5x faster.
     ``shading="diffuse"`` (the default) lights surfaces with pyrender's colour pipeline
     but no specular highlights (``shaders/diffuse.frag``), about half the cost per
-    pixel of its ``"pbr"`` shader. ``prepare=False`` uploads the parts as they are and
-    keeps pyrender's own shader cache (the benchmark's baseline; see ``_program_cache``).
+    pixel of its ``"pbr"`` shader. ``prepare=False`` uploads the parts as they are (the
+    benchmark's baseline); ``keep_programs=False`` keeps pyrender's own shader cache, which on
+    OSMesa compiles every program again each frame and grows by megabytes a view (see
+    ``_program_cache``; the benchmark's baseline keeps its programs, so its memory is bounded).
     """
 
     def __init__(self, parts: list, image_size: int = ViewSettings.image_size,
@@ -202,7 +204,7 @@ class ViewRenderer:
                  ambient: float = ViewSettings.ambient, light: float = ViewSettings.light,
                  cluster: float = ViewSettings.cluster,
                  msaa: int = ViewSettings.msaa, shading: str = ViewSettings.shading,
-                 prepare: bool = True) -> None:
+                 prepare: bool = True, keep_programs: bool = True) -> None:
         if shading not in SHADINGS:
             raise RendererError(f"unknown shading '{shading}' (diffuse or pbr)")
         self.gl = select_gl(gl)
@@ -222,7 +224,7 @@ class ViewRenderer:
             self.renderer = pyrender.OffscreenRenderer(image_size, image_size)
         except Exception as e:  # pyrender/PyOpenGL raise many kinds
             raise RendererError(f"cannot open a {self.gl} offscreen context: {e}") from e
-        if prepare or shading == "diffuse":
+        if keep_programs or shading == "diffuse":
             self.renderer._renderer._program_cache = _program_cache(shading == "diffuse")
 
     def render(self, position: np.ndarray, direction: tuple[float, float],
