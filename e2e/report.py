@@ -79,9 +79,9 @@ GAIN_ROWS = (("spt", "trivial", "SPT mapper"), ("gppn", "trivial_gppn", "GPPN ma
 
 
 def gain_figure(results: Path, split: str, out: Path) -> list[str]:
-    """Per scene of a split, each mapper's map accuracy and plan accuracy where the map
-    matters minus the trivial map's through the same planner (points; above 0: the learned
-    map pays). Returns the rows drawn."""
+    """Per scene of a split, each mapper's map accuracy, plan accuracy and plan accuracy where
+    the map matters minus the trivial map's through the same planner (points; above 0: the
+    learned map pays). Returns the rows drawn."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -96,22 +96,22 @@ def gain_figure(results: Path, split: str, out: Path) -> list[str]:
     if not rows:
         raise FileNotFoundError(f"{results}: no mapper and trivial-map results for {split}")
     scenes = sorted({s for r, _, _ in rows for s in r["by_scene"]})
-    fig, axes = plt.subplots(2, 1, figsize=(max(6.0, 0.9 * len(scenes) + 2), 6.4), sharex=True)
+    keys = ("map_accuracy", "plan_accuracy", "plan_accuracy_where_map_matters")
+    fig, axes = plt.subplots(3, 1, figsize=(max(6.0, 0.9 * len(scenes) + 2), 8.4), sharex=True)
     width = 0.8 / len(rows)
     x = np.arange(len(scenes))
     for k, (r, t, label) in enumerate(rows):
-        for ax, key in zip(axes, ("map_accuracy", "plan_accuracy_where_map_matters"),
-                           strict=True):
+        for ax, key in zip(axes, keys, strict=True):
             gain = [100 * (r["by_scene"][s].get(key, np.nan) - t["by_scene"][s].get(key, np.nan))
                     if s in r["by_scene"] and s in t["by_scene"] else np.nan for s in scenes]
             ax.bar(x + (k - (len(rows) - 1) / 2) * width, gain, width, label=label)
-    for ax, what in zip(axes, ("map accuracy", "plan accuracy where the map matters"),
-                        strict=True):
+    for ax, what in zip(axes, ("map accuracy", "plan accuracy", "plan accuracy\nwhere the map "
+                                "matters"), strict=True):
         ax.axhline(0, color="k", lw=0.8)
         ax.set_ylabel(f"{what}\nminus the trivial map's (points)", fontsize=8)
         ax.grid(axis="y", alpha=0.3)
     axes[0].legend(fontsize=8, ncol=len(rows))
-    axes[1].set_xticks(x, scenes, rotation=30, ha="right", fontsize=8)
+    axes[-1].set_xticks(x, scenes, rotation=30, ha="right", fontsize=8)
     fig.suptitle(f"What a learned map adds to the trivial one ({split} scenes)", fontsize=10)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
