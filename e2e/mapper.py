@@ -178,7 +178,7 @@ class NavMapper(nn.Module):
 
     def folded_trunk(self) -> nn.Module | None:
         """A copy of the trunk with each BatchNorm folded into the convolution before it
-        (the same function up to rounding, about 1.3x faster on a CPU), while every
+        (the same function up to rounding; 1.1-1.4x per evaluated crop on a CPU), while every
         BatchNorm runs on its running statistics (eval mode, or ``norm="frozen"``); None
         otherwise (GroupNorm, or BatchNorm on batch statistics)."""
         from torch.nn.utils.fusion import fuse_conv_bn_eval
