@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from e2e.render_dataset import finished_scenes
 from e2e.views import ViewsFileError, decode_views, load_views_file, read_views_entries
 from scenes.crops import rotated_view_order
 
@@ -50,8 +51,7 @@ class RenderedScenes:
         roots = [Path(r) for r in (roots if isinstance(roots, list | tuple) else [roots])]
         dirs = []
         for root in roots:
-            found = sorted(p.parent for p in root.glob("*/scene.json")
-                           if not p.parent.name.startswith("."))  # not a scene in progress
+            found = finished_scenes(root)
             if not found:
                 raise RenderedDataError(f"{root}: no rendered scenes (*/scene.json)")
             dirs += found

@@ -201,9 +201,15 @@ def render_mesh(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: 
     return done
 
 
+def finished_scenes(root: Path) -> list[Path]:
+    """The scene folders of a dataset folder, sorted: those with a ``scene.json``, except
+    hidden ones (``.NAME.tmp``: a scene still being written, renamed when complete)."""
+    return sorted(p.parent for p in Path(root).glob("*/scene.json")
+                  if not p.parent.name.startswith("."))
+
+
 def write_summary(out: Path) -> dict:
-    scenes = [json.loads(p.read_text()) for p in sorted(out.glob("*/scene.json"))
-              if not p.parent.name.startswith(".")]  # hidden: a scene still being written
+    scenes = [json.loads((d / "scene.json").read_text()) for d in finished_scenes(out)]
     summary = {
         "scenes": len(scenes),
         "navigable_cells": sum(s["navigable_cells"] for s in scenes),

@@ -215,6 +215,16 @@ def test_training_keeps_a_frozen_planner_and_writes_a_checkpoint(rendered, tmp_p
     assert linfo["kept"] == "the final weights"
 
 
+def test_a_scene_still_being_written_is_no_scene(rendered, tmp_path):
+    """A hidden ``.NAME.tmp`` folder (render_dataset's scene in progress) is left out of the
+    dataset and its summary, even once its scene.json is written."""
+    data = tmp_path / "r"
+    shutil.copytree(rendered / "r16", data)
+    shutil.copytree(data / "a", data / ".c.tmp")
+    assert RenderedScenes(data).names == ["a", "b"]
+    assert [s["scene"] for s in render_dataset.write_summary(data)["per_scene"]] == ["a", "b"]
+
+
 def test_test_time_threshold_and_mirror_act_on_the_view_logits():
     torch.manual_seed(0)
     mapper = NavMapper(16).eval()
