@@ -8,7 +8,8 @@ cell once (view k faces the neighbour along action k; see ``renderers.offscreen`
 sample ``--maps-per-scene`` rotated MxM crops that index into those views. A scene is
 written to a hidden temporary folder and renamed when complete, so a killed run never
 leaves a half-written scene, and a rerun skips the finished ones. ``--shard i/n`` takes
-every n-th scene (sorted by path) starting at i, to split scenes over machines.
+every n-th scene (sorted by path) starting at i, to split scenes over machines; ``--only``
+renders the named scenes alone, each with the seed it has in the whole folder.
 
 Layout: ``DIR/<scene>/grid.npz`` (the slice and ``cells``, the navigable cells in view
 order; with ``--only-crop-cells`` only those some crop uses), ``views_NNN.npz`` (``views``
@@ -297,6 +298,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gl", choices=("auto", "egl", "osmesa"), default="auto")
     ap.add_argument("--workers", type=int, default=1, help="scenes rendered in parallel")
     ap.add_argument("--shard", default="0/1", help="i/n: this machine's share of the scenes")
+    ap.add_argument("--only", default="", metavar="NAME[,NAME...]",
+                    help="render only these scenes (folder names), with the crop seeds they "
+                    "get in a run over the whole folder (to render some scenes first)")
     ap.add_argument("--chunk", type=int, default=256, help="cells per views file (256)")
     ViewSettings.add_arguments(ap, ("cluster", "msaa", "shading", "ambient", "light"))
     ap.add_argument("--light-jitter", type=float, default=1.0, metavar="F",
@@ -325,9 +329,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out.mkdir(parents=True, exist_ok=True)
     seeds = np.random.SeedSequence(args.seed).generate_state(len(meshes))
+    only = {name for name in args.only.split(",") if name}
+    unknown = only - {scene_name(mesh, root) for mesh in meshes}
+    if unknown:
+        print(f"error: --only: no scene {', '.join(sorted(unknown))} under {root}",
+              file=sys.stderr)
+        return 2
     jobs = []
     for k, mesh in enumerate(meshes):
-        if k % n != i:
+        if k % n != i or (only and scene_name(mesh, root) not in only):
             continue
         out_dir = out / scene_name(mesh, root)
         if (out_dir / "scene.json").exists():

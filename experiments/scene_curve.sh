@@ -22,8 +22,10 @@ for n in "${sizes[@]}"; do
     [[ -f $out ]] && { echo "skip $n: $out exists"; continue; }
     pick=runs/curve/data_$n
     if [[ ! -d $pick ]]; then  # N buildings: the first N of one seeded shuffle (nested sets)
-        mkdir -p "$pick"
         if [[ $n == 69 ]]; then
+            have=$(ls -d $D/train/*/scene.json $D/train_wide/*/scene.json 2>/dev/null | wc -l)
+            [[ $have == 69 ]] || { echo "error: $have of the 69 training scenes rendered" >&2; exit 2; }
+            mkdir -p "$pick"
             for s in $D/train/*/ $D/train_wide/*/; do ln -sfn "$(realpath "$s")" "$pick/"; done
         else
             $PY - "$n" "$pick" <<'EOF'
@@ -31,10 +33,19 @@ import os, sys
 from pathlib import Path
 import numpy as np
 n, pick = int(sys.argv[1]), Path(sys.argv[2])
-scenes = sorted(p.parent for p in Path("data/e2e/train").glob("*/scene.json"))
-order = np.random.default_rng(2026).permutation(len(scenes))
-for i in sorted(order[:n]):
-    os.symlink(scenes[i].resolve(), pick / scenes[i].name)
+# drawn from the training buildings (the meshes scripts/e2e_data.sh links), not from the
+# scenes rendered so far, so a pick does not depend on how far rendering got
+names = sorted(p.stem for p in Path("data/e2e/scenes_train").glob("*.glb"))
+order = np.random.default_rng(2026).permutation(len(names))
+chosen = [names[i] for i in sorted(order[:n])]
+missing = [s for s in chosen if not (Path("data/e2e/train") / s / "scene.json").exists()]
+if missing:
+    sys.exit(f"error: not rendered yet in data/e2e/train: {', '.join(missing)} (render them "
+             f"first: python -m e2e.render_dataset data/e2e/scenes_train --out data/e2e/train "
+             f"--maps-per-scene 500 --seed 10 --only {','.join(missing)})")
+pick.mkdir(parents=True)
+for s in chosen:
+    os.symlink((Path("data/e2e/train") / s).resolve(), pick / s)
 EOF
         fi
     fi

@@ -520,3 +520,23 @@ def test_a_killed_render_leaves_no_worker_behind(tmp_path):
     for p in alive:  # do not leave them running if the test fails
         os.kill(p, signal.SIGKILL)
     assert not alive, f"workers {alive} outlived the killed run"
+
+
+def test_render_only_named_scenes_keeps_their_seeds(tmp_path, capsys):
+    from e2e import render_dataset
+
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    write_room(scenes / "a.glb", 4.0, seed=1)
+    write_room(scenes / "b.glb", 4.5, seed=2)
+    args = ["--size", "8", "--maps-per-scene", "2", "--image-size", "16", "--seed", "7"]
+    assert render_dataset.main([str(scenes), "--out", str(tmp_path / "one"), *args,
+                                "--only", "b"]) == 0
+    assert not (tmp_path / "one" / "a").exists()
+    assert render_dataset.main([str(scenes), "--out", str(tmp_path / "all"), *args]) == 0
+    one, full = (json.loads((tmp_path / d / "b" / "scene.json").read_text())["seed"]
+                 for d in ("one", "all"))
+    assert one == full  # the seed b has in the whole folder, not that of a folder of one
+    assert render_dataset.main([str(scenes), "--out", str(tmp_path / "x"), *args,
+                                "--only", "b,c"]) == 2
+    assert "no scene c" in capsys.readouterr().err
