@@ -77,6 +77,56 @@ def _flat(lo, hi, rgb):
     return b
 
 
+#: Public furniture and object models (scripts/import_furniture.py; SOURCE.txt beside them)
+FURNITURE_DIR = Path(__file__).parent / "furniture"
+#: A model may be scaled by this much (either way) to fit the place of the box it replaces
+FIT_SCALE = (0.5, 1.6)
+
+
+def furniture_library(folder: Path = FURNITURE_DIR) -> dict[str, list]:
+    """The bundled models by role ("furniture", "clutter"): lists of (name, meshes), each
+    model's footprint centred on the origin and its bottom at z = 0 (``models.json``)."""
+    import trimesh
+
+    manifest = folder / "models.json"
+    if not manifest.exists():
+        raise FileNotFoundError(f"{manifest}: no furniture models (scripts/import_furniture.py)")
+    library: dict[str, list] = {}
+    for name, info in json.loads(manifest.read_text()).items():
+        path = folder / f"{name}.glb"
+        try:
+            meshes = trimesh.load(path, force="scene").dump()
+        except Exception as exc:  # noqa: BLE001 - any loader error: name the file
+            raise ValueError(f"{path}: cannot load furniture model ({exc})") from exc
+        library.setdefault(info["role"], []).append((name, meshes))
+    return library
+
+
+def _placed(models: list[tuple[str, list]], lo, hi,
+            rng: np.random.Generator) -> tuple[str, list] | None:
+    """One of ``models`` (name, meshes), drawn among those that fit, turned by a multiple of
+    90 degrees about z and scaled uniformly to fill the footprint of the box ``lo``..``hi``
+    (standing on its bottom): its name and posed copies of its meshes. A model fits when
+    that scale is within FIT_SCALE; None when none does."""
+    import trimesh
+
+    turn = int(rng.integers(4))
+    fits = []
+    for name, meshes in models:
+        ext = np.max([m.bounds[1] for m in meshes], 0) - np.min([m.bounds[0] for m in meshes], 0)
+        mx, my = (ext[1], ext[0]) if turn % 2 else (ext[0], ext[1])
+        k = min((hi[0] - lo[0]) / mx, (hi[1] - lo[1]) / my)
+        if FIT_SCALE[0] <= k <= FIT_SCALE[1]:
+            fits.append((name, meshes, k))
+    if not fits:
+        return None
+    name, meshes, k = fits[rng.integers(len(fits))]
+    spin = trimesh.transformations.rotation_matrix(turn * np.pi / 2, (0, 0, 1))
+    at = trimesh.transformations.translation_matrix(
+        [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
+    return name, [m.copy().apply_transform(at @ np.diag([k, k, k, 1.0]) @ spin) for m in meshes]
+
+
 def _texture(rng: np.random.Generator, base: np.ndarray, kinds: tuple[str, ...]):
     """A 64 px procedural texture: tiles, planks, stripes, plaster noise or bricks."""
     from PIL import Image
@@ -189,8 +239,10 @@ def _wall_with_doors(axis: str, at: float, span: tuple[float, float], doors: lis
     return pieces
 
 
-def _furniture(room: Room, rng: np.random.Generator, keep_clear: list[tuple]) -> list:
-    """Tables, shelves and beds: boxes kept off the doorways' approach."""
+def _furniture(room: Room, rng: np.random.Generator, keep_clear: list[tuple],
+               swap=None) -> list:
+    """Tables, shelves and beds: boxes kept off the doorways' approach. ``swap(lo, hi)``, when
+    given, may return a public model to stand in the box's place instead (None: keep it)."""
     out = []
     for _ in range(rng.integers(1, 5)):
         kind = rng.choice(["table", "shelf", "bed", "cabinet"])
@@ -208,7 +260,10 @@ def _furniture(room: Room, rng: np.random.Generator, keep_clear: list[tuple]) ->
                for cx, cy in keep_clear):
             continue
         rgb = rng.integers(30, 240, 3)
-        if kind == "table":  # a top on four legs: free space underneath
+        model = swap((x, y, 0.0), (x + sx, y + sy, h)) if swap else None
+        if model:
+            out += model
+        elif kind == "table":  # a top on four legs: free space underneath
             out.append(_flat((x, y, h - 0.05), (x + sx, y + sy, h), rgb))
             for lx, ly in ((x, y), (x + sx - 0.06, y), (x, y + sy - 0.06),
                            (x + sx - 0.06, y + sy - 0.06)):
@@ -219,9 +274,10 @@ def _furniture(room: Room, rng: np.random.Generator, keep_clear: list[tuple]) ->
 
 
 def _clutter(room: Room, rng: np.random.Generator, keep_clear: list[tuple],
-             style: Style) -> list:
+             style: Style, swap=None) -> list:
     """Small objects of many heights (boxes 0.15-1.2 m, obstacles), rugs (2 cm, free) and
-    wall shelves above 1.6 m (free below), kept off the doorways' approach."""
+    wall shelves above 1.6 m (free below), kept off the doorways' approach; ``swap`` as in
+    ``_furniture``, for the boxes."""
     out = []
     w, d = room.x1 - room.x0, room.y1 - room.y0
     for _ in range(rng.integers(0, style.clutter + 1)):
@@ -244,7 +300,9 @@ def _clutter(room: Room, rng: np.random.Generator, keep_clear: list[tuple],
         if kind != "rug" and any(x - 0.8 < cx < x + sx + 0.8 and y - 0.8 < cy < y + sy + 0.8
                                  for cx, cy in keep_clear):
             continue
-        out.append(_flat((x, y, z0), (x + sx, y + sy, z1), style.colour(rng, lo=30)))
+        colour = style.colour(rng, lo=30)
+        model = swap((x, y, z0), (x + sx, y + sy, z1)) if swap and kind == "box" else None
+        out += model or [_flat((x, y, z0), (x + sx, y + sy, z1), colour)]
     return out
 
 
@@ -264,16 +322,37 @@ def _pillars(room: Room, rng: np.random.Generator, keep_clear: list[tuple],
 
 
 def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
-                   min_room: float = 2.5, floorless: float = 0.0):
+                   min_room: float = 2.5, floorless: float = 0.0, furniture: float = 0.0,
+                   library: dict[str, list] | None = None):
     """A trimesh.Scene and a description of its layout (with its ``style``). With
     probability ``floorless`` (drawn on a stream of its own, so the rest of the scene is the
     same either way) the floor mesh is left out, as in meshes that have none; the renderer
-    then assumes and draws one (``e2e.render_dataset``)."""
+    then assumes and draws one (``e2e.render_dataset``). With ``furniture`` > 0, each
+    furniture and clutter box is replaced with that probability by a public model of the
+    same role (``furniture_library``, or ``library``) scaled into its place, also drawn on
+    a stream of its own: the layout, and every box not replaced, stay the same."""
     import trimesh
     from trimesh.visual.material import SimpleMaterial
 
     rng = np.random.default_rng(seed)
     style = Style.draw(rng)
+    swaps = {"furniture": None, "clutter": None}
+    models_used: list[str] = []
+    if furniture > 0:
+        library = furniture_library() if library is None else library
+        pick = np.random.default_rng([seed, 3])
+
+        def make_swap(role):
+            def swap(lo, hi):
+                if pick.random() >= furniture or not library.get(role):
+                    return None
+                placed = _placed(library[role], lo, hi, pick)
+                if placed is None:
+                    return None
+                models_used.append(placed[0])
+                return placed[1]
+            return swap
+        swaps = {role: make_swap(role) for role in swaps}
     w, d = (float(np.round(rng.uniform(*size) * 4) / 4) for _ in range(2))
     rooms: list[Room] = []
     walls: list[tuple] = []
@@ -303,9 +382,9 @@ def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
                    ((0, -t, 0), (w, 0, top)), ((0, d, 0), (w, d + t, top))):
         parts.append(_textured_box(lo, hi, materials[0]) if materials else _flat(lo, hi, outer))
     for room in rooms:
-        parts += _furniture(room, rng, doors_at)
+        parts += _furniture(room, rng, doors_at, swaps["furniture"])
         if not room.corridor:
-            parts += _clutter(room, rng, doors_at, style)
+            parts += _clutter(room, rng, doors_at, style, swaps["clutter"])
             if style.open_plan and min(room.x1 - room.x0, room.y1 - room.y0) > 5.0:
                 parts += _pillars(room, rng, doors_at, outer)
     if no_floor:
@@ -313,7 +392,7 @@ def generate_scene(seed: int, size: tuple[float, float] = (8.0, 16.0),
     scene = trimesh.Scene(parts)
     layout = {"seed": seed, "size_m": [w, d], "rooms": len(rooms), "walls": len(walls),
               "doors": len(doors_at), "parts": len(parts), "style": asdict(style),
-              "floor": not no_floor}
+              "floor": not no_floor, "models": sorted(models_used)}
     return scene, layout
 
 
@@ -326,18 +405,26 @@ def main(argv: list[str] | None = None) -> int:
                     help="building side in metres, uniform in MIN..MAX (8 16)")
     ap.add_argument("--floorless", type=float, default=0.0, metavar="P",
                     help="the share of scenes left without a floor mesh (0)")
+    ap.add_argument("--furniture", type=float, default=0.0, metavar="P",
+                    help="replace each furniture / clutter box with probability P by a public "
+                    "model (scenes/furniture: Gazebo models, CC-BY-3.0) scaled into its place (0)")
     args = ap.parse_args(argv)
+    if not 0 <= args.furniture <= 1 or not 0 <= args.floorless <= 1:
+        ap.error("--furniture and --floorless are probabilities in [0, 1]")
+    library = furniture_library() if args.furniture > 0 else None
     out = Path(args.out)
     seeds = np.random.SeedSequence(args.seed).generate_state(args.count)
     for k, s in enumerate(seeds):
-        scene, layout = generate_scene(int(s), tuple(args.size), floorless=args.floorless)
+        scene, layout = generate_scene(int(s), tuple(args.size), floorless=args.floorless,
+                                       furniture=args.furniture, library=library)
         path = out / f"generated_{k:04d}" / "scene.glb"
         atomic_write(path, lambda t, scene=scene: scene.export(t, file_type="glb"))
         (path.parent / "layout.json").write_text(json.dumps(
             {**layout, "run_seed": args.seed, "index": k}, indent=2))
         print(f"{path}: {layout['size_m'][0]:.2f} x {layout['size_m'][1]:.2f} m, "
               f"{layout['rooms']} rooms, {layout['doors']} doorways, {layout['parts']} parts"
-              + ("" if layout["floor"] else ", no floor"))
+              + ("" if layout["floor"] else ", no floor")
+              + (f", {len(layout['models'])} public models" if layout["models"] else ""))
     return 0
 
 

@@ -2,9 +2,11 @@
 # The end-to-end navigation datasets: generated + real training scenes, real validation
 # scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
 # are skipped. Usage: bash scripts/e2e_data.sh [train|train_wide|train_light|val|val_light|test|
-# unseen|all] (default all). train_wide (not in all): 24 more generated training scenes, half of
-# them floorless. train_light / val_light (not in all): the training / validation scenes and
-# crops again, each scene's light strengths drawn at random (render_dataset --light-jitter 1.7).
+# train_furnished|unseen|all] (default all). train_wide (not in all): 24 more generated
+# training scenes, half of them floorless. train_furnished (not in all): 24 more, where each
+# furniture and clutter box is a public Gazebo model (scenes/furniture) with probability 0.6.
+# train_light / val_light (not in all): the training / validation scenes and crops again,
+# each scene's light strengths drawn at random (render_dataset --light-jitter 1.7).
 # unseen (not in all): buildings no run, choice or test has used: the Clearpath office (and its
 # vertex-coloured copy: flat colours, no textures), the floorless TurtleBot3 house, and five
 # Open-RMF buildings (scenes/rmf_maps; the clinic has two storeys), one of them also without
@@ -43,6 +45,13 @@ if [[ $what == train_wide ]]; then  # more training variety (not in all): 24 mor
     $PY -m scenes.generate --count 24 --seed 3000 --floorless 0.5 --out $D/generated_wide >/dev/null
     for g in $D/generated_wide/generated_*/; do link "$g/scene.glb" $D/scenes_wide "wide_$(basename "$g")"; done
     render $D/scenes_wide $D/train_wide 500 15
+fi
+if [[ $what == train_furnished ]]; then  # public furniture models in place of boxes
+    $PY -m scenes.generate --count 24 --seed 4000 --furniture 0.6 --out $D/generated_furnished >/dev/null
+    for g in $D/generated_furnished/generated_*/; do
+        link "$g/scene.glb" $D/scenes_furnished "furnished_$(basename "$g")"
+    done
+    render $D/scenes_furnished $D/train_furnished 500 16
 fi
 if [[ $what == train_light ]]; then  # same scenes (linked by train) and crops, other light
     [[ -d $D/scenes_train ]] || { echo "run: bash scripts/e2e_data.sh train" >&2; exit 2; }

@@ -163,6 +163,14 @@ case ${1:?name} in
             --epochs 0.2 --image-size $size --init-trunk checkpoints/depth_nav$size \
             --planner-checkpoint checkpoints/archive/v1/${p}_nav15 \
             --threads ${THREADS:-1} --out runs/cand/$1 --run-dir runs/$1 ;;
+    e2e_spt_nav15_64wf)  # _64w with public furniture (bash scripts/e2e_data.sh
+        # train_furnished: 24 more generated scenes, each furniture / clutter box a Gazebo
+        # model with probability 0.6): 0.15 epoch of the 46,500 crops (218 steps, as _64w)
+        $PY -m e2e.train --planner spt --freeze "${common[@]}" "${frozen[@]}" \
+            --flip-pos-weight 0.5 --select plan_accuracy \
+            --data $D/train $D/train_wide $D/train_furnished --epochs 0.15 --image-size 64 \
+            --init-trunk checkpoints/depth_nav64 --planner-checkpoint checkpoints/archive/v1/spt_nav15 \
+            --threads ${THREADS:-1} --out runs/cand/$1 --run-dir runs/$1 ;;
     e2e_spt_nav15_64soft|e2e_spt_nav15_64soft_ft)  # the fine-tuning ablation: the flip
         # estimator plans without gradient, so both use the loss's gradient through the soft
         # map (--estimator soft), with the frozen planner (_64soft) or the planner trained
