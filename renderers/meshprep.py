@@ -10,7 +10,7 @@ So before a scene is uploaded, :func:`prepare_parts`
 - concatenates the textured parts that share a material (apart from its image) into
   one mesh whose texture is an atlas of their images. A part whose UVs repeat its
   image (run outside [0, 1]) has the image tiled that many times first, so repeated
-  textures survive.
+  textures survive; one that repeats too often for that keeps its own image.
 
 The caller's meshes are never modified.
 """
@@ -23,6 +23,10 @@ import numpy as np
 
 #: Largest side, in pixels, of one (tiled) image inside an atlas.
 MAX_TILED = 1024
+#: Fewest pixels a side one repeat of an image may keep in the atlas: a part whose tiling
+#: would squeeze it below this (a large floor whose texture repeats every metre) keeps its
+#: own image, which the GL repeats (one draw call more), instead of a flat-looking blur.
+MIN_TILE_PX = 16
 #: Pixels of edge colour around each atlas image, against bleeding under filtering.
 PADDING = 4
 
@@ -114,7 +118,8 @@ def _base_colour(material) -> np.ndarray:
 
 def _tiled(img: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """The image repeated as often as ``uv`` runs over it, and uv mapped into [0, 1]; None
-    if that would need more than MAX_TILED / 4 repeats along a side."""
+    if that would need more than MAX_TILED / 4 repeats along a side, or shrink one repeat
+    below MIN_TILE_PX pixels a side to fit in MAX_TILED."""
     from PIL import Image
 
     lo = np.floor(uv.min(axis=0) + 1e-6)
@@ -125,6 +130,8 @@ def _tiled(img: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray] | N
         return None
     h, w = img.shape[:2]
     scale = min(1.0, MAX_TILED / (reps[0] * w), MAX_TILED / (reps[1] * h))
+    if min(w, h) * scale < MIN_TILE_PX:
+        return None
     if scale < 1.0:
         size = (max(4, int(w * scale)), max(4, int(h * scale)))
         img = np.asarray(Image.fromarray(img).resize(size, Image.BILINEAR))

@@ -46,12 +46,12 @@ def textured_scene():
     return parts + [ball]
 
 
-def views(parts, **settings):
+def views(parts, pitch=0.0, **settings):
     from renderers.offscreen import ViewRenderer
     from renderers.settings import COMPASS
 
     with ViewRenderer(parts, image_size=64, msaa=0, **settings) as r:
-        return np.stack([r.render((x, y, 1.25), d).astype(float)
+        return np.stack([r.render((x, y, 1.25), d, pitch=pitch).astype(float)
                          for x, y in ((0.8, 0.8), (2.2, 1.7)) for d in COMPASS])
 
 
@@ -172,3 +172,23 @@ def test_osmesa_compiles_each_program_once():
     ours, stock = (int(x) for x in proc.stdout.split())
     assert ours == 1
     assert stock == 4  # what the fix is for (fails if pyrender or PyOpenGL change)
+
+
+def test_textures_repeated_too_often_for_the_atlas_keep_their_detail():
+    """A floor whose image repeats 100 times a side would be squeezed to 10 px a repeat in
+    the atlas, a flat colour from the camera (the Open-RMF airport's floors: 4.7 px); such a
+    part keeps its own image and the GL repeats it, so it renders as without preparation."""
+    from renderers.meshprep import MIN_TILE_PX, prepare_parts
+
+    floor = textured_box((-5, -5, -0.1), (5, 5, 0), checker((230, 230, 230), (20, 20, 20),
+                                                            n=64, cells=4), 100.0)
+    wall = textured_box((-5, 3, 0), (5, 3.1, 2.5), checker((200, 0, 0), (0, 0, 200)))
+    parts = [floor, wall]
+    prepared = prepare_parts(parts, cluster=0.0)
+    assert 1024 / (100 * 64) * 64 < MIN_TILE_PX
+    assert any(p.visual.uv.max() > 50 for p in prepared)  # the floor kept its repeats
+    before = views(parts, prepare=False, pitch=-30.0)
+    after = views(parts, cluster=0.0, pitch=-30.0)
+    floor_rows = before[:, 40:]  # the lower part of the pitched views: floor only
+    assert floor_rows.std() > 20  # the checkers are visible there
+    assert np.abs(after[:, 40:] - floor_rows).mean() < 2.0
