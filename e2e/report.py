@@ -40,6 +40,8 @@ ROWS = (
     ("spt64", "SPT at 64 px (`_64l`, the VIN and GPPN mappers' size)", None),
     ("spt128v", "SPT at 128 px, trained on views of varied light (`_128v`; not shipped)",
      None),
+    ("spt64w", "SPT at 64 px on 69 training buildings (24 more generated, half floorless; "
+     "not shipped)", None),
     ("spt", "SPT (mapper through frozen SPT; shipped, 128 px)", (82.58, 66.16)),
     ("oracle_spt", "Oracle: true map + SPT", None),
 )

@@ -35,8 +35,10 @@ for p in vin gppn; do  # the e2e baselines, each beside its planner on the trivi
     $PY -m e2e.evaluate --baseline oracle --planner $p --planner-checkpoint "$pk" --data $T \
         --json $R/oracle_${p}_$S.json
 done
-# ablation rows, where their runs are here: SPT at 64 px (_64l), SPT on varied light (_128v)
-for pair in spt64=runs/cand/e2e_spt_nav15_64l spt128v=runs/cand/e2e_spt_nav15_128v; do
+# ablation rows, where their runs are here: SPT at 64 px (_64l), SPT on varied light (_128v),
+# SPT at 64 px on 69 buildings (experiments/scene_curve.sh 69)
+for pair in spt64=runs/cand/e2e_spt_nav15_64l spt128v=runs/cand/e2e_spt_nav15_128v \
+        spt64w=runs/curve/69/checkpoint; do
     [[ -f ${pair#*=}.json ]] || continue
     $PY -m e2e.evaluate --checkpoint "${pair#*=}" --data $T --bf16 --json $R/${pair%%=*}_$S.json
 done
