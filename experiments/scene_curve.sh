@@ -9,7 +9,9 @@
 # resume: finished runs and scores are skipped). Budget (to be measured before the first run:
 # one step of _64l took 10-12 s on one thread of the 2-core AMD EPYC): about 40 min a run on
 # one thread, plus 5 min of validation scoring; two runs at once, one thread each.
-# Output: runs/curve/N/ (run), results/e2e/scene_curve/N_val.json (scores on validation).
+# Output: runs/curve/N/ (run), results/e2e/scene_curve/N_val.json and N_last_val.json (the
+# kept checkpoint's and the final weights' scores on validation; plot:
+# python experiments/plot_scene_curve.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -58,6 +60,11 @@ EOF
         --val-every 25 --val-maps 30 --select plan_accuracy \
         --init-trunk checkpoints/depth_nav64 --planner-checkpoint checkpoints/archive/v1/spt_nav15 \
         --threads "${THREADS:-1}" --out runs/curve/$n/checkpoint --run-dir runs/curve/$n
+    # the kept checkpoint and the final weights, each on every validation crop; as for the
+    # shipped mappers (experiments/select_e2e.py), a point of the curve is the one of the two
+    # with the higher plan accuracy among those above the trivial map's map accuracy
+    $PY -m e2e.evaluate --checkpoint runs/curve/$n/checkpoint_last --data $D/val --bf16 \
+        --threads "${THREADS:-1}" --json "results/e2e/scene_curve/${n}_last_val.json"
     $PY -m e2e.evaluate --checkpoint runs/curve/$n/checkpoint --data $D/val --bf16 \
         --threads "${THREADS:-1}" --json "$out"
 done
