@@ -27,6 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from fileio import atomic_write  # noqa: E402
+
 #: name -> (role, note). role "furniture" replaces the generator's tables, shelves and
 #: cabinets; "clutter" its small boxes. Models meant for outdoors are kept for shape variety.
 MODELS = {
@@ -178,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         for p in parts:
             _downscale(p)
         scene = trimesh.Scene(parts)
-        (out / f"{name}.glb").write_bytes(scene.export(file_type="glb"))
+        atomic_write(out / f"{name}.glb", lambda t, scene=scene: scene.export(t, file_type="glb"))
         ext = scene.extents
         manifest[name] = {"role": role, "what": note, "extent_m": [round(float(e), 3) for e in ext],
                           "faces": int(sum(len(p.faces) for p in parts)),
@@ -186,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
                           "commit": args.commit, "license": "CC-BY-3.0"}
         print(f"{name}: {ext[0]:.2f} x {ext[1]:.2f} x {ext[2]:.2f} m, "
               f"{manifest[name]['faces']} faces, {(out / f'{name}.glb').stat().st_size} bytes")
-    (out / "models.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    atomic_write(out / "models.json",
+                 lambda t: Path(t).write_text(json.dumps(manifest, indent=1) + "\n"))
     return 0
 
 
