@@ -43,8 +43,10 @@ def learned_ms(model, m: int, batch: int, repeats: int, bf16: bool = False,
 
 def peak_memory_mb(m: int, bf16: bool = False) -> float:
     """Peak resident memory (MiB) that one SPT forward pass on one MxM map adds, measured
-    in a fresh process: a thread samples the resident set size (/proc/self/statm) every
-    millisecond during the pass; the figure is its maximum minus the size just before."""
+    in a fresh process, after a pass on a 5x5 map (so that what any first call loads, such
+    as compiled kernels, is not counted): a thread samples the resident set size
+    (/proc/self/statm) every millisecond during the pass; the figure is its maximum minus
+    the size just before."""
     import subprocess
 
     code = (
@@ -55,6 +57,9 @@ def peak_memory_mb(m: int, bf16: bool = False) -> float:
         "rss = lambda: int(open('/proc/self/statm').read().split()[1]) * page\n"
         "model = SPT().eval()\n"
         f"maps, goals = torch.zeros(1, {m}, {m}), torch.zeros(1, 2, dtype=torch.long)\n"
+        "with torch.no_grad():  # load what a first call loads (numba's compiled kernels)\n"
+        f"    with torch.autocast('cpu', torch.bfloat16, enabled={bf16}):\n"
+        "        model(maps[:, :5, :5], goals)\n"
         "peak, done = [0], threading.Event()\n"
         "def sample():\n"
         "    while not done.is_set():\n"
@@ -94,6 +99,81 @@ def round_robin_ms(models: dict[str, object], m: int, batch: int, repeats: int,
                 model(maps, goals)
                 times[name].append(1e3 * (time.perf_counter() - t0) / batch)
     return times
+
+
+#: maps a training step takes at each size in ``spt_paths``
+TRAIN_BATCH = {15: 20, 30: 8, 50: 2}
+
+
+def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
+              train_batch: int | None = None) -> dict[str, float]:
+    """SPT in fp32 by PyTorch's ops (``cpu_kernels(False)``: SDPA, ``nn.Linear``) and by its
+    CPU fast paths (``planners.models.spt_cpu``), side by side on the same random nav maps:
+    ms per map of inference and of a training step (forward, MSE against the exact action
+    distances, backward), each pair timed in turn ``repeats`` times after a warm-up, the
+    speed-ups as the median of the per-round ratios, and the largest differences of the
+    outputs and of the gradients (relative to each tensor's largest entry)."""
+    import torch
+
+    from planners.models import SPT
+    from planners.models.spt_cpu import cpu_kernels
+
+    torch.manual_seed(seed)
+    model = SPT()
+    data = generate(DatasetSpec("nav", m, batch, seed=seed), progress=False)
+    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"])
+    tb = train_batch or TRAIN_BATCH.get(m, 2)
+    tm, tg = maps[:tb], goals[:tb]
+    target = torch.from_numpy(data["dist"][:tb]).float()
+
+    def infer(fast: bool) -> torch.Tensor:
+        with cpu_kernels(fast), torch.no_grad():
+            return model.eval()(maps, goals)
+
+    def train_step(fast: bool) -> list[torch.Tensor]:
+        with cpu_kernels(fast):
+            model.zero_grad(set_to_none=True)
+            ((model.train()(tm, tg) - target) ** 2).mean().backward()
+        return [p.grad.clone() for p in model.parameters()]
+
+    out = {}
+    for name, fn, n in (("", infer, batch), ("train_", train_step, tb)):
+        ref, new = fn(False), fn(True)  # warm-up (and the kernels' compilation)
+        if name:
+            out["train_grad_max_rel_diff"] = max(
+                float((a - b).abs().max() / a.abs().max().clamp_min(1e-30))
+                for a, b in zip(ref, new, strict=True))
+        else:
+            out["max_abs_diff"] = float((ref - new).abs().max())
+        times: dict[bool, list[float]] = {False: [], True: []}
+        for _ in range(repeats):
+            for fast in (False, True):
+                t0 = time.perf_counter()
+                fn(fast)
+                times[fast].append(1e3 * (time.perf_counter() - t0) / n)
+        out[f"{name}torch_ms"] = statistics.median(times[False])
+        out[f"{name}kernels_ms"] = statistics.median(times[True])
+        out[f"{name}speedup"] = statistics.median(
+            a / b for a, b in zip(times[False], times[True], strict=True))
+    return out
+
+
+def format_paths_table(paths: dict[int, dict[str, float]], threads: int) -> str:
+    """A Markdown table of ``spt_paths`` by size, with the paper's SPT time beside it."""
+    cols = ["M", "inference: PyTorch ops", "CPU kernels", "speed-up", "max abs diff",
+            "training step: PyTorch ops", "CPU kernels", "speed-up", "max rel grad diff",
+            "paper SPT (GPU)"]
+    lines = [f"SPT fp32, ms per map, {threads} threads: PyTorch's ops against the CPU fast paths "
+             "(planners.models.spt_cpu), same maps, timed in turn",
+             "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for m, r in paths.items():
+        lines.append("| " + " | ".join([
+            str(m), f"{r['torch_ms']:.2f}", f"{r['kernels_ms']:.2f}", f"{r['speedup']:.2f}x",
+            f"{r['max_abs_diff']:.1e}", f"{r['train_torch_ms']:.1f}",
+            f"{r['train_kernels_ms']:.1f}", f"{r['train_speedup']:.2f}x",
+            f"{r['train_grad_max_rel_diff']:.1e}",
+            str(PAPER_TABLE5['SPT'].get(m, '-'))]) + " |")
+    return "\n".join(lines)
 
 
 #: The paper's rule: a baseline may cost at most this many times SPT's inference time.
@@ -288,8 +368,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.threads:
             torch.set_num_threads(args.threads)
         spt = SPT()
+        extra["spt_paths"] = {}
         for m in args.sizes:
             batch = LEARNED_BATCH.get(m, 4)
+            extra["spt_paths"][m] = spt_paths(m, batch, args.repeats, args.seed)
             results[m]["spt_fp32"] = learned_ms(spt, m, batch, args.repeats)
             if not args.no_bf16:
                 results[m]["spt_bf16"] = learned_ms(spt, m, batch, args.repeats, bf16=True)
@@ -304,6 +386,11 @@ def main(argv: list[str] | None = None) -> int:
           f"{os.cpu_count()} cores; scipy graph built beforehand "
           + ", ".join(f"(M={m}: {r['scipy_graph_build']:.3f} ms)" for m, r in results.items()))
     print(format_table(results))
+    if extra.get("spt_paths"):
+        import torch
+
+        print()
+        print(format_paths_table(extra["spt_paths"], torch.get_num_threads()))
     for m, mem in extra.get("spt_peak_memory_mib", {}).items():
         dense = 8 * (m * m) ** 2 * 4 / 2**20  # one layer's (heads, M^2, M^2) fp32 scores
         bf16 = f", {mem['bf16']:.0f} MiB bf16" if "bf16" in mem else ""

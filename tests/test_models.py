@@ -48,7 +48,12 @@ def test_spt_is_the_papers_architecture():
     assert p[j, 2 * 3 + 1] == pytest.approx(np.cos((j + 1) / 225 ** (6 / 64)))
 
 
-def test_attention_uses_sdpa(monkeypatch):
+def test_attention_uses_sdpa_off_the_cpu_fast_path(monkeypatch):
+    from planners.models import spt_cpu
+
+    monkeypatch.setattr(spt_cpu, "measured_choice", lambda: {
+        "attention": {"infer": True, "train": True}, "linear": {"infer": True, "train": True}})
+
     calls = []
     real = torch.nn.functional.scaled_dot_product_attention
 
@@ -57,7 +62,11 @@ def test_attention_uses_sdpa(monkeypatch):
         return real(*a, **k)
 
     monkeypatch.setattr(torch.nn.functional, "scaled_dot_product_attention", spy)
-    small("spt")(torch.zeros(2, 6, 6), torch.zeros(2, 2, dtype=torch.long))
+    maps, goals = torch.zeros(2, 6, 6), torch.zeros(2, 2, dtype=torch.long)
+    small("spt")(maps, goals)
+    assert calls == []  # float32 on the CPU, head size 8: planners.models.spt_cpu's kernels
+    with spt_cpu.cpu_kernels(False):
+        small("spt")(maps, goals)
     assert calls == [(2, 2, 36, 8)] * 2  # (batch, heads, M^2, d/heads) per layer
 
 

@@ -12,6 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from planners.models.spt_cpu import attention_h8, linear, use_kernels
 from planners.models.base import GridPlanner
 
 
@@ -32,7 +33,9 @@ def positional_encoding(m: int, d: int) -> torch.Tensor:
 
 
 class TransformerLayer(nn.Module):
-    """R = LN(SA(X) + X); Y = LN(FC(R) + R), attention by scaled_dot_product_attention."""
+    """R = LN(SA(X) + X); Y = LN(FC(R) + R), attention by scaled_dot_product_attention; or,
+    float32 on the CPU without dropout, by the fast paths of ``planners.models.spt_cpu``
+    (the same function to float32 rounding)."""
 
     def __init__(self, d: int, heads: int, d_fc: int, dropout: float) -> None:
         super().__init__()
@@ -48,8 +51,12 @@ class TransformerLayer(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         b, s, d = x.shape
-        q, k, v = self.qkv(x).view(b, s, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4)
         p = self.dropout if self.training else 0.0
+        if use_kernels(x, self.heads, p):
+            first, _, second = self.fc
+            x = self.norm1(x + linear(attention_h8(linear(x, self.qkv), self.heads), self.proj))
+            return self.norm2(x + linear(linear(x, first, relu=True), second))
+        q, k, v = self.qkv(x).view(b, s, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4)
         a = F.scaled_dot_product_attention(q, k, v, dropout_p=p)
         a = a.transpose(1, 2).reshape(b, s, d)
         x = self.norm1(x + F.dropout(self.proj(a), p, self.training))
