@@ -389,8 +389,16 @@ def main(argv: list[str] | None = None) -> int:
     if extra.get("spt_paths"):
         import torch
 
+        from planners.models.spt_cpu import measured_choice
+
         print()
         print(format_paths_table(extra["spt_paths"], torch.get_num_threads()))
+        choice = measured_choice()
+        extra["spt_fast_paths_chosen"] = choice
+        print("chosen by this process's measurement (planners.models.spt_cpu.measured_choice): "
+              + ", ".join(f"{path} {mode} {'fast path' if on else 'PyTorch'}"
+                          for path in ("attention", "linear")
+                          for mode, on in choice[path].items()))
     for m, mem in extra.get("spt_peak_memory_mib", {}).items():
         dense = 8 * (m * m) ** 2 * 4 / 2**20  # one layer's (heads, M^2, M^2) fp32 scores
         bf16 = f", {mem['bf16']:.0f} MiB bf16" if "bf16" in mem else ""

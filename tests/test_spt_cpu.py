@@ -7,10 +7,16 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from planners.models import SPT
-from planners.models import spt_cpu
-from planners.models.spt_cpu import (_exp_row, _row_max, attention_h8, cpu_kernels, linear,
-                                     measured_choice, use_kernels)
+from planners.models import SPT, spt_cpu
+from planners.models.spt_cpu import (
+    _exp_row,
+    _row_max,
+    attention_h8,
+    cpu_kernels,
+    linear,
+    measured_choice,
+    use_kernels,
+)
 
 
 def sdpa(qkv: torch.Tensor, heads: int) -> torch.Tensor:
@@ -73,6 +79,22 @@ def test_linear_matches_nn_linear_with_gradients():
             assert (a - b).abs().max() <= 1e-4 * b.abs().max()
         with torch.no_grad():
             assert (linear(x, layer, relu) - ref).abs().max() < 1e-5
+            other = torch.randn(3, 64)  # another batch size than the packed weight's hint
+            want = torch.relu(layer(other)) if relu else layer(other)
+            assert (linear(other, layer, relu) - want).abs().max() < 1e-5
+
+
+def test_the_packed_weight_follows_the_weights():
+    if spt_cpu._pointwise is None:
+        pytest.skip("this build of torch has no oneDNN")
+    layer = torch.nn.Linear(64, 16)
+    x = torch.randn(10, 64)
+    with torch.no_grad():
+        before = linear(x, layer)
+        layer.weight.mul_(2.0)  # as an optimiser step would: in place, a new version
+        after = linear(x, layer)
+        torch.testing.assert_close(after, layer(x), rtol=1e-5, atol=1e-5)
+    assert not torch.allclose(before, after)
 
 
 ALL_FAST = {"attention": {"infer": True, "train": True},

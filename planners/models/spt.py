@@ -12,8 +12,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from planners.models.spt_cpu import attention_h8, linear, use_kernels
 from planners.models.base import GridPlanner
+from planners.models.spt_cpu import attention_h8, linear, use_kernels
 
 
 def positional_encoding(m: int, d: int) -> torch.Tensor:

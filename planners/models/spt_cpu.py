@@ -14,9 +14,9 @@ values stored channel-major so that every inner loop runs along the keys and vec
   dQ, along key columns for dK and dV, each recomputing the probabilities from the
   log-sum-exp.
 
-The attention kernels read Q, K and V straight from the ``(B, S, 3d)`` output of the layer's input projection
-and write ``(B, S, d)``, so the head permutes of the SDPA path disappear too. Threads:
-``torch.get_num_threads()``, on numba's own pool (its ``workqueue`` layer, see
+The attention kernels read Q, K and V straight from the ``(B, S, 3d)`` output of the layer's
+input projection and write ``(B, S, d)``, so the head permutes of the SDPA path disappear
+too. Threads: ``torch.get_num_threads()``, on numba's own pool (its ``workqueue`` layer, see
 ``planners.exact``). The linear layers go to oneDNN (``torch.ops.mkldnn._linear_pointwise``,
 the feed-forward ReLU fused in), which for these shapes (d = 64 in or out) is 2-3x faster
 than ``nn.Linear``'s forward pass, and 2x for the input gradient.
@@ -34,6 +34,7 @@ import functools
 import math
 import os
 import time
+import weakref
 from collections.abc import Callable, Iterator
 
 import numba
@@ -89,10 +90,11 @@ def best_ms(fns: dict[str, Callable[[], object]], rounds: int = 3) -> dict[str, 
 @functools.cache
 def measured_choice(measure: Callable[[dict], dict[str, float]] = best_ms) -> dict:
     """Which fast paths pay on this CPU, measured once a process on SPT's shapes at M = 15
-    (16 maps, 225 cells, d = 64; about a second), for inference (forward) and for training (forward and
-    backward) apart: the attention kernels against ``scaled_dot_product_attention``, oneDNN's
-    linear layer against ``nn.Linear`` (d -> 8d). ``measure`` maps named functions to their
-    ms. Returns {"attention": {"infer": bool, "train": bool}, "linear": {...}, "ms": {...}}."""
+    (16 maps, 225 cells, d = 64; about a second), for inference (forward) and for training
+    (forward and backward) apart: the attention kernels against
+    ``scaled_dot_product_attention``, oneDNN's linear layer against ``nn.Linear`` (d -> 8d).
+    ``measure`` maps named functions to their ms. Returns {"attention": {"infer": bool,
+    "train": bool}, "linear": {...}, "ms": {...}}."""
     with torch.inference_mode(False), torch.enable_grad():  # whatever mode the caller is in
         ms = _measure_paths(measure)
     inf = float("inf")
@@ -140,8 +142,24 @@ def _pays(path: str) -> bool:
 
 try:
     _pointwise = torch.ops.mkldnn._linear_pointwise
+    _reorder = torch.ops.mkldnn._reorder_linear_weight
 except (AttributeError, RuntimeError):  # a build without oneDNN
-    _pointwise = None
+    _pointwise = _reorder = None
+
+#: oneDNN's own layout of each layer's weight for inference, with the weight's version
+#: counter when it was made (an optimiser step changes the version: the copy is made again)
+_packed: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def packed_weight(layer: torch.nn.Linear, rows: int) -> torch.Tensor:
+    """``layer.weight`` in oneDNN's blocked layout (1.2-1.3x faster products here), made
+    once per weight version; ``rows``, the batch it is first made for, is a hint only."""
+    version = layer.weight._version
+    hit = _packed.get(layer)
+    if hit is None or hit[0] != version:
+        hit = (version, _reorder(layer.weight.detach(), rows))
+        _packed[layer] = hit
+    return hit[1]
 
 
 class _Linear(torch.autograd.Function):
@@ -174,7 +192,8 @@ def linear(x: torch.Tensor, layer: torch.nn.Linear, relu: bool = False) -> torch
         y = layer(x)
         return torch.relu(y) if relu else y
     if not torch.is_grad_enabled():
-        return _pointwise(x, layer.weight, layer.bias, "relu" if relu else "none", [], "")
+        w = packed_weight(layer, x.numel() // x.shape[-1])
+        return _pointwise(x, w, layer.bias, "relu" if relu else "none", [], "")
     return _Linear.apply(x, layer.weight, layer.bias, relu)
 
 
@@ -242,10 +261,14 @@ def _row_max(x, n_items, scratch):
 @numba.njit(fastmath=True, cache=True)
 def _scores4(kt, q, o0, o1, o2, o3):
     """o_r[j] = q[r] . k_j for four query rows r at once: each key load serves all four."""
-    a0, a1, a2, a3, a4, a5, a6, a7 = q[0, 0], q[0, 1], q[0, 2], q[0, 3], q[0, 4], q[0, 5], q[0, 6], q[0, 7]
-    b0, b1, b2, b3, b4, b5, b6, b7 = q[1, 0], q[1, 1], q[1, 2], q[1, 3], q[1, 4], q[1, 5], q[1, 6], q[1, 7]
-    c0, c1, c2, c3, c4, c5, c6, c7 = q[2, 0], q[2, 1], q[2, 2], q[2, 3], q[2, 4], q[2, 5], q[2, 6], q[2, 7]
-    e0, e1, e2, e3, e4, e5, e6, e7 = q[3, 0], q[3, 1], q[3, 2], q[3, 3], q[3, 4], q[3, 5], q[3, 6], q[3, 7]
+    a0, a1, a2, a3 = q[0, 0], q[0, 1], q[0, 2], q[0, 3]
+    a4, a5, a6, a7 = q[0, 4], q[0, 5], q[0, 6], q[0, 7]
+    b0, b1, b2, b3 = q[1, 0], q[1, 1], q[1, 2], q[1, 3]
+    b4, b5, b6, b7 = q[1, 4], q[1, 5], q[1, 6], q[1, 7]
+    c0, c1, c2, c3 = q[2, 0], q[2, 1], q[2, 2], q[2, 3]
+    c4, c5, c6, c7 = q[2, 4], q[2, 5], q[2, 6], q[2, 7]
+    e0, e1, e2, e3 = q[3, 0], q[3, 1], q[3, 2], q[3, 3]
+    e4, e5, e6, e7 = q[3, 4], q[3, 5], q[3, 6], q[3, 7]
     for j in range(kt.shape[1]):
         k0, k1, k2, k3 = kt[0, j], kt[1, j], kt[2, j], kt[3, j]
         k4, k5, k6, k7 = kt[4, j], kt[5, j], kt[6, j], kt[7, j]
@@ -297,9 +320,8 @@ def _forward(qkv, heads, scale, out, lse, parts):
     each row of scaled scores. qkv (B, S, 3d) holds Q, K, V, head h in channels 8h..8h+7.
     Scores go four query rows at a time; where S is not a multiple of four the last group
     repeats its final row (the same values written twice)."""
-    nb, s, three_d = qkv.shape
-    d = three_d // 3
-    n = nb * heads
+    s = qkv.shape[1]
+    n = qkv.shape[0] * heads
     for t in prange(parts):  # a part a thread (parts: the threads), its buffers made once
         kt = np.empty((8, s), np.float32)
         vt = np.empty((8, s), np.float32)
@@ -353,17 +375,17 @@ def _exp_shifted(row, shift, p, bits):
 
 
 @numba.njit(fastmath=True, cache=True)
-def _grad_query(row, lse_i, p, bits, vt, kt, g, di, dq, scratch):
-    """dq[:8] = sum_j dS_ij K_j for one query row: P_ij = exp(row_j - lse_i),
-    dS_ij = P_ij (dO_i . V_j - D_i). ``g``: dO_i (8 values), ``scratch``: one float32."""
-    scratch[0] = lse_i
+def _grad_query(row, lse_i, p, bits, vt, kt, gt, i, di, dq):
+    """dq[:8] = sum_j dS_ij K_j for query row i: P_ij = exp(row_j - lse_i),
+    dS_ij = P_ij (dO_i . V_j - D_i); gt: dO channel-major."""
     s = row.shape[0]
     two_n = bits.view(np.float32)
     for j in range(s):
         e, n = _exp_poly(max(row[j] - lse_i, np.float32(-87.0)))
         p[j] = e
         bits[j] = (np.int32(n) + np.int32(127)) << np.int32(23)
-    g0, g1, g2, g3, g4, g5, g6, g7 = g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7]
+    g0, g1, g2, g3 = gt[0, i], gt[1, i], gt[2, i], gt[3, i]
+    g4, g5, g6, g7 = gt[4, i], gt[5, i], gt[6, i], gt[7, i]
     a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = np.float32(0.0)
     for j in range(s):
         dp = (g0 * vt[0, j] + g1 * vt[1, j] + g2 * vt[2, j] + g3 * vt[3, j]
@@ -382,12 +404,13 @@ def _grad_query(row, lse_i, p, bits, vt, kt, g, di, dq, scratch):
 
 
 @numba.njit(fastmath=True, cache=True)
-def _grad_key(col, lrow, p, bits, qt, gt, dd, v, dkv):
-    """dkv[:8] = sum_i dS_ij Q_i and dkv[8:] = sum_i P_ij dO_i for one key column:
-    P_ij = exp(col_i - lse_i). ``v``: V_j (8 values)."""
+def _grad_key(col, lrow, p, bits, qt, gt, dd, vt, j, dkv):
+    """dkv[:8] = sum_i dS_ij Q_i and dkv[8:] = sum_i P_ij dO_i for key column j:
+    P_ij = exp(col_i - lse_i); vt: V channel-major."""
     _exp_shifted(col, lrow, p, bits)
     two_n = bits.view(np.float32)
-    v0, v1, v2, v3, v4, v5, v6, v7 = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]
+    v0, v1, v2, v3 = vt[0, j], vt[1, j], vt[2, j], vt[3, j]
+    v4, v5, v6, v7 = vt[4, j], vt[5, j], vt[6, j], vt[7, j]
     k0 = k1 = k2 = k3 = k4 = k5 = k6 = k7 = np.float32(0.0)
     w0 = w1 = w2 = w3 = w4 = w5 = w6 = w7 = np.float32(0.0)
     for i in range(col.shape[0]):
@@ -418,71 +441,81 @@ def _grad_key(col, lrow, p, bits, qt, gt, dd, v, dkv):
     dkv[12], dkv[13], dkv[14], dkv[15] = w4, w5, w6, w7
 
 
+@numba.njit(fastmath=True, cache=True)
+def _scores_of_four(src, i0, scale, other, blk, rows):
+    """rows[r] = scale * src_(i0+r) . other_j for all j, r < 4 (the last index repeated past
+    the end); src and other channel-major (8, S)."""
+    s = src.shape[1]
+    for r in range(4):
+        i = min(i0 + r, s - 1)
+        for c in range(8):
+            blk[r, c] = src[c, i] * scale
+    _scores4(other, blk, rows[0], rows[1], rows[2], rows[3])
+
+
 @numba.njit(parallel=True, fastmath=True, cache=True)
-def _backward(qkv, out, dout, lse, heads, scale, dqkv):
+def _backward(qkv, out, dout, lse, heads, scale, dqkv, parts):
     """dqkv (B, S, 3d), the gradient of sum(dout * out) through ``_forward``.
 
     With P = softmax(scale Q K^T), dP = dO V^T and D_i = sum_c dO_ic O_ic:
     dS = P * (dP - D), dQ = scale dS K, dK = scale dS^T Q, dV = P^T dO. Pass 1 walks query
     rows (dQ), pass 2 key columns (dK, dV), four at a time for the scores as in
-    ``_forward``: each sum is a reduction in registers, and no two threads write one place."""
-    nb, s, three_d = qkv.shape
-    d = three_d // 3
-    for bh in prange(nb * heads):
-        b = bh // heads
-        h = bh - b * heads
-        c0 = 8 * h
+    ``_forward``: each sum is a reduction in registers, and no two threads write one place.
+    As ``_forward``, a part of the (map, head) pairs a thread, its buffers made once."""
+    s = qkv.shape[1]
+    n = qkv.shape[0] * heads
+    for t in prange(parts):
         qt = np.empty((8, s), np.float32)
         kt = np.empty((8, s), np.float32)
         vt = np.empty((8, s), np.float32)
         gt = np.empty((8, s), np.float32)  # dO, channel-major
-        _channel_major(qkv, b, c0, qt)
-        _channel_major(qkv, b, d + c0, kt)
-        _channel_major(qkv, b, 2 * d + c0, vt)
-        _channel_major(dout, b, c0, gt)
         dd = np.empty(s, np.float32)
-        for i in range(s):
-            acc = np.float32(0.0)
-            for c in range(8):
-                acc += dout[b, i, c0 + c] * out[b, i, c0 + c]
-            dd[i] = acc
-        lrow = lse[b, h]
         blk = np.empty((4, 8), np.float32)
         rows = np.empty((4, s), np.float32)
         p = np.empty(s, np.float32)
         bits = np.empty(s, np.int32)
-        g = np.empty(8, np.float32)
         res = np.empty(16, np.float32)
-        scratch = np.empty(1, np.float32)
-        # pass 1: dQ_i = scale * sum_j dS_ij K_j
-        for i0 in range(0, s, 4):
-            for r in range(4):
-                i = min(i0 + r, s - 1)
-                for c in range(8):
-                    blk[r, c] = qt[c, i] * scale
-            _scores4(kt, blk, rows[0], rows[1], rows[2], rows[3])
-            for r in range(4):
-                i = min(i0 + r, s - 1)
-                for c in range(8):
-                    g[c] = gt[c, i]
-                _grad_query(rows[r], lrow[i], p, bits, vt, kt, g, dd[i], res, scratch)
-                for c in range(8):
-                    dqkv[b, i, c0 + c] = res[c] * scale
-        # pass 2: dK_j = scale * sum_i dS_ij Q_i, dV_j = sum_i P_ij dO_i
-        for j0 in range(0, s, 4):
-            for r in range(4):
-                j = min(j0 + r, s - 1)
-                for c in range(8):
-                    blk[r, c] = kt[c, j] * scale
-            _scores4(qt, blk, rows[0], rows[1], rows[2], rows[3])
-            for r in range(4):
-                j = min(j0 + r, s - 1)
-                for c in range(8):
-                    g[c] = vt[c, j]
-                _grad_key(rows[r], lrow, p, bits, qt, gt, dd, g, res)
-                for c in range(8):
-                    dqkv[b, j, d + c0 + c] = res[c] * scale
-                    dqkv[b, j, 2 * d + c0 + c] = res[8 + c]
+        for bh in range(t * n // parts, (t + 1) * n // parts):
+            _backward_head(qkv, out, dout, lse, bh, heads, scale, dqkv, qt, kt, vt, gt, dd,
+                           blk, rows, p, bits, res)
+
+
+@numba.njit(fastmath=True, cache=True)
+def _backward_head(qkv, out, dout, lse, bh, heads, scale, dqkv, qt, kt, vt, gt, dd, blk,
+                   rows, p, bits, res):
+    """``_backward`` for one (map, head) pair, in the buffers given."""
+    s = qkv.shape[1]
+    d = qkv.shape[2] // 3
+    b = bh // heads
+    h = bh - b * heads
+    c0 = 8 * h
+    _channel_major(qkv, b, c0, qt)
+    _channel_major(qkv, b, d + c0, kt)
+    _channel_major(qkv, b, 2 * d + c0, vt)
+    _channel_major(dout, b, c0, gt)
+    for i in range(s):
+        acc = np.float32(0.0)
+        for c in range(8):
+            acc += dout[b, i, c0 + c] * out[b, i, c0 + c]
+        dd[i] = acc
+    lrow = lse[b, h]
+    # pass 1: dQ_i = scale * sum_j dS_ij K_j
+    for i0 in range(0, s, 4):
+        _scores_of_four(qt, i0, scale, kt, blk, rows)
+        for r in range(4):
+            i = min(i0 + r, s - 1)
+            _grad_query(rows[r], lrow[i], p, bits, vt, kt, gt, i, dd[i], res)
+            for c in range(8):
+                dqkv[b, i, c0 + c] = res[c] * scale
+    # pass 2: dK_j = scale * sum_i dS_ij Q_i, dV_j = sum_i P_ij dO_i
+    for j0 in range(0, s, 4):
+        _scores_of_four(kt, j0, scale, qt, blk, rows)
+        for r in range(4):
+            j = min(j0 + r, s - 1)
+            _grad_key(rows[r], lrow, p, bits, qt, gt, dd, vt, j, res)
+            for c in range(8):
+                dqkv[b, j, d + c0 + c] = res[c] * scale
+                dqkv[b, j, 2 * d + c0 + c] = res[8 + c]
 
 
 def _threads() -> int:
@@ -510,9 +543,9 @@ class _Attention(torch.autograd.Function):
         qkv, out, lse = ctx.saved_tensors
         dout = dout.detach().to(torch.float32).contiguous()
         dqkv = torch.empty_like(qkv)
-        _threads()
+        parts = min(qkv.shape[0] * ctx.heads, _threads())
         _backward(qkv.numpy(), out.numpy(), dout.numpy(), lse.numpy(), ctx.heads,
-                  np.float32(1.0 / math.sqrt(HEAD)), dqkv.numpy())
+                  np.float32(1.0 / math.sqrt(HEAD)), dqkv.numpy(), parts)
         return dqkv, None
 
 
