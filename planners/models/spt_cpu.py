@@ -178,7 +178,7 @@ class _Linear(torch.autograd.Function):
     def backward(ctx, g: torch.Tensor):
         x, weight, y = ctx.saved_tensors
         if ctx.relu:
-            g = g.masked_fill(y <= 0, 0.0)
+            g = torch.ops.aten.threshold_backward(g, y, 0.0)  # ReLU: zero where y <= 0
         g2 = g.reshape(-1, g.shape[-1])
         dx = _pointwise(g2, weight.t().contiguous(), None, "none", [], "").view(x.shape)
         dw = torch.mm(g2.t(), x.reshape(-1, x.shape[-1]))
