@@ -43,6 +43,7 @@ from e2e.anytime import (
     spl,
 )
 from fileio import atomic_write
+from planners.allocator import keep_freed_memory
 from planners.checkpoints import locate
 from planners.exact import fmm_distance
 from planners.windowed import WindowedPlanner
@@ -298,6 +299,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    keep_freed_memory()
     out_dir = Path(args.out_dir)
     if args.threads:
         import torch

@@ -49,6 +49,7 @@ from e2e.dataset import RenderedDataError, RenderedScenes
 from e2e.mapper import UNSEEN, logit_shift
 from e2e.model import evaluate_scenes, load_e2e, load_planner, mapper_bf16
 from fileio import atomic_write
+from planners.allocator import keep_freed_memory
 from planners.checkpoints import CheckpointError, stem, weights_sha256
 from planners.precision import use_bf16
 
@@ -391,6 +392,7 @@ def summary(res: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    keep_freed_memory()
     args.bf16 = use_bf16(args.bf16, torch.device(args.device).type)
     try:
         if args.choose_binary and args.choose_views:

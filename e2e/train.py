@@ -82,6 +82,7 @@ from e2e.model import (
     used_cells,
 )
 from e2e.render_dataset import DEFAULT_OUT as DEFAULT_DATA
+from planners.allocator import keep_freed_memory
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
 from planners.precision import use_bf16
 from planners.train import (
@@ -792,6 +793,7 @@ def missing_data(cfg: E2EConfig) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     cfg = parse_args(argv)
+    keep_freed_memory()
     problem = missing_data(cfg)
     if problem:
         print(f"error: {problem}", file=sys.stderr)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planners.allocator import DEFAULTS, KEEP, keep_freed_memory, set_allocator
 from planners.datasets import DatasetSpec, generate
 from planners.exact import action_distances, astar, grid_graph, scipy_dijkstra
 
@@ -106,13 +107,16 @@ TRAIN_BATCH = {15: 20, 30: 8, 50: 2}
 
 
 def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
-              train_batch: int | None = None) -> dict[str, float]:
+              train_batch: int | None = None, before: bool = False) -> dict[str, float]:
     """SPT in fp32 by PyTorch's ops (``cpu_kernels(False)``: SDPA, ``nn.Linear``) and by its
     CPU fast paths (``planners.models.spt_cpu``), side by side on the same random nav maps:
     ms per map of inference and of a training step (forward, MSE against the exact action
     distances, backward), each pair timed in turn ``repeats`` times after a warm-up, the
     speed-ups as the median of the per-round ratios, and the largest differences of the
-    outputs and of the gradients (relative to each tensor's largest entry)."""
+    outputs and of the gradients (relative to each tensor's largest entry). With ``before``
+    (glibc only) a third path in each round: PyTorch's ops with glibc's allocator settings
+    put back (``planners.allocator.DEFAULTS``), as before 1.1, the others then run with
+    freed memory kept (``KEEP``); each path gets an untimed call after a switch."""
     import torch
 
     from planners.models import SPT
@@ -136,6 +140,10 @@ def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
             ((model.train()(tm, tg) - target) ** 2).mean().backward()
         return [p.grad.clone() for p in model.parameters()]
 
+    # (label, fast paths, allocator settings or None for as they are)
+    paths = [("torch", False, None), ("kernels", True, None)]
+    if before and set_allocator(KEEP):
+        paths = [("before", False, DEFAULTS), ("torch", False, KEEP), ("kernels", True, KEEP)]
     out = {}
     for name, fn, n in (("", infer, batch), ("train_", train_step, tb)):
         ref, new = fn(False), fn(True)  # warm-up (and the kernels' compilation)
@@ -145,34 +153,52 @@ def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
                 for a, b in zip(ref, new, strict=True))
         else:
             out["max_abs_diff"] = float((ref - new).abs().max())
-        times: dict[bool, list[float]] = {False: [], True: []}
+        times: dict[str, list[float]] = {label: [] for label, _, _ in paths}
         for _ in range(repeats):
-            for fast in (False, True):
+            for label, fast, settings in paths:
+                if settings is not None:
+                    set_allocator(settings)
+                    fn(fast)
                 t0 = time.perf_counter()
                 fn(fast)
-                times[fast].append(1e3 * (time.perf_counter() - t0) / n)
-        out[f"{name}torch_ms"] = statistics.median(times[False])
-        out[f"{name}kernels_ms"] = statistics.median(times[True])
+                times[label].append(1e3 * (time.perf_counter() - t0) / n)
+        for label in times:
+            out[f"{name}{label}_ms"] = statistics.median(times[label])
         out[f"{name}speedup"] = statistics.median(
-            a / b for a, b in zip(times[False], times[True], strict=True))
+            a / b for a, b in zip(times["torch"], times["kernels"], strict=True))
+        if "before" in times:
+            out[f"{name}speedup_over_before"] = statistics.median(
+                a / b for a, b in zip(times["before"], times["kernels"], strict=True))
+    if before:
+        keep_freed_memory()  # as the command set it
     return out
 
 
 def format_paths_table(paths: dict[int, dict[str, float]], threads: int) -> str:
-    """A Markdown table of ``spt_paths`` by size, with the paper's SPT time beside it."""
-    cols = ["M", "inference: PyTorch ops", "CPU kernels", "speed-up", "max abs diff",
-            "training step: PyTorch ops", "CPU kernels", "speed-up", "max rel grad diff",
-            "paper SPT (GPU)"]
+    """A Markdown table of ``spt_paths`` by size, with the paper's SPT time beside it (and
+    the path before 1.1 where ``spt_paths`` timed it)."""
+    before = all("before_ms" in r for r in paths.values())
+    cols = ["M", "inference: PyTorch ops", "CPU fast paths", "speed-up", "max abs diff",
+            "training step: PyTorch ops", "CPU fast paths", "speed-up", "max rel grad diff"]
+    if before:
+        cols += ["before 1.1: inference", "training step", "fast paths over before 1.1: "
+                 "inference", "training"]
+    cols.append("paper SPT (GPU)")
     lines = [f"SPT fp32, ms per map, {threads} threads: PyTorch's ops against the CPU fast paths "
-             "(planners.models.spt_cpu), same maps, timed in turn",
+             "(planners.models.spt_cpu), same maps, timed in turn"
+             + ("; before 1.1: PyTorch's ops with glibc's allocator settings, the others "
+                "with freed memory kept (planners.allocator)" if before else ""),
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for m, r in paths.items():
-        lines.append("| " + " | ".join([
-            str(m), f"{r['torch_ms']:.2f}", f"{r['kernels_ms']:.2f}", f"{r['speedup']:.2f}x",
-            f"{r['max_abs_diff']:.1e}", f"{r['train_torch_ms']:.1f}",
-            f"{r['train_kernels_ms']:.1f}", f"{r['train_speedup']:.2f}x",
-            f"{r['train_grad_max_rel_diff']:.1e}",
-            str(PAPER_TABLE5['SPT'].get(m, '-'))]) + " |")
+        row = [str(m), f"{r['torch_ms']:.2f}", f"{r['kernels_ms']:.2f}", f"{r['speedup']:.2f}x",
+               f"{r['max_abs_diff']:.1e}", f"{r['train_torch_ms']:.1f}",
+               f"{r['train_kernels_ms']:.1f}", f"{r['train_speedup']:.2f}x",
+               f"{r['train_grad_max_rel_diff']:.1e}"]
+        if before:
+            row += [f"{r['before_ms']:.2f}", f"{r['train_before_ms']:.1f}",
+                    f"{r['speedup_over_before']:.2f}x", f"{r['train_speedup_over_before']:.2f}x"]
+        row.append(str(PAPER_TABLE5['SPT'].get(m, '-')))
+        lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
 
@@ -354,7 +380,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--k-batch", type=int, nargs="+", default=None, metavar="B",
                     help="batch sizes to time the K rule at (default: 64 at M<=18; "
                          "planners.evaluate's default batch is 256)")
+    ap.add_argument("--no-before", action="store_true",
+                    help="skip timing SPT as before 1.1 (PyTorch's ops, glibc's allocator "
+                         "settings) beside the two paths")
     args = ap.parse_args(argv)
+    keep_freed = keep_freed_memory()
     results = {}
     for m in args.sizes:
         n = args.maps or DEFAULT_MAPS.get(m, 200)
@@ -369,9 +399,11 @@ def main(argv: list[str] | None = None) -> int:
             torch.set_num_threads(args.threads)
         spt = SPT()
         extra["spt_paths"] = {}
+        extra["keep_freed_memory"] = keep_freed
         for m in args.sizes:
             batch = LEARNED_BATCH.get(m, 4)
-            extra["spt_paths"][m] = spt_paths(m, batch, args.repeats, args.seed)
+            extra["spt_paths"][m] = spt_paths(m, batch, args.repeats, args.seed,
+                                              before=keep_freed and not args.no_before)
             results[m]["spt_fp32"] = learned_ms(spt, m, batch, args.repeats)
             if not args.no_bf16:
                 results[m]["spt_bf16"] = learned_ms(spt, m, batch, args.repeats, bf16=True)

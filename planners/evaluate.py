@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from fileio import atomic_write
+from planners.allocator import keep_freed_memory
 from planners.datasets import DatasetError, is_torus, load_dataset
 from planners.exact import EXACT_DISTANCES, action_distances
 from planners.metrics import action_accuracy, mse, mse_by_distance
@@ -172,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--batch-size", type=int, default=256, help="maps per inference batch")
     ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = default)")
     args = ap.parse_args(argv)
+    keep_freed_memory()
     if args.planner and args.checkpoint:
         ap.error("give --planner or --checkpoint, not both")
     from planners.checkpoints import CheckpointError

@@ -37,6 +37,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
+from planners.allocator import keep_freed_memory
 from planners.checkpoints import read_pair, save_model, write_pair
 from planners.datasets import DatasetError, is_torus, load_dataset
 from planners.domains.manip import shear_theta2
@@ -666,6 +667,7 @@ def parse_args(argv: list[str] | None = None) -> TrainConfig:
 
 def main(argv: list[str] | None = None) -> int:
     cfg = parse_args(argv)
+    keep_freed_memory()
     try:
         best = train(cfg)
     except (DatasetError, ValueError) as e:

@@ -21,9 +21,9 @@ too. Threads: ``torch.get_num_threads()``, on numba's own pool (its ``workqueue`
 the feed-forward ReLU fused in), which for these shapes (d = 64 in or out) is 2-3x faster
 than ``nn.Linear``'s forward pass, and 2x for the input gradient.
 Whether each pays is measured, not assumed: the first time a process needs them,
-``measured_choice`` times each fast path against PyTorch's on a small problem (SPT's shapes at
-M = 15, a fraction of a second, numba's compilation aside), for inference and training
-apart, and keeps only what was faster.
+``measured_choice`` times each fast path against PyTorch's on a small problem (SPT's shapes,
+about a second, numba's compilation aside), for inference and training apart, and keeps only
+what was faster.
 ``cpu_kernels(False)`` turns all of it off, for comparison; so does ``SPT_CPU_KERNELS=0``.
 """
 
@@ -89,10 +89,10 @@ def best_ms(fns: dict[str, Callable[[], object]], rounds: int = 3) -> dict[str, 
 
 @functools.cache
 def measured_choice(measure: Callable[[dict], dict[str, float]] = best_ms) -> dict:
-    """Which fast paths pay on this CPU, measured once a process on SPT's shapes at M = 15
-    (16 maps, 225 cells, d = 64; about a second), for inference (forward) and for training
-    (forward and backward) apart: the attention kernels against
-    ``scaled_dot_product_attention``, oneDNN's linear layer against ``nn.Linear`` (d -> 8d).
+    """Which fast paths pay on this CPU, measured once a process on SPT's shapes (about a
+    second), for inference (forward) and for training (forward and backward) apart: the
+    attention kernels against ``scaled_dot_product_attention`` at M = 30 (d = 64, 8 heads),
+    oneDNN's linear layer against ``nn.Linear`` (d -> 8d, 16 maps at M = 15).
     ``measure`` maps named functions to their ms. Returns {"attention": {"infer": bool,
     "train": bool}, "linear": {...}, "ms": {...}}."""
     with torch.inference_mode(False), torch.enable_grad():  # whatever mode the caller is in
@@ -107,15 +107,18 @@ def measured_choice(measure: Callable[[dict], dict[str, float]] = best_ms) -> di
 
 def _measure_paths(measure: Callable[[dict], dict[str, float]]) -> dict[str, float]:
     gen = torch.Generator().manual_seed(0)
-    qkv = torch.randn(16, 225, 3 * 64, generator=gen).requires_grad_()
-    g = torch.randn(16, 225, 64, generator=gen)
+    # attention at M = 30 (900 cells; 2 maps, 1 for training): at M = 15 the two were
+    # within the noise of a busy machine on two threads, and the choice flipped between runs
+    qkv = torch.randn(2, 900, 3 * 64, generator=gen).requires_grad_()
+    qkv1 = qkv.detach()[:1].clone().requires_grad_()
+    g = torch.randn(1, 900, 64, generator=gen)
     x = torch.randn(16 * 225, 64, generator=gen).requires_grad_()
     layer = torch.nn.Linear(64, 512)
     gl = torch.randn(16 * 225, 512, generator=gen)
 
-    def sdpa() -> torch.Tensor:
-        b, s, _ = qkv.shape
-        q, k, v = qkv.view(b, s, 3, 8, HEAD).permute(2, 0, 3, 1, 4)
+    def sdpa(t: torch.Tensor) -> torch.Tensor:
+        b, s, _ = t.shape
+        q, k, v = t.view(b, s, 3, 8, HEAD).permute(2, 0, 3, 1, 4)
         a = torch.nn.functional.scaled_dot_product_attention(q, k, v)
         return a.transpose(1, 2).reshape(b, s, 64)
 
@@ -125,9 +128,9 @@ def _measure_paths(measure: Callable[[dict], dict[str, float]]) -> dict[str, flo
         return _pointwise(x, layer.weight, layer.bias, "none", [], "")
 
     fns = {"attention_kernels_infer": lambda: attention_h8(qkv.detach(), 8),
-           "attention_sdpa_infer": lambda: torch.no_grad()(sdpa)(),
-           "attention_kernels_train": lambda: attention_h8(qkv, 8).backward(g),
-           "attention_sdpa_train": lambda: sdpa().backward(g),
+           "attention_sdpa_infer": lambda: torch.no_grad()(sdpa)(qkv),
+           "attention_kernels_train": lambda: attention_h8(qkv1, 8).backward(g),
+           "attention_sdpa_train": lambda: sdpa(qkv1).backward(g),
            "linear_nn_infer": lambda: torch.no_grad()(layer)(x),
            "linear_nn_train": lambda: layer(x).backward(gl)}
     if _pointwise is not None:
