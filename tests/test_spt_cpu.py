@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-import torch.nn.functional as F
 
 from planners.models import SPT, spt_cpu
 from planners.models.spt_cpu import (
@@ -15,15 +14,9 @@ from planners.models.spt_cpu import (
     cpu_kernels,
     linear,
     measured_choice,
+    sdpa_attention,
     use_kernels,
 )
-
-
-def sdpa(qkv: torch.Tensor, heads: int) -> torch.Tensor:
-    b, s, three_d = qkv.shape
-    d = three_d // 3
-    q, k, v = qkv.view(b, s, 3, heads, d // heads).permute(2, 0, 3, 1, 4)
-    return F.scaled_dot_product_attention(q, k, v).transpose(1, 2).reshape(b, s, d)
 
 
 @pytest.mark.parametrize("s", [1, 9, 25, 50])  # 1 and odd lengths: the last group of 4 rows
@@ -34,7 +27,7 @@ def test_attention_matches_sdpa_with_gradients(s, spread):
     ref_in = qkv.detach().clone().requires_grad_()
     g = torch.randn(3, s, 16, generator=gen)
     out = attention_h8(qkv, 2)
-    ref = sdpa(ref_in, 2)
+    ref = sdpa_attention(ref_in, 2)
     assert (out - ref).abs().max() <= 1e-5 * spread * ref.abs().max()  # scores ~ spread^2
     (out * g).sum().backward()
     (ref * g).sum().backward()

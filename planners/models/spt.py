@@ -13,7 +13,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from planners.models.base import GridPlanner
-from planners.models.spt_cpu import attention_h8, linear, use_kernels
+from planners.models.spt_cpu import attention_h8, linear, sdpa_attention, use_kernels
 
 
 def positional_encoding(m: int, d: int) -> torch.Tensor:
@@ -50,15 +50,12 @@ class TransformerLayer(nn.Module):
         self.dropout = dropout
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        b, s, d = x.shape
         p = self.dropout if self.training else 0.0
         if use_kernels(x, self.heads, p):
             first, _, second = self.fc
             x = self.norm1(x + linear(attention_h8(linear(x, self.qkv), self.heads), self.proj))
             return self.norm2(x + linear(linear(x, first, relu=True), second))
-        q, k, v = self.qkv(x).view(b, s, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4)
-        a = F.scaled_dot_product_attention(q, k, v, dropout_p=p)
-        a = a.transpose(1, 2).reshape(b, s, d)
+        a = sdpa_attention(self.qkv(x), self.heads, p)
         x = self.norm1(x + F.dropout(self.proj(a), p, self.training))
         return self.norm2(x + F.dropout(self.fc(x), p, self.training))
 

@@ -22,7 +22,7 @@ the feed-forward ReLU fused in), which for these shapes (d = 64 in or out) is 2-
 than ``nn.Linear``'s forward pass, and 2x for the input gradient.
 Whether each pays is measured, not assumed: the first time a process needs them,
 ``measured_choice`` times each fast path against PyTorch's on a small problem (SPT's shapes,
-about a second, numba's compilation aside), for inference and training apart, and keeps only
+a second or two, numba's compilation aside), for inference and training apart, and keeps only
 what was faster.
 ``cpu_kernels(False)`` turns all of it off, for comparison; so does ``SPT_CPU_KERNELS=0``.
 """
@@ -54,9 +54,9 @@ _enabled = [os.environ.get(ENV, "1") != "0"]
 
 @contextlib.contextmanager
 def cpu_kernels(enabled: bool) -> Iterator[None]:
-    """Within the block, SPT uses its CPU fast paths (these kernels, the feed-forward net in
-    blocks of rows) where they apply, or never (``False``: PyTorch's reference path,
-    ``scaled_dot_product_attention``, as ``planners.benchmark`` times it beside them)."""
+    """Within the block, SPT uses its CPU fast paths (these kernels, oneDNN's linear layers)
+    where they apply and pay, or never (``False``: PyTorch's ops, ``sdpa_attention`` and
+    ``nn.Linear``, as ``planners.benchmark`` times them beside the fast paths)."""
     old = _enabled[0]
     _enabled[0] = bool(enabled)
     try:
@@ -72,6 +72,16 @@ def use_kernels(x: torch.Tensor, heads: int, dropout: float) -> bool:
     return (_enabled[0] and x.device.type == "cpu" and x.dtype == torch.float32
             and x.shape[-1] == heads * HEAD and dropout == 0.0
             and not torch.is_autocast_enabled("cpu") and _pays("attention"))
+
+
+def sdpa_attention(qkv: torch.Tensor, heads: int, dropout: float = 0.0) -> torch.Tensor:
+    """PyTorch's path, the reference: ``qkv`` (B, S, 3d) split into heads, then
+    ``scaled_dot_product_attention``, (B, S, d)."""
+    b, s, three_d = qkv.shape
+    d = three_d // 3
+    q, k, v = qkv.view(b, s, 3, heads, d // heads).permute(2, 0, 3, 1, 4)
+    a = torch.nn.functional.scaled_dot_product_attention(q, k, v, dropout_p=dropout)
+    return a.transpose(1, 2).reshape(b, s, d)
 
 
 def best_ms(fns: dict[str, Callable[[], object]], rounds: int = 3) -> dict[str, float]:
@@ -116,21 +126,15 @@ def _measure_paths(measure: Callable[[dict], dict[str, float]]) -> dict[str, flo
     layer = torch.nn.Linear(64, 512)
     gl = torch.randn(16 * 225, 512, generator=gen)
 
-    def sdpa(t: torch.Tensor) -> torch.Tensor:
-        b, s, _ = t.shape
-        q, k, v = t.view(b, s, 3, 8, HEAD).permute(2, 0, 3, 1, 4)
-        a = torch.nn.functional.scaled_dot_product_attention(q, k, v)
-        return a.transpose(1, 2).reshape(b, s, 64)
-
     def onednn(grad: bool) -> torch.Tensor:
         if grad:
             return _Linear.apply(x, layer.weight, layer.bias, False)
         return _pointwise(x, layer.weight, layer.bias, "none", [], "")
 
     fns = {"attention_kernels_infer": lambda: attention_h8(qkv.detach(), 8),
-           "attention_sdpa_infer": lambda: torch.no_grad()(sdpa)(qkv),
+           "attention_sdpa_infer": lambda: torch.no_grad()(sdpa_attention)(qkv, 8),
            "attention_kernels_train": lambda: attention_h8(qkv1, 8).backward(g),
-           "attention_sdpa_train": lambda: sdpa(qkv1).backward(g),
+           "attention_sdpa_train": lambda: sdpa_attention(qkv1, 8).backward(g),
            "linear_nn_infer": lambda: torch.no_grad()(layer)(x),
            "linear_nn_train": lambda: layer(x).backward(gl)}
     if _pointwise is not None:
