@@ -207,7 +207,8 @@ def linear(x: torch.Tensor, layer: torch.nn.Linear, relu: bool = False) -> torch
 @numba.njit(fastmath=True, cache=True, inline="always")
 def _exp_poly(x):
     """exp(x) for x <= 0 as 2^n * e^g, |g| <= ln2 / 2 (Cody-Waite split of ln 2, degree-6
-    Taylor), without the 2^n factor, which the caller applies from ``_exp_scale``."""
+    Taylor): returns (e^g, n); the caller builds 2^n in float32 exponent bits (see
+    ``_exp_row``) and multiplies."""
     n = np.floor(x * np.float32(1.4426950408889634) + np.float32(0.5))
     g = x - n * np.float32(0.693359375)
     g = g + n * np.float32(2.12194440e-4)
@@ -242,13 +243,6 @@ def _channel_major(qkv, b, col, dst):
     for j in range(s):
         for c in range(8):
             dst[c, j] = qkv[b, j, col + c]
-
-
-@numba.njit(fastmath=True, cache=True)
-def _scores(kt, q0, q1, q2, q3, q4, q5, q6, q7, out):
-    for j in range(kt.shape[1]):
-        out[j] = (q0 * kt[0, j] + q1 * kt[1, j] + q2 * kt[2, j] + q3 * kt[3, j]
-                  + q4 * kt[4, j] + q5 * kt[5, j] + q6 * kt[6, j] + q7 * kt[7, j])
 
 
 @numba.njit(fastmath=True, cache=True)
