@@ -29,7 +29,10 @@ counted as ``planners.evaluate`` counts them, over all cells of all crops), ``ms
 mapper can see), on those cells ``obstacle_recall_faced`` and ``false_obstacle_rate_faced``
 (free cells called obstacles, the errors that close paths), and ``by_scene``. Baselines:
 ``oracle``, the planner given the true map; ``trivial``, a cell is free when a navigable
-cell of the crop faces it, else an obstacle (no learning). A rendered folder whose view
+cell of the crop faces it, else an obstacle (no learning); ``views``, free exactly where a
+cell has views (the rendered crops have views at every navigable cell and nowhere else, so
+this is the true map unless ``--keep-views P`` < 1 hides the views of the other cells; every
+mapper is then given the same fraction, ``e2e.model.kept_cells``). A rendered folder whose view
 settings (image size, cell, field of view, camera height, crop size) differ from the
 checkpoint's training data is refused.
 """
@@ -81,6 +84,8 @@ def run_arm(args: argparse.Namespace) -> dict:
     if args.baseline not in (None, *ARM_BASELINES):
         raise ValueError(f"--baseline {args.baseline} is for navigation; a manipulation set "
                          f"takes {', '.join(ARM_BASELINES)}")
+    if getattr(args, "keep_views", 1.0) != 1.0:
+        raise ValueError("--keep-views is for navigation: a manipulation set has no views")
     data = ArmData(args.data[0], args.max_maps)
     if args.checkpoint:
         mapper, planner, info = load_e2e(args.checkpoint, args.device, kind="e2e_manip")
@@ -141,8 +146,10 @@ def run(args: argparse.Namespace) -> dict:
         what = {"baseline": args.baseline, "planner": pinfo}
     t0 = time.perf_counter()
     out = evaluate_scenes(mapper, planner, data, args.max_maps, args.batch_size,
-                          bf16=args.bf16, progress=True, unseen=args.unseen)
+                          bf16=args.bf16, progress=True, unseen=args.unseen,
+                          keep_views=args.keep_views, keep_seed=args.keep_seed)
     return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
+            "keep_views": args.keep_views, "keep_seed": args.keep_seed,
             "threads": torch.get_num_threads(), "bf16": args.bf16, "unseen": args.unseen,
             "binary": mapper.cfg.binary if args.checkpoint else True}  # baselines: 0 / 1 maps
 
@@ -317,7 +324,7 @@ def parser() -> argparse.ArgumentParser:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     what = ap.add_mutually_exclusive_group(required=True)
     what.add_argument("--checkpoint", help="an e2e.train checkpoint")
-    what.add_argument("--baseline", choices=("oracle", "trivial", "classical",
+    what.add_argument("--baseline", choices=("oracle", "trivial", "views", "classical",
                                              "classical-rendered", "free", "geometric"))
     ap.add_argument("--planner", choices=("spt", "vin", "gppn"), default="spt",
                     help="with --baseline: the planner (checkpoints/<planner>_nav15, or "
@@ -335,6 +342,12 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--data", required=True, nargs="+",
                     help="rendered folder(s), or one manipulation .npz")
     ap.add_argument("--scenes", nargs="*", default=None, help="only these scenes")
+    ap.add_argument("--keep-views", type=float, default=1.0, metavar="P",
+                    help="navigation: give every mapper the views of this fraction of the "
+                    "navigable cells only (1 = all, the paper's protocol, where the map can "
+                    "be read off where views exist: --baseline views)")
+    ap.add_argument("--keep-seed", type=int, default=0,
+                    help="the seed of which cells keep their views (--keep-views < 1)")
     ap.add_argument("--json", default=None, help="write the results here")
     ap.add_argument("--max-maps", type=int, default=0,
                     help="crops per scene; manipulation: the first N maps (0 = all)")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import time
+import zlib
 from collections import Counter
 from pathlib import Path
 
@@ -216,7 +217,7 @@ class Scorer:
                 "obstacle_recall_faced": ratio(r["faced_wall_said"], r["faced_wall"]),
                 "false_obstacle_rate_faced": ratio(r["faced_free_said"], r["faced_free"]),
                 "plan_accuracy_where_map_matters": ratio(r["matters_correct"], r["matters"]),
-                "cells_where_map_matters": r["matters"]}
+                "cells_where_map_matters": r["matters"], "counts": dict(r)}
 
     def result(self, m: int) -> dict:
         total = sum(self.rows.values(), Counter())
@@ -224,10 +225,33 @@ class Scorer:
                 "by_scene": {s: self._metrics(r, m * m) for s, r in self.rows.items()}}
 
 
+def kept_cells(scene: str, cells: np.ndarray, fraction: float, seed: int = 0) -> np.ndarray:
+    """Bool over ``cells`` (a scene's cell numbers): the navigable cells whose views a mapper
+    is given when only ``fraction`` of them are (``evaluate_scenes(keep_views=...)``). Each
+    cell is kept or not by a draw of its own, seeded by ``seed`` and the scene's name, so a
+    cell is kept in every crop that uses it, whatever the other crops."""
+    if not 0 < fraction <= 1:
+        raise ValueError(f"the fraction of views kept must be in (0, 1], got {fraction}")
+    if fraction == 1:
+        return np.ones(len(cells), bool)
+    n = int(cells.max()) + 1 if len(cells) else 0
+    draws = np.random.default_rng([seed, zlib.crc32(scene.encode())]).random(n)
+    return draws[cells] < fraction
+
+
+def drop_views(cells: np.ndarray, local: np.ndarray, kept: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``used_cells``'s pair with the cells not ``kept`` taken out: those cells have no
+    views any more (index -1), the kept ones are renumbered in order."""
+    renumber = np.full(len(cells) + 1, -1, local.dtype)  # the last entry maps -1 to -1
+    renumber[np.flatnonzero(kept)] = np.arange(int(kept.sum()))
+    return cells[kept], renumber[local]
+
+
 def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: RenderedScenes,
                     max_maps: int = 0, batch: int = 64, chunk: int = 256, bf16: bool = False,
                     progress: bool = False, unseen: str | None = None,
-                    view_probs=None) -> dict:
+                    view_probs=None, keep_views: float = 1.0, keep_seed: int = 0) -> dict:
     """Score crops scene by scene: every view a scene's crops use is encoded once.
 
     ``mapper`` may also be ``"oracle"`` (the true map goes to the planner), ``"trivial"``
@@ -237,6 +261,13 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     ``view_probs(s, cells)``, where given, supplies a NavMapper's per-view probabilities
     (len(cells), 4) and the zero image's for scene ``s`` in place of encoding the views
     (``e2e.evaluate --calibrate`` scores many settings from one encoding).
+    ``mapper="views"`` is the map read off where views exist (free exactly at the cells that
+    have views): the rendered crops have views at every navigable cell and nowhere else, so
+    with all views kept this *is* the true map. ``keep_views`` < 1 gives every mapper the
+    views of that fraction of the navigable cells only (``kept_cells``, seeded by
+    ``keep_seed``), the others looking like cells without views: then where views exist no
+    longer tells the map, and a mapper must read the cells it is not given from the images
+    of their neighbours; the true map is the same.
     Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
     ms_per_map (all time, views decoded and encoded included, over all maps), by_scene, and
     map_accuracy_faced: over the cells that some navigable cell of the crop faces only (all
@@ -263,10 +294,16 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
         crops = data.crops[s]
         n = min(len(crops["goals"]), max_maps or len(crops["goals"]))
         cells, local = used_cells(crops["cell_index"][:n])
+        if keep_views < 1:
+            if isinstance(mapper, ClassicalMapper):
+                raise ValueError("the classical baseline reads every crop's own views: it "
+                                 "cannot be scored with views taken away (keep_views < 1)")
+            cells, local = drop_views(cells, local, kept_cells(data.names[s], cells,
+                                                               keep_views, keep_seed))
         evidence = None
         if isinstance(mapper, ClassicalMapper):  # the trivial map + band-point obstacles
             evidence = torch.from_numpy(mapper.obstacles(data, s, n)).float()
-        if mapper == "trivial" or evidence is not None:  # every view says "free"
+        if mapper in ("trivial", "views") or evidence is not None:  # every view says free
             probs, zero = torch.zeros(len(cells), 4), torch.zeros(())
         elif view_probs is not None:
             probs, zero = view_probs(s, cells)
@@ -282,6 +319,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
             with torch.no_grad():
                 if mapper == "oracle":
                     pred_map = torch.from_numpy(true_map).float().to(device)
+                elif mapper == "views":  # free exactly where a cell has views
+                    pred_map = torch.from_numpy(local[sl] < 0).float().to(device)
                 else:
                     pred_map = crop_maps(probs.to(device), zero.to(device),
                                          torch.from_numpy(local[sl]).to(device),

@@ -7,8 +7,8 @@ by supervision; ``--arm-errors CHECKPOINT DATA PNG`` where a mapper's
 configuration space is wrong, beside the classical geometric map's. Navigation:
 
 Reads ``RESULTS/<row>_<split>.json`` (written by ``e2e.evaluate --json``; rows ``trivial``,
-``classical``, ``classical_rendered``, ``vin``, ``gppn``, ``spt``, ``oracle_spt``), rewrites
-the README's table between ``<!-- e2e:start -->`` and ``<!-- e2e:end -->`` (map / plan
+``views``, ``classical``, ``classical_rendered``, ``vin``, ``gppn``, ``spt``, ``oracle_spt``),
+rewrites the README's table between ``<!-- e2e:start -->`` and ``<!-- e2e:end -->`` (map / plan
 accuracy in %, all test crops and per scene, the paper's Table 3 navigation numbers in
 brackets), and with ``--figure`` draws
 three test crops through a checkpoint: a strip of views, true map, predicted map, the
@@ -29,6 +29,8 @@ from planners.report import DOCS, rewrite_readme
 #: (file stem, label, paper's (map, plan) accuracy % from Table 3, navigation)
 ROWS = (
     ("trivial", "Trivial map (free where a navigable cell faces it; no learning) + SPT", None),
+    ("views", "Where the views are (free exactly at the cells that have views; no learning) "
+     "+ SPT", None),
     ("classical", "Classical (depth network -> map -> BFS)", (64.43, 45.20)),
     ("classical_rendered", "Classical on rendered depth (upper bound of the pipeline)", None),
     ("trivial_vin", "Trivial map + VIN", None),
@@ -47,9 +49,64 @@ ROWS = (
 )
 
 
-def table(results: Path, split: str) -> str:
-    found = {stem: json.loads((results / f"{stem}_{split}.json").read_text())
-             for stem, _, _ in ROWS if (results / f"{stem}_{split}.json").exists()}
+#: The rows whose maps do not read the colour views (no mapper, or rendered depth): scenes
+#: rendered again leave them as they were.
+VIEWLESS = frozenset({"trivial", "views", "classical_rendered", "trivial_vin", "oracle_vin",
+                      "trivial_gppn", "oracle_gppn", "oracle_spt"})
+#: The totals over faced cells, which results written before 1.2 cannot pool (no counts).
+FACED = ("map_accuracy_faced", "obstacle_recall_faced", "false_obstacle_rate_faced")
+
+
+def rescore(row: dict, new: dict) -> dict:
+    """``row`` (an ``e2e.evaluate`` result) with the scenes that ``new`` scored again in
+    place of its own, and its totals pooled again over the scenes: map accuracy and MSE over
+    crops, plan accuracy over counted cells, plan accuracy where the map matters over those
+    cells (exact, as each scene records its crops and cells). The faced-cell totals are left
+    out. ``rescored`` lists the scenes replaced."""
+    scenes = {**row["by_scene"], **new["by_scene"]}
+
+    def pool(key: str, weight: str) -> float:
+        parts = [(r[key], r[weight]) for r in scenes.values() if r.get(weight)]
+        total = sum(w for _, w in parts)
+        return sum(v * w for v, w in parts) / total if total else float("nan")
+
+    out = {k: v for k, v in row.items() if k not in FACED}
+    out.update(by_scene=scenes, map_accuracy=pool("map_accuracy", "maps"),
+               plan_accuracy=pool("plan_accuracy", "cells"), mse=pool("mse", "maps"),
+               maps=sum(r["maps"] for r in scenes.values()),
+               cells=sum(r["cells"] for r in scenes.values()), rescored=sorted(new["by_scene"]))
+    if all("cells_where_map_matters" in r for r in scenes.values()):
+        out["plan_accuracy_where_map_matters"] = pool("plan_accuracy_where_map_matters",
+                                                      "cells_where_map_matters")
+        out["cells_where_map_matters"] = sum(r["cells_where_map_matters"]
+                                             for r in scenes.values())
+    return out
+
+
+def load_rows(results: Path, split: str, rescored: tuple[Path, str] | None = None) -> dict:
+    """The rows of ``split`` found in ``results``, by file stem. With ``rescored`` (DIR,
+    SPLIT2): each row that DIR scored again (``<row>_<SPLIT2>.json``, some of the scenes) has
+    those scenes replaced (``rescore``); a row that reads the colour views and was not scored
+    again is left out (said on stderr), the others (``VIEWLESS``) are kept as they are."""
+    found = {}
+    for stem, _, _ in ROWS:
+        path = results / f"{stem}_{split}.json"
+        if not path.exists():
+            continue
+        row = json.loads(path.read_text())
+        if rescored is not None:
+            again = rescored[0] / f"{stem}_{rescored[1]}.json"
+            if again.exists():
+                row = rescore(row, json.loads(again.read_text()))
+            elif stem not in VIEWLESS:
+                print(f"{stem}: not scored again in {rescored[0]}; left out", file=sys.stderr)
+                continue
+        found[stem] = row
+    return found
+
+
+def table(results: Path, split: str, rescored: tuple[Path, str] | None = None) -> str:
+    found = load_rows(results, split, rescored)
     scenes = sorted({s for r in found.values() for s in r["by_scene"]})
     # plan accuracy where exact planning on the trivial map steps wrong (e2e.model), in the
     # JSONs of e2e.evaluate since 1.0: a column once a row has it
@@ -80,7 +137,8 @@ GAIN_ROWS = (("spt", "trivial", "SPT mapper"), ("gppn", "trivial_gppn", "GPPN ma
              ("vin", "trivial_vin", "VIN mapper"), ("classical", "trivial", "Classical"))
 
 
-def gain_figure(results: Path, split: str, out: Path) -> list[str]:
+def gain_figure(results: Path, split: str, out: Path,
+                rescored: tuple[Path, str] | None = None) -> list[str]:
     """Per scene of a split, each mapper's map accuracy, plan accuracy and plan accuracy where
     the map matters minus the trivial map's through the same planner (points; above 0: the
     learned map pays). Returns the rows drawn."""
@@ -89,11 +147,8 @@ def gain_figure(results: Path, split: str, out: Path) -> list[str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    def load(stem):
-        f = results / f"{stem}_{split}.json"
-        return json.loads(f.read_text()) if f.exists() else None
-
-    rows = [(load(a), load(b), label) for a, b, label in GAIN_ROWS]
+    found = load_rows(results, split, rescored)
+    rows = [(found.get(a), found.get(b), label) for a, b, label in GAIN_ROWS]
     rows = [r for r in rows if r[0] and r[1]]
     if not rows:
         raise FileNotFoundError(f"{results}: no mapper and trivial-map results for {split}")
@@ -519,6 +574,10 @@ def parser() -> argparse.ArgumentParser:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", default="results/e2e")
     ap.add_argument("--split", default="test")
+    ap.add_argument("--rescored", nargs=2, metavar=("DIR", "SPLIT2"), default=None,
+                    help="some scenes of --split scored again: DIR/<row>_SPLIT2.json replace "
+                    "those scenes of each row and its totals are pooled again; rows that read "
+                    "the views and were not scored again are left out")
     ap.add_argument("--readme", default=DOCS, help="the page (or folder of pages) whose "
                     "table markers are rewritten (docs: the page that has them)")
     ap.add_argument("--figure", nargs=2, metavar=("CHECKPOINT", "DATA"), default=None)
@@ -577,9 +636,11 @@ def main(argv: list[str] | None = None) -> int:
         write_table(args.readme, anytime_table(files), args.marker)
     else:
         marker = "e2e" if args.split == "test" else f"e2e_{args.split}"  # a table per split
-        write_table(args.readme, table(Path(args.results), args.split), marker)
+        rescored = (Path(args.rescored[0]), args.rescored[1]) if args.rescored else None
+        write_table(args.readme, table(Path(args.results), args.split, rescored), marker)
         if args.gain_figure:
-            drawn = gain_figure(Path(args.results), args.split, Path(args.gain_figure))
+            drawn = gain_figure(Path(args.results), args.split, Path(args.gain_figure),
+                                rescored)
             print(f"wrote {args.gain_figure} ({', '.join(drawn)})")
         if args.figure:
             out = Path(args.figure_out or "docs/e2e_examples.png")

@@ -6,7 +6,8 @@
 # crops (so only the variety changes), then scored on every validation crop.
 # Data: bash scripts/e2e_data.sh train && bash scripts/e2e_data.sh train_wide && bash
 # scripts/e2e_data.sh val. Usage: bash experiments/scene_curve.sh [N...] (default all; rerun to
-# resume: finished runs and scores are skipped). Budget (to be measured before the first run:
+# resume: finished runs and scores are skipped); a name in place of N trains on the pick
+# runs/curve/data_NAME made beforehand (experiments/furniture_lever.sh). Budget (to be measured before the first run:
 # one step of _64l took 10-12 s on one thread of the 2-core AMD EPYC): about 40 min a run on
 # one thread, plus 5 min of validation scoring; two runs at once, one thread each.
 # Output: runs/curve/N/ (run), results/e2e/scene_curve/N_val.json and N_last_val.json (the
@@ -23,6 +24,9 @@ for n in "${sizes[@]}"; do
     out=results/e2e/scene_curve/${n}_val.json
     [[ -f $out ]] && { echo "skip $n: $out exists"; continue; }
     pick=runs/curve/data_$n
+    if [[ ! -d $pick && ! $n =~ ^[0-9]+$ ]]; then  # a named pick (experiments/furniture_lever.sh)
+        echo "error: $pick: no such pick of training scenes" >&2; exit 2
+    fi
     if [[ ! -d $pick ]]; then  # N buildings: the first N of one seeded shuffle (nested sets)
         if [[ $n == 69 ]]; then
             have=$(ls -d $D/train/*/scene.json $D/train_wide/*/scene.json 2>/dev/null | wc -l)

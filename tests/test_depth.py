@@ -64,7 +64,8 @@ def classical_args(data, **kw):
 
     base = dict(checkpoint=None, baseline="classical-rendered", planner="spt",
                 planner_checkpoint=None, data=[str(data)], scenes=None, json=None, max_maps=0,
-                batch_size=64, bf16=False, device="cpu", threads=0, cache_gb=1.0, unseen=None,
+                batch_size=64, bf16=False, device="cpu", threads=0, cache_gb=1.0, keep_views=1.0,
+                keep_seed=0, unseen=None,
                 binary=None, depth_checkpoint=None, depth_data=None, min_points=2,
                 max_range=4.0)
     return argparse.Namespace(**{**base, **kw})
@@ -94,6 +95,8 @@ def test_classical_refuses_missing_depth(room, tmp_path):
         evaluate.run(classical_args(room / "r", depth_data=str(tmp_path / "d")))
     with pytest.raises(ValueError, match="needs --depth-checkpoint"):
         evaluate.run(classical_args(room / "r", baseline="classical"))
+    with pytest.raises(ValueError, match="views taken away"):
+        evaluate.run(classical_args(room / "r", depth_data=str(room / "d"), keep_views=0.5))
 
 
 def test_exact_planner_is_bfs_with_the_goal_free():

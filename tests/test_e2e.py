@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import shutil
 import time
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -399,7 +400,8 @@ def evaluate_args(checkpoint, data, **kw):
 
     base = dict(checkpoint=checkpoint, baseline=None, planner="spt", planner_checkpoint=None,
                 data=[str(data)], scenes=None, json=None, max_maps=0, batch_size=64,
-                bf16=False, device="cpu", threads=0, cache_gb=1.0, unseen=None, binary=None)
+                bf16=False, device="cpu", threads=0, cache_gb=1.0, unseen=None, binary=None,
+                keep_views=1.0, keep_seed=0)
     return argparse.Namespace(**{**base, **kw})
 
 
@@ -576,6 +578,52 @@ def test_evaluate_reports_plan_accuracy_where_the_map_matters(rendered):
     trivial = evaluate_scenes("trivial", planner, data)
     assert trivial["cells_where_map_matters"] == evaluate_scenes(
         "oracle", planner, data)["cells_where_map_matters"]  # a property of the crops
+
+
+def test_the_true_map_is_where_views_exist_until_views_are_taken_away(rendered, tmp_path):
+    """The rendered crops have views at every navigable cell and nowhere else, so the map read
+    off where views exist is the true map; with only half the cells' views given
+    (``keep_views``) it is not, and every mapper sees fewer cells."""
+    from e2e import evaluate
+    from e2e.model import drop_views, kept_cells
+
+    data = RenderedScenes(rendered / "r16")
+    for c in data.crops:  # the data's contract that makes the "views" map exact
+        np.testing.assert_array_equal(c["maps"] == 0, c["cell_index"] >= 0)
+    planner, _ = load_planner("spt", None)
+    views = evaluate_scenes("views", planner, data)
+    oracle = evaluate_scenes("oracle", planner, data)
+    assert views["map_accuracy"] == 1.0 and views["plan_accuracy"] == oracle["plan_accuracy"]
+    half = evaluate_scenes("views", planner, data, keep_views=0.5, keep_seed=3)
+    assert half["map_accuracy"] < 1.0 and half["false_obstacle_rate_faced"] > 0
+    assert half["obstacle_recall_faced"] == 1.0  # a cell without views is never navigable
+    trivial = evaluate_scenes("trivial", planner, data)
+    fewer = evaluate_scenes("trivial", planner, data, keep_views=0.5, keep_seed=3)
+    assert fewer["counts"]["faced"] < trivial["counts"]["faced"]
+    assert fewer["counts"]["maps"] == trivial["counts"]["maps"] == data.maps  # same crops
+    again = evaluate_scenes("trivial", planner, data, keep_views=0.5, keep_seed=3)
+    assert again["counts"] == fewer["counts"]  # seeded
+    assert evaluate_scenes("trivial", planner, data, keep_views=0.5, keep_seed=4)["counts"] \
+        != fewer["counts"]
+    # per scene counts add up to the totals (so scenes scored apart can be pooled exactly)
+    total = sum((Counter(r["counts"]) for r in fewer["by_scene"].values()), Counter())
+    assert dict(total) == pytest.approx(fewer["counts"])
+    # a cell is kept or not whatever the other cells asked for
+    every = kept_cells("a", np.arange(200), 0.5)
+    some = np.array([3, 17, 150, 199])
+    np.testing.assert_array_equal(kept_cells("a", some, 0.5), every[some])
+    assert 60 < every.sum() < 140 and kept_cells("a", some, 1.0).all()
+    with pytest.raises(ValueError, match="fraction"):
+        kept_cells("a", some, 0.0)
+    cells, local = drop_views(np.array([5, 8, 9]), np.array([[0, -1], [2, 1]]),
+                              np.array([True, False, True]))
+    np.testing.assert_array_equal(cells, [5, 9])
+    np.testing.assert_array_equal(local, [[0, -1], [1, -1]])
+    out = tmp_path / "views.json"
+    assert evaluate.main(["--baseline", "views", "--keep-views", "0.5", "--data",
+                          str(rendered / "r16"), "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["keep_views"] == 0.5 and res["map_accuracy"] < 1.0
 
 
 def test_bf16_is_measured_once_and_a_resumed_run_keeps_the_precision_it_started_with(

@@ -310,3 +310,41 @@ def test_arm_supervision_figure_prefers_polar_and_marks_the_missing(tmp_path, ca
     assert v["noisy-sparse", "gppn"]["free"] == pytest.approx(94.3)
     assert v["noisy-sparse", "spt"]["free"] is None
     assert v["noisy-sparse", "spt"]["paper"] == (77.17, 94.34)
+
+
+def test_e2e_table_pools_scenes_scored_again_exactly(tmp_path, capsys):
+    """One scene of a split scored again (its views rendered anew): each row that was scored
+    again gets that scene's numbers and totals pooled from its scenes' crops and cells as a
+    single evaluation over all of them would; rows that read the views but were not scored
+    again are left out, the others kept."""
+    from e2e import report as e2e_report
+
+    def scene(maps, cells, m, p, matters, pm):
+        return {"maps": maps, "cells": cells, "map_accuracy": m, "plan_accuracy": p,
+                "mse": 10 * m, "cells_where_map_matters": matters,
+                "plan_accuracy_where_map_matters": pm}
+
+    def put(folder, stem, split, scenes):
+        folder.mkdir(exist_ok=True)
+        (folder / f"{stem}_{split}.json").write_text(json.dumps(
+            {"map_accuracy": 0.0, "plan_accuracy": 0.0, "obstacle_recall_faced": 0.5,
+             "by_scene": scenes}))
+
+    old, new = tmp_path / "old", tmp_path / "new"
+    hall, room = scene(50, 1000, 0.9, 0.8, 0, float("nan")), scene(150, 3000, 0.5, 0.6, 40, 0.25)
+    for stem in ("trivial", "spt", "spt64w"):
+        put(old, stem, "unseen", {"hall": hall, "room": room})
+    put(new, "spt", "unseen_hall", {"hall": scene(50, 1000, 0.98, 0.99, 0, float("nan"))})
+    rows = e2e_report.load_rows(old, "unseen", (new, "unseen_hall"))
+    assert set(rows) == {"trivial", "spt"}  # spt64w reads the views: not scored again
+    assert "spt64w: not scored again" in capsys.readouterr().err
+    spt = rows["spt"]
+    assert spt["map_accuracy"] == pytest.approx((50 * 0.98 + 150 * 0.5) / 200)
+    assert spt["plan_accuracy"] == pytest.approx((1000 * 0.99 + 3000 * 0.6) / 4000)
+    assert spt["plan_accuracy_where_map_matters"] == pytest.approx(0.25)  # the hall has none
+    assert spt["maps"] == 200 and spt["cells"] == 4000 and spt["rescored"] == ["hall"]
+    assert "obstacle_recall_faced" not in spt  # cannot be pooled without counts
+    assert rows["trivial"]["by_scene"]["hall"]["map_accuracy"] == 0.9  # kept as it was
+    lines = e2e_report.table(old, "unseen", (new, "unseen_hall")).splitlines()
+    assert any(line.startswith("| SPT (mapper") and "| 98.00 / 99.00 |" in line
+               for line in lines)
