@@ -52,8 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     view = ViewSettings()
     poses = [camera_pose(np.asarray(grid.cell_centre(r, c, view.camera_height), float), d,
                          view.pitch) for r, c in pick for d in COMPASS]
-    big = ViewRenderer(m.parts, 128, gl=args.gl, **view.renderer_options())
-    small = ViewRenderer(m.parts, 16, gl=args.gl, **view.renderer_options())
+    options = {**view.renderer_options(), "gl": args.gl}
+    big = ViewRenderer(m.parts, **{**options, "image_size": 128})
+    small = ViewRenderer(m.parts, **{**options, "image_size": 16})
     flags = pyrender.RenderFlags
 
     def frames(r: ViewRenderer, flag) -> float:
