@@ -31,15 +31,16 @@ from torch import nn
 from planners.grid import ACTIONS
 from scenes.crops import rotated_view_order
 
-UNSEEN = ("zero_view", "obstacle")
+UNSEEN = ("zero_view", "obstacle", "free")
 #: Row k: the scene's view index of a crop's view v when the crop is rotated by k.
 ROTATED_ORDERS = np.stack([rotated_view_order(k) for k in range(4)])
 
 
 def unseen_value(rule: str) -> float | None:
     """What ``crop_maps`` puts on cells no navigable neighbour faces: None = the zero image's
-    prediction (through the max), 1.0 = obstacle."""
-    return None if rule == "zero_view" else 1.0
+    prediction (through the max), 1.0 = obstacle, 0.0 = free (for partial views, where such a
+    cell may well be free: ``e2e.evaluate --keep-views``)."""
+    return {"zero_view": None, "obstacle": 1.0, "free": 0.0}[rule]
 
 
 #: ImageNet statistics, the usual input normalisation for a ResNet (no weights are loaded).

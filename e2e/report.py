@@ -53,7 +53,7 @@ ROWS = (
 #: rendered again leave them as they were.
 VIEWLESS = frozenset({"trivial", "views", "classical_rendered", "trivial_vin", "oracle_vin",
                       "trivial_gppn", "oracle_gppn", "oracle_spt"})
-#: The totals over faced cells, which results written before 1.2 cannot pool (no counts).
+#: The totals over faced cells, which results written without per-scene counts cannot pool.
 FACED = ("map_accuracy_faced", "obstacle_recall_faced", "false_obstacle_rate_faced")
 
 

@@ -127,7 +127,7 @@ class E2EConfig:
     # batch | frozen (BatchNorm on the --init-trunk's running statistics: exact encode-once
     # gradient, training = validation) | group (exact too, slower on CPU)
     norm: str = "batch"
-    unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle
+    unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle | free
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
     # soft: back-propagate the loss through the soft map; flip: plan the thresholded map with
     # single cells flipped and follow the loss changes (e2e.flips; needs --freeze)

@@ -5,9 +5,11 @@
 # --keep-seed), where the views are no longer tells the map and a mapper has to read the cells
 # it is not given from its neighbours' images. This scores the trivial map, the views map and
 # the shipped SPT mapper (through the SPT it was trained through) at P = 1 and 0.5 on the
-# validation scenes (bash scripts/e2e_data.sh val). Usage: bash experiments/keep_views.sh
-# [SPLIT] (default val). Budget (2-core AMD EPYC, one thread): about 15 min.
-# Output: results/e2e/keep_views/{trivial,views,spt}_SPLIT_keepP.json (P = 1 or 05); the tables:
+# validation scenes (bash scripts/e2e_data.sh val), and at P = 0.5 again with the cells no kept
+# view faces free (--unseen free). Usage: bash experiments/keep_views.sh
+# [SPLIT] (default val). Budget (2-core AMD EPYC, one thread beside other jobs): about 35 min.
+# Output: results/e2e/keep_views/{trivial,views,spt,oracle_spt}_SPLIT_keepP.json (P = 1 or 05) and
+# {trivial,spt}_free_SPLIT_keep05.json; the tables:
 # python -m e2e.report --results results/e2e/keep_views --split SPLIT_keep1 (and _keep05).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,3 +31,10 @@ for p in 1 0.5; do
     [[ -f $R/oracle_spt_$tag.json ]] || $PY -m e2e.evaluate --baseline oracle \
         --planner-checkpoint "$pk" "${a[@]}" --json $R/oracle_spt_$tag.json
 done
+# with half the views, cells no kept view faces may well be free: the trivial map and the
+# mapper again with those cells free (--unseen free) instead of obstacles
+a=(--data data/e2e/$S --keep-views 0.5 --unseen free --threads "${THREADS:-1}")
+[[ -f $R/trivial_free_${S}_keep05.json ]] || $PY -m e2e.evaluate --baseline trivial \
+    --planner-checkpoint "$pk" "${a[@]}" --json $R/trivial_free_${S}_keep05.json
+[[ -f $R/spt_free_${S}_keep05.json ]] || $PY -m e2e.evaluate --checkpoint $CK --bf16 "${a[@]}" \
+    --json $R/spt_free_${S}_keep05.json

@@ -580,6 +580,24 @@ def test_evaluate_reports_plan_accuracy_where_the_map_matters(rendered):
         "oracle", planner, data)["cells_where_map_matters"]  # a property of the crops
 
 
+def test_each_unseen_rule_fills_the_cells_no_view_faces():
+    from e2e.mapper import unseen_value
+
+    index = np.full((1, 4, 4), -1)
+    index[0, 1, 1] = 0  # one cell with views: it faces its four neighbours
+    faced = np.zeros((4, 4), bool)
+    faced[[0, 2, 1, 1], [1, 1, 0, 2]] = True
+    probs = torch.full((1, 4), 0.9)
+    for rule, fill in (("obstacle", 1.0), ("free", 0.0)):
+        out = crop_maps(probs, torch.tensor(0.3), torch.from_numpy(index),
+                        torch.tensor([0]), unseen_value(rule))[0].numpy()
+        np.testing.assert_allclose(out[faced], 0.9, rtol=1e-6)
+        np.testing.assert_array_equal(out[~faced], fill)
+    assert unseen_value("zero_view") is None
+    with pytest.raises(ValueError, match="unknown unseen rule"):
+        NavMapper(16, unseen="nothing")
+
+
 def test_the_true_map_is_where_views_exist_until_views_are_taken_away(rendered, tmp_path):
     """The rendered crops have views at every navigable cell and nowhere else, so the map read
     off where views exist is the true map; with only half the cells' views given
