@@ -15,12 +15,7 @@ PY=${PY:-.venv/bin/python}
 D=data/e2e
 R=results/e2e/airport_rerender
 mkdir -p $R
-for b in clinic airport_terminal battle_royale triple_H home_world; do  # the folder's seeds
-    [[ -f $D/scenes_unseen_rmf/$b.glb ]] || $PY -m scenes.rmf scenes/rmf_maps/$b.building.yaml \
-        --out $D/scenes_unseen_rmf/$b.glb
-done
-[[ -f $D/scenes_unseen_rmf/triple_H_nofloor.glb ]] || $PY -m scenes.rmf \
-    scenes/rmf_maps/triple_H.building.yaml --no-floors --out $D/scenes_unseen_rmf/triple_H_nofloor.glb
+bash scripts/e2e_data.sh unseen_meshes  # every mesh of the folder: the scenes' seeds follow it
 $PY -m e2e.render_dataset $D/scenes_unseen_rmf --out $D/unseen --maps-per-scene 50 --seed 14 \
     --workers 1 --only-crop-cells --only airport_terminal
 a=(--data $D/unseen --scenes airport_terminal --threads "${THREADS:-1}")

@@ -2,8 +2,9 @@
 # The end-to-end navigation datasets: generated + real training scenes, real validation
 # scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
 # are skipped. Usage: bash scripts/e2e_data.sh [train|train_wide|train_light|val|val_light|test|
-# train_furnished|unseen|all] (default all). train_wide (not in all): 24 more generated
-# training scenes, half of them floorless. train_furnished (not in all): 24 more, where each
+# train_furnished|unseen|unseen_meshes|all] (default all). unseen_meshes: only build unseen's
+# Open-RMF meshes. train_wide (not in all): 24 more generated training scenes, half of them
+# floorless. train_furnished (not in all): 24 more, where each
 # furniture and clutter box is a public Gazebo model (scenes/furniture) with probability 0.6.
 # train_light / val_light (not in all): the training / validation scenes and crops again,
 # each scene's light strengths drawn at random (render_dataset --light-jitter 1.7).
@@ -31,6 +32,18 @@ render() {  # render SCENES OUT MAPS_PER_SCENE SEED [more render_dataset flags]
         --workers "$WORKERS" "$@"
 }
 
+rmf_meshes() {  # the Open-RMF buildings of the unseen set, built from scenes/rmf_maps
+    for b in clinic airport_terminal battle_royale triple_H home_world; do
+        [[ -f $D/scenes_unseen_rmf/$b.glb ]] || $PY -m scenes.rmf scenes/rmf_maps/$b.building.yaml \
+            --out $D/scenes_unseen_rmf/$b.glb
+    done
+    [[ -f $D/scenes_unseen_rmf/triple_H_nofloor.glb ]] || $PY -m scenes.rmf \
+        scenes/rmf_maps/triple_H.building.yaml --no-floors --out $D/scenes_unseen_rmf/triple_H_nofloor.glb
+}
+
+if [[ $what == unseen_meshes ]]; then  # the Open-RMF meshes of unseen only, not rendered
+    rmf_meshes
+fi
 if [[ $what == train || $what == all ]]; then
     $PY -m scenes.generate --count 40 --seed 1000 --out $D/generated_train >/dev/null
     for g in $D/generated_train/generated_*/; do link "$g/scene.glb" $D/scenes_train "$(basename "$g")"; done
@@ -83,11 +96,6 @@ if [[ $what == unseen ]]; then  # held out too: scored for the final table only
     # (a scene per storey), an airport terminal, a home, two small offices, and one office
     # again without its floors (a floor is assumed and drawn); 50 crops each, only their
     # cells rendered (a crop of a large building shares few cells with the others)
-    for b in clinic airport_terminal battle_royale triple_H home_world; do
-        [[ -f $D/scenes_unseen_rmf/$b.glb ]] || $PY -m scenes.rmf scenes/rmf_maps/$b.building.yaml \
-            --out $D/scenes_unseen_rmf/$b.glb
-    done
-    [[ -f $D/scenes_unseen_rmf/triple_H_nofloor.glb ]] || $PY -m scenes.rmf \
-        scenes/rmf_maps/triple_H.building.yaml --no-floors --out $D/scenes_unseen_rmf/triple_H_nofloor.glb
+    rmf_meshes
     render $D/scenes_unseen_rmf $D/unseen 50 14 --only-crop-cells
 fi
