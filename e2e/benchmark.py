@@ -73,36 +73,79 @@ def time_encode_once(mapper, planner, data: RenderedScenes, cfg: E2EConfig, step
 
 def bench_evaluate(args: argparse.Namespace) -> dict:
     """ms per crop of ``e2e.evaluate`` (views decoded and encoded, planned, scored) of a
-    checkpoint on the first ``--max-maps`` crops of each scene: the mapper's plain trunk
-    (the path before 1.1) against its folded trunk (``NavMapper.folded_trunk``), alternating,
-    best of ``--repeats``, same crops; the scores of the two must agree."""
+    checkpoint on the first ``--max-maps`` crops of each scene: the path before 1.1 (the
+    mapper's plain trunk; every view of a scene decoded on one thread) against the folded
+    trunk (``NavMapper.folded_trunk``; only the views the crops use decoded, on torch's
+    threads) and, with ``--int8``, the int8 trunk (``e2e.quantize``, from the checkpoint's
+    ``NAME.int8.json``), in turn in every round, best of ``--repeats``, same crops. Every
+    row decodes its views on the clock (the cache emptied before it) unless
+    ``--decoded-beforehand``. The fp32 rows must agree; int8's scores are printed beside
+    them."""
     from e2e.model import evaluate_scenes, load_e2e, mapper_bf16
 
     mapper, planner, _ = load_e2e(args.evaluate)
     bf16 = mapper_bf16(args.bf16, mapper, torch.device("cpu"))
+    int8 = None
+    if args.int8:
+        from e2e.quantize import load_int8
+
+        t0 = time.perf_counter()
+        record = load_int8(mapper, args.evaluate)
+        int8, build_s = mapper.int8, time.perf_counter() - t0
+        mapper.int8 = None
+        print(f"int8 trunk ({record['engine']}) built in {build_s:.1f} s")
     data = RenderedScenes(args.data, image_size=mapper.cfg.image_size, cache_gb=8)
-    for s in range(len(data)):
-        data.views(s)  # decoded once, outside the clock: both paths share it
+    rows = {"plain trunk (before 1.1)": (False, None, True), "folded trunk": (True, None, False)}
+    if int8 is not None:
+        rows["int8 trunk"] = (True, int8, False)
     best: dict = {}
     scores: dict = {}
     for _ in range(args.repeats):
-        for name, fold in (("plain trunk", False), ("folded trunk", True)):
-            mapper.fold = fold
+        for name, (fold, trunk, before) in rows.items():
+            mapper.fold, mapper.int8 = fold, trunk
+            data.decode_threads, data.keep_only = (1, False) if before else (0, True)
+            if args.decoded_beforehand:
+                for s in range(len(data)):
+                    data.views(s)
+            else:
+                data._views.clear()  # every row decodes its views on the clock
             t0 = time.perf_counter()
             r = evaluate_scenes(mapper, planner, data, args.max_maps, bf16=bf16)
             ms = 1000 * (time.perf_counter() - t0) / r["maps"]
             best[name] = min(best.get(name, ms), ms)
-            scores[name] = {k: r[k] for k in ("map_accuracy", "plan_accuracy", "maps")}
-    mapper.fold = True
-    ratio = best["plain trunk"] / best["folded trunk"]
-    print(f"{args.evaluate} on {scores['plain trunk']['maps']} crops of {len(data)} scenes, "
-          f"bf16 {bf16}, {args.threads} threads (views decoded beforehand)")
-    print("| path | ms / crop | map accuracy | plan accuracy |\n|---|---|---|---|")
+            scores[name] = {k: r[k] for k in ("map_accuracy", "plan_accuracy", "mse", "maps")}
+    mapper.fold, mapper.int8 = True, None
+    data.decode_threads, data.keep_only = 0, True
+    base = next(iter(best.values()))
+    print(f"{args.evaluate} on {scores[next(iter(rows))]['maps']} crops of {len(data)} "
+          f"scenes, bf16 {bf16}, {args.threads} threads, views decoded "
+          f"{'beforehand' if args.decoded_beforehand else 'on the clock'}, best of "
+          f"{args.repeats}")
+    print("| path | ms / crop | against before 1.1 | map accuracy | plan accuracy | mse |\n"
+          "|---|---|---|---|---|---|")
     for name in best:
-        print(f"| {name} | {best[name]:.1f} | {scores[name]['map_accuracy']:.4f} | "
-              f"{scores[name]['plan_accuracy']:.4f} |")
-    print(f"the folded trunk is {ratio:.2f}x faster per crop")
-    return {"ms_per_crop": best, "scores": scores, "speedup": ratio, "bf16": bf16}
+        sc = scores[name]
+        print(f"| {name} | {best[name]:.1f} | {base / best[name]:.2f}x | "
+              f"{100 * sc['map_accuracy']:.2f} | {100 * sc['plan_accuracy']:.2f} | "
+              f"{sc['mse']:.4f} |")
+    return {"ms_per_crop": best, "scores": scores,
+            "speedup": {k: base / v for k, v in best.items()}, "bf16": bf16,
+            "cpu": cpu_name()}
+
+
+def cpu_name() -> str:
+    """The CPU's model name and its vector extensions that matter here (Linux)."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return "unknown"
+    name = next((ln.split(":", 1)[1].strip() for ln in info.splitlines()
+                 if ln.startswith("model name")), "unknown")
+    flags = next((set(ln.split(":", 1)[1].split()) for ln in info.splitlines()
+                  if ln.startswith("flags")), set())
+    isa = [f for f in ("avx2", "avx512f", "avx512_bf16", "avx512_vnni", "avx_vnni", "amx_bf16",
+                       "amx_int8") if f in flags]
+    return f"{name} ({', '.join(isa) or 'no AVX2'})"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,6 +167,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--evaluate", metavar="CHECKPOINT", default=None,
                     help="time e2e.evaluate of this checkpoint instead (plain against folded "
                     "trunk) on --max-maps crops per scene")
+    ap.add_argument("--int8", action="store_true",
+                    help="--evaluate: time the int8 trunk too (the checkpoint's NAME.int8.json)")
+    ap.add_argument("--decoded-beforehand", action="store_true",
+                    help="--evaluate: decode every view before the clocks (default: each row "
+                    "decodes its own)")
     ap.add_argument("--max-maps", type=int, default=20)
     ap.add_argument("--repeats", type=int, default=2)
     args = ap.parse_args(argv)

@@ -81,6 +81,10 @@ class RenderedScenes:
         self.image_size = image_size or self.settings["image_size"]
         self.cache_bytes = int(cache_gb * 2**30)
         self._views: OrderedDict[int, np.ndarray] = OrderedDict()
+        #: threads that decode encoded views (0: torch's thread count); 1 and
+        #: ``keep_only=False`` put back how views were decoded before 1.1 (e2e.benchmark)
+        self.decode_threads = 0
+        self.keep_only = True
 
     def __len__(self) -> int:
         return len(self.dirs)
@@ -98,15 +102,20 @@ class RenderedScenes:
     def scene_bytes(self, s: int) -> int:
         return self.info[s]["views"] * self.image_size ** 2 * 3
 
-    def views(self, s: int, cells: np.ndarray | None = None) -> np.ndarray:
+    def _threads(self) -> int:
+        return self.decode_threads or torch.get_num_threads()
+
+    def views(self, s: int, cells: np.ndarray | None = None, keep: bool = True) -> np.ndarray:
         """Views of scene s, (cells, 4, S, S, 3) uint8 at ``image_size``: all of them, or
         those of ``cells``. Decoded scenes are kept, least recently used first out, while
-        they fit in ``cache_gb``; a scene larger than that decodes only the cells asked."""
+        they fit in ``cache_gb``; a scene larger than that decodes only the cells asked, and
+        so does ``keep=False`` (a caller that visits each scene once: ``e2e.evaluate``)."""
         if s in self._views:
             self._views.move_to_end(s)
             v = self._views[s]
             return v if cells is None else v[cells]
-        if cells is not None and self.scene_bytes(s) > self.cache_bytes:
+        if cells is not None and (self.scene_bytes(s) > self.cache_bytes
+                                  or (not keep and self.keep_only)):
             return self._decode_cells(s, np.asarray(cells))
         views = self._decode_scene(s)
         self._views[s] = views
@@ -122,7 +131,8 @@ class RenderedScenes:
             path = self.dirs[s] / f"views_{f:03d}.npz"
             rows = np.flatnonzero(cells // chunk == f)
             try:
-                v = decode_views(read_views_entries(path), path, cells[rows] - f * chunk)
+                v = decode_views(read_views_entries(path), path, cells[rows] - f * chunk,
+                                 self._threads())
             except ViewsFileError as e:
                 raise RenderedDataError(str(e)) from e
             out[rows] = v if v.shape[2] == self.image_size else resize_views(v, self.image_size)
@@ -131,7 +141,7 @@ class RenderedScenes:
     def _decode_scene(self, s: int) -> np.ndarray:
         files = sorted(self.dirs[s].glob("views_*.npz"))
         try:
-            views = np.concatenate([load_views_file(f) for f in files])
+            views = np.concatenate([load_views_file(f, self._threads()) for f in files])
         except ViewsFileError as e:
             raise RenderedDataError(str(e)) from e
         if len(views) != self.info[s]["navigable_cells"]:

@@ -115,6 +115,8 @@ def run_arm(args: argparse.Namespace) -> dict:
 def run(args: argparse.Namespace) -> dict:
     if args.threads:
         torch.set_num_threads(args.threads)
+    if getattr(args, "int8", None) is not None and (not args.checkpoint or is_arm_data(args.data)):
+        raise ValueError("--int8 is for a navigation --checkpoint (the mapper's ResNet18 trunk)")
     if is_arm_data(args.data):
         return run_arm(args)
     if args.baseline in ARM_BASELINES and args.baseline != "oracle":
@@ -128,6 +130,17 @@ def run(args: argparse.Namespace) -> dict:
             if getattr(args, key, None) is not None:
                 setattr(mapper.cfg, key, getattr(args, key))
         logit_shift(mapper.cfg.threshold)  # refuses a threshold outside (0, 1)
+        int8 = None
+        if getattr(args, "int8", None) is not None:
+            from e2e.quantize import load_int8, sidecar
+
+            if args.device != "cpu":
+                raise ValueError("--int8 runs on the CPU only")
+            rec = load_int8(mapper, args.checkpoint, args.int8 or None)
+            int8 = {"record": str(args.int8 or sidecar(args.checkpoint)),
+                    "engine": rec["engine"], "calibration_views": rec["views"],
+                    "calibration_scenes": rec["scenes"]}
+            args.bf16 = False
         args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
         expect = dict(info["view_settings"])
         data = RenderedScenes(args.data, scenes=args.scenes, expect=expect,
@@ -136,6 +149,7 @@ def run(args: argparse.Namespace) -> dict:
                 "checkpoint_sha256": weights_sha256(args.checkpoint), "planner": info["planner"],
                 "mapper": info["mapper"]}
         what["test_time"] = {"threshold": mapper.cfg.threshold, "mirror": mapper.cfg.mirror}
+        what["int8"] = int8
     elif args.baseline.startswith("classical"):
         mapper, planner, data, what = classical(args)
     else:
@@ -353,6 +367,10 @@ def parser() -> argparse.ArgumentParser:
                     help="crops per scene; manipulation: the first N maps (0 = all)")
     ap.add_argument("--batch-size", type=int, default=64)
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast for the mapper")
+    ap.add_argument("--int8", nargs="?", const="", default=None, metavar="RECORD",
+                    help="navigation --checkpoint: the mapper's trunk in int8 on the CPU, its "
+                    "activation ranges from RECORD (default the checkpoint's NAME.int8.json, "
+                    "made by e2e.quantize); bf16 then does not apply")
     ap.add_argument("--unseen", choices=UNSEEN, default=None,
                     help="override the mapper's rule for cells no navigable neighbour faces")
     ap.add_argument("--binary", action=argparse.BooleanOptionalAction, default=None,

@@ -141,6 +141,7 @@ class NavMapper(nn.Module):
                                 float(threshold), bool(mirror))
         self.config = asdict(self.cfg)
         self.fold = True  # encode() through folded_trunk() where it can (e2e.benchmark: off)
+        self.int8: nn.Module | None = None  # encode()'s int8 trunk where set (e2e.quantize)
         self.trunk = make_trunk(norm)
         layers: list[nn.Module] = []
         width = 512
@@ -202,9 +203,13 @@ class NavMapper(nn.Module):
     def encode(self, images: torch.Tensor, chunk: int = 256, bf16: bool = False
                ) -> torch.Tensor:
         """``view_logits`` without gradient, ``chunk`` images at a time (bf16 autocast if
-        asked), through ``folded_trunk`` where BatchNorm allows it."""
+        asked), through ``folded_trunk`` where BatchNorm allows it, or through the int8 trunk
+        where ``e2e.quantize.load_int8`` gave one (bf16 then does not apply)."""
         fold = self.fold and len(images) >= 128  # where the copy pays off
-        trunk = self.folded_trunk() if fold else None
+        if self.int8 is not None:
+            trunk, bf16 = self.int8, False
+        else:
+            trunk = self.folded_trunk() if fold else None
         out = [torch.zeros(0, device=images.device)]
         for i in range(0, len(images), chunk):
             with torch.autocast(images.device.type, torch.bfloat16, enabled=bf16):

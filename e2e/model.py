@@ -308,7 +308,7 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
         elif view_probs is not None:
             probs, zero = view_probs(s, cells)
         elif isinstance(mapper, NavMapper):
-            images = torch.from_numpy(data.views(s, cells)).to(device)
+            images = torch.from_numpy(data.views(s, cells, keep=False)).to(device)
             probs = torch.sigmoid(mapper.encode(images.flatten(0, 1), chunk, bf16)).view(-1, 4)
             with torch.no_grad():
                 zero = torch.sigmoid(mapper.zero_logit())

@@ -51,9 +51,11 @@ def encode_views(views: np.ndarray, encoding: str = "png", quality: int = 90) ->
 
 
 def decode_views(entries: dict, source: str | Path = "views",
-                 cells: np.ndarray | None = None) -> np.ndarray:
+                 cells: np.ndarray | None = None, threads: int = 1) -> np.ndarray:
     """Views uint8 (n, 4, S, S, 3) from the entries of a views file (either format): all
-    its cells, or only those of ``cells`` (indices into the file), in that order."""
+    its cells, or only those of ``cells`` (indices into the file), in that order; encoded
+    images are decoded on ``threads`` threads (opencv lets go of Python's lock while it
+    decodes), the same bytes on any number."""
     if "views" in entries:
         views = np.asarray(entries["views"])
         return views if cells is None else views[cells]
@@ -69,11 +71,26 @@ def decode_views(entries: dict, source: str | Path = "views",
     cells = np.arange(shape[0]) if cells is None else np.asarray(cells)
     images = (4 * cells[:, None] + np.arange(4)).reshape(-1)
     out = np.empty((len(images), *shape[-3:]), np.uint8)
-    for j, i in enumerate(images):
-        im = cv2.imdecode(data[offsets[i]: offsets[i + 1]], cv2.IMREAD_COLOR)
-        if im is None or im.shape != shape[-3:]:
-            raise ViewsFileError(f"{source}: image {i} does not decode to {shape[-3:]}")
-        out[j] = im[..., ::-1]
+
+    def part(js: range) -> None:
+        for j in js:
+            i = images[j]
+            im = cv2.imdecode(data[offsets[i]: offsets[i + 1]], cv2.IMREAD_COLOR)
+            if im is None or im.shape != shape[-3:]:
+                raise ViewsFileError(f"{source}: image {i} does not decode to {shape[-3:]}")
+            out[j] = im[..., ::-1]
+
+    threads = max(1, min(threads, len(images) // 64))  # a thread for 64 images or more
+    if threads == 1:
+        part(range(len(images)))
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        step = -(-len(images) // threads)
+        with ThreadPoolExecutor(threads) as pool:
+            for f in [pool.submit(part, range(k, min(k + step, len(images))))
+                      for k in range(0, len(images), step)]:
+                f.result()
     return out.reshape(len(cells), *shape[1:])
 
 
@@ -86,6 +103,6 @@ def read_views_entries(path: str | Path) -> dict:
         raise ViewsFileError(f"{path}: not a readable views file: {e}") from e
 
 
-def load_views_file(path: str | Path) -> np.ndarray:
+def load_views_file(path: str | Path, threads: int = 1) -> np.ndarray:
     """All views of one ``views_NNN.npz``."""
-    return decode_views(read_views_entries(path), path)
+    return decode_views(read_views_entries(path), path, threads=threads)

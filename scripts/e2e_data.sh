@@ -2,9 +2,10 @@
 # The end-to-end navigation datasets: generated + real training scenes, real validation
 # scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
 # are skipped. Usage: bash scripts/e2e_data.sh [train|train_wide|train_light|val|val_light|test|
-# train_furnished|unseen|unseen_meshes|all] (default all). unseen_meshes: only build unseen's
-# Open-RMF meshes. train_wide (not in all): 24 more generated training scenes, half of them
-# floorless. train_furnished (not in all): 24 more, where each
+# train_furnished|unseen|unseen_meshes|calib|all] (default all). unseen_meshes: only build
+# unseen's Open-RMF meshes. calib (not in all): a few crops of the five real training scenes,
+# the views e2e.quantize measures int8 activation ranges on. train_wide (not in all): 24 more
+# generated training scenes, half of them floorless. train_furnished (not in all): 24 more, where each
 # furniture and clutter box is a public Gazebo model (scenes/furniture) with probability 0.6.
 # train_light / val_light (not in all): the training / validation scenes and crops again,
 # each scene's light strengths drawn at random (render_dataset --light-jitter 1.7).
@@ -79,6 +80,13 @@ fi
 if [[ $what == val_light ]]; then  # same scenes (linked by val) and crops, other light
     [[ -d $D/scenes_val ]] || { echo "run: bash scripts/e2e_data.sh val" >&2; exit 2; }
     render $D/scenes_val $D/val_light 100 11 --light-jitter 1.7
+fi
+if [[ $what == calib ]]; then  # views of the five real training scenes for int8 ranges
+    link scenes/small_house/scene.glb $D/scenes_calib small_house
+    for s in fetch_test_zone fetchit_warehouse rmf_hotel_rooms rmf_hotel_lobby; do
+        link $SHARED/$s/scene.glb $D/scenes_calib $s
+    done
+    render $D/scenes_calib $D/calib 4 17 --only-crop-cells
 fi
 if [[ $what == test || $what == all ]]; then  # held out: touched for the final table only
     link scenes/bookstore/scene.glb $D/scenes_test bookstore

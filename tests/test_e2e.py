@@ -112,6 +112,25 @@ def test_scenes_too_large_for_the_cache_decode_only_the_cells_asked(rendered):
     assert not tiny._views  # nothing was decoded whole and kept
 
 
+def test_views_decode_alike_on_any_number_of_threads_and_evaluation_keeps_none(rendered):
+    from e2e.views import decode_views, read_views_entries
+
+    path = sorted((rendered / "r16" / "a").glob("views_*.npz"))[0]
+    entries = read_views_entries(path)
+    one = decode_views(entries, path)
+    assert len(one) * 4 >= 3 * 64  # enough images for three threads to share
+    for threads in (2, 3, 8):
+        np.testing.assert_array_equal(decode_views(entries, path, threads=threads), one)
+    cells = np.array([5, 1, 7])
+    np.testing.assert_array_equal(decode_views(entries, path, cells, threads=3), one[cells])
+    data = RenderedScenes(rendered / "r16")
+    np.testing.assert_array_equal(data.views(0, cells, keep=False), one[cells])
+    assert not data._views  # a scene visited once is not decoded whole nor kept
+    data.keep_only = False  # how it was before 1.1: the whole scene decoded and kept
+    np.testing.assert_array_equal(data.views(0, cells, keep=False), one[cells])
+    assert list(data._views) == [0]
+
+
 def test_binary_planner_input_is_a_threshold_with_a_straight_through_gradient():
     maps = torch.tensor([[0.1, 0.5], [0.49, 0.97]], requires_grad=True)
     assert planner_input(maps, False) is maps
