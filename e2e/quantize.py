@@ -172,12 +172,13 @@ def load_int8(mapper, checkpoint: str | Path, path: str | Path | None = None) ->
 def calibration_views(data, count: int, seed: int) -> torch.Tensor:
     """``count`` views drawn without replacement, the same for a seed, from every scene of a
     ``RenderedScenes`` in turn (as evenly as the scenes allow)."""
+    from e2e.model import used_cells
+
     rng = np.random.default_rng(seed)
     per = -(-count // len(data))
     out = []
     for s in range(len(data)):
-        cells = np.unique(data.crops[s]["cell_index"])
-        cells = cells[cells >= 0]
+        cells = used_cells(data.crops[s]["cell_index"])[0]
         pick = np.sort(rng.choice(len(cells), min(len(cells), -(-per // 4)), replace=False))
         v = data.views(s, cells[pick])
         out.append(v.reshape(-1, *v.shape[-3:]))
