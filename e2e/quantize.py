@@ -20,7 +20,6 @@ the same crops.
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import sys
 import warnings
@@ -84,7 +83,7 @@ def _without_identities(trunk: nn.Module) -> nn.Module:
 def _prepared(trunk: nn.Module, eng: str, size: int) -> nn.Module:
     from torch.ao.quantization.quantize_fx import prepare_fx
 
-    trunk = _without_identities(copy.deepcopy(trunk).eval())
+    trunk = _without_identities(trunk.eval())  # a folded copy already (``_trunk``)
     torch.backends.quantized.engine = eng
     example = (torch.zeros(1, 3, size, size),)
     with warnings.catch_warnings():  # torch.ao's deprecation notices, said once per call
