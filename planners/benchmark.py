@@ -20,9 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.allocator import DEFAULTS, KEEP, keep_freed_memory, set_allocator
+from planners import openmp
+from planners.allocator import keep_freed_memory
 from planners.datasets import DatasetSpec, generate
 from planners.exact import action_distances, astar, grid_graph, scipy_dijkstra
+from planners.openmp import LIBGOMP_DEFAULT
 
 #: The paper's Table 5, ms per map (averaged over 10000 maps, their machine).
 PAPER_TABLE5 = {
@@ -104,31 +106,32 @@ def round_robin_ms(models: dict[str, object], m: int, batch: int, repeats: int,
 
 #: maps a training step takes at each size in ``spt_paths``
 TRAIN_BATCH = {15: 20, 30: 8, 50: 2}
+#: the environment of the path before 1.1: libgomp's default spin (no ``planners.openmp``),
+#: glibc's allocator as it comes (no ``planners.allocator``), PyTorch's ops for SPT
+BEFORE_ENV = {"GOMP_SPINCOUNT": str(LIBGOMP_DEFAULT), "SPT_KEEP_FREED": "0",
+              "SPT_CPU_KERNELS": "0"}
 
 
-def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
-              train_batch: int | None = None, before: bool = False) -> dict[str, float]:
-    """SPT in fp32 by PyTorch's ops (``cpu_kernels(False)``: SDPA, ``nn.Linear``) and by its
-    CPU fast paths (``planners.models.spt_cpu``), side by side on the same random nav maps:
-    ms per map of inference and of a training step (forward, MSE against the exact action
-    distances, backward), each pair timed in turn ``repeats`` times after a warm-up, the
-    speed-ups as the median of the per-round ratios, and the largest differences of the
-    outputs and of the gradients (relative to each tensor's largest entry). With ``before``
-    (glibc only) a third path in each round: PyTorch's ops with glibc's allocator settings
-    put back (``planners.allocator.DEFAULTS``), as before 1.1, the others then run with
-    freed memory kept (``KEEP``); each path gets an untimed call after a switch."""
+def _spt_problem(m: int, batch: int, train_batch: int, seed: int):
+    """SPT (seeded), ``batch`` random nav maps and goals of size m, and the training
+    step's maps, goals and exact action distances (its first ``train_batch``)."""
     import torch
 
     from planners.models import SPT
-    from planners.models.spt_cpu import cpu_kernels
 
     torch.manual_seed(seed)
     model = SPT()
     data = generate(DatasetSpec("nav", m, batch, seed=seed), progress=False)
     maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"])
-    tb = train_batch or TRAIN_BATCH.get(m, 2)
-    tm, tg = maps[:tb], goals[:tb]
-    target = torch.from_numpy(data["dist"][:tb]).float()
+    target = torch.from_numpy(data["dist"][:train_batch]).float()
+    return model, maps, goals, maps[:train_batch], goals[:train_batch], target
+
+
+def _spt_calls(model, maps, goals, tm, tg, target):
+    """(inference, training step) of ``model`` on those maps, each taking ``fast``."""
+    import torch
+
+    from planners.models.spt_cpu import cpu_kernels
 
     def infer(fast: bool) -> torch.Tensor:
         with cpu_kernels(fast), torch.no_grad():
@@ -140,10 +143,87 @@ def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
             ((model.train()(tm, tg) - target) ** 2).mean().backward()
         return [p.grad.clone() for p in model.parameters()]
 
-    # (label, fast paths, allocator settings or None for as they are)
-    paths = [("torch", False, None), ("kernels", True, None)]
-    if before and set_allocator(KEEP):
-        paths = [("before", False, DEFAULTS), ("torch", False, KEEP), ("kernels", True, KEEP)]
+    return infer, train_step
+
+
+def serve_before() -> None:
+    """The child process of ``BeforeProcess``: for each JSON line on stdin ({"m", "batch",
+    "train_batch", "seed", "threads", "train"}), one timed call of SPT by PyTorch's ops on
+    that problem (made once, with a warm-up call): a JSON line on stdout with its ms and
+    the settings it ran under."""
+    import torch
+
+    problems: dict = {}
+    for line in sys.stdin:
+        q = json.loads(line)
+        torch.set_num_threads(q["threads"])
+        key = (q["m"], q["batch"], q["train_batch"], q["seed"])
+        if key not in problems:
+            problems[key] = _spt_calls(*_spt_problem(*key))
+            for fn in problems[key]:
+                fn(False)
+        fn = problems[key][1 if q["train"] else 0]
+        t0 = time.perf_counter()
+        fn(False)
+        ms = 1e3 * (time.perf_counter() - t0)
+        print(json.dumps({"ms": ms, "GOMP_SPINCOUNT": os.environ.get("GOMP_SPINCOUNT"),
+                          "keep_freed_memory": False}), flush=True)
+
+
+class BeforeProcess:
+    """SPT as before 1.1, timed in a process of its own (``BEFORE_ENV``): libgomp's default
+    spin and glibc's allocator settings are fixed when a process starts, so they cannot be
+    put back inside this one. ``ms`` asks it for one timed call and waits for the answer; the
+    process is idle in between, and after each answer ``ms`` waits ``settle`` s so that its
+    spinning OpenMP threads are asleep before this process times anything."""
+
+    def __init__(self, settle: float = 0.1) -> None:
+        import subprocess
+
+        self.settle = settle
+        self.settings: dict = {}
+        env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"} | BEFORE_ENV
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", "from planners.benchmark import serve_before; "
+             "serve_before()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+            env=env, cwd=Path(__file__).resolve().parents[1])
+
+    def ms(self, m: int, batch: int, train_batch: int, seed: int, train: bool) -> float:
+        import torch
+
+        q = dict(m=m, batch=batch, train_batch=train_batch, seed=seed, train=train,
+                 threads=torch.get_num_threads())
+        self.proc.stdin.write(json.dumps(q) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError("planners.benchmark: the process timing SPT as before 1.1 "
+                               f"exited (code {self.proc.wait()})")
+        time.sleep(self.settle)
+        answer = json.loads(line)
+        self.settings = {k: v for k, v in answer.items() if k != "ms"}
+        return answer["ms"]
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
+              train_batch: int | None = None, before: BeforeProcess | None = None
+              ) -> dict[str, float]:
+    """SPT in fp32 by PyTorch's ops (``cpu_kernels(False)``: SDPA, ``nn.Linear``) and by its
+    CPU fast paths (``planners.models.spt_cpu``), side by side on the same random nav maps:
+    ms per map of inference and of a training step (forward, MSE against the exact action
+    distances, backward), each pair timed in turn ``repeats`` times after a warm-up, the
+    speed-ups as the median of the per-round ratios, and the largest differences of the
+    outputs and of the gradients (relative to each tensor's largest entry). With ``before``
+    a third path first in each round, on the same maps: PyTorch's ops as before 1.1, in that
+    process (``BeforeProcess``: libgomp's default spin, glibc's allocator settings)."""
+    tb = train_batch or TRAIN_BATCH.get(m, 2)
+    problem = _spt_problem(m, batch, tb, seed)
+    infer, train_step = _spt_calls(*problem)
+    paths = (["before"] if before is not None else []) + ["torch", "kernels"]
     out = {}
     for name, fn, n in (("", infer, batch), ("train_", train_step, tb)):
         ref, new = fn(False), fn(True)  # warm-up (and the kernels' compilation)
@@ -153,15 +233,16 @@ def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
                 for a, b in zip(ref, new, strict=True))
         else:
             out["max_abs_diff"] = float((ref - new).abs().max())
-        times: dict[str, list[float]] = {label: [] for label, _, _ in paths}
+        times: dict[str, list[float]] = {label: [] for label in paths}
         for _ in range(repeats):
-            for label, fast, settings in paths:
-                if settings is not None:
-                    set_allocator(settings)
-                    fn(fast)
-                t0 = time.perf_counter()
-                fn(fast)
-                times[label].append(1e3 * (time.perf_counter() - t0) / n)
+            for label in paths:
+                if label == "before":
+                    ms = before.ms(m, batch, tb, seed, train=bool(name))
+                else:
+                    t0 = time.perf_counter()
+                    fn(label == "kernels")
+                    ms = 1e3 * (time.perf_counter() - t0)
+                times[label].append(ms / n)
         for label in times:
             out[f"{name}{label}_ms"] = statistics.median(times[label])
         out[f"{name}speedup"] = statistics.median(
@@ -169,8 +250,6 @@ def spt_paths(m: int, batch: int, repeats: int, seed: int = 0,
         if "before" in times:
             out[f"{name}speedup_over_before"] = statistics.median(
                 a / b for a, b in zip(times["before"], times["kernels"], strict=True))
-    if before:
-        keep_freed_memory()  # as the command set it
     return out
 
 
@@ -186,8 +265,11 @@ def format_paths_table(paths: dict[int, dict[str, float]], threads: int) -> str:
     cols.append("paper SPT (GPU)")
     lines = [f"SPT fp32, ms per map, {threads} threads: PyTorch's ops against the CPU fast paths "
              "(planners.models.spt_cpu), same maps, timed in turn"
-             + ("; before 1.1: PyTorch's ops with glibc's allocator settings, the others "
-                "with freed memory kept (planners.allocator)" if before else ""),
+             + ("; before 1.1: PyTorch's ops in a process of their own with libgomp's "
+                "default spin and glibc's allocator settings, the others here with "
+                f"GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT', 'unset')} "
+                "(planners.openmp) and freed memory kept (planners.allocator)"
+                if before else ""),
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for m, r in paths.items():
         row = [str(m), f"{r['torch_ms']:.2f}", f"{r['kernels_ms']:.2f}", f"{r['speedup']:.2f}x",
@@ -381,8 +463,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="batch sizes to time the K rule at (default: 64 at M<=18; "
                          "planners.evaluate's default batch is 256)")
     ap.add_argument("--no-before", action="store_true",
-                    help="skip timing SPT as before 1.1 (PyTorch's ops, glibc's allocator "
-                         "settings) beside the two paths")
+                    help="skip timing SPT as before 1.1 (PyTorch's ops in a process of "
+                         "their own: libgomp's default spin, glibc's allocator settings) "
+                         "beside the two paths")
     args = ap.parse_args(argv)
     keep_freed = keep_freed_memory()
     results = {}
@@ -400,13 +483,19 @@ def main(argv: list[str] | None = None) -> int:
         spt = SPT()
         extra["spt_paths"] = {}
         extra["keep_freed_memory"] = keep_freed
+        extra["openmp_spin"] = {"state": openmp.STATE,
+                                "GOMP_SPINCOUNT": os.environ.get("GOMP_SPINCOUNT")}
+        before = None if args.no_before else BeforeProcess()
         for m in args.sizes:
             batch = LEARNED_BATCH.get(m, 4)
             extra["spt_paths"][m] = spt_paths(m, batch, args.repeats, args.seed,
-                                              before=keep_freed and not args.no_before)
+                                              before=before)
             results[m]["spt_fp32"] = learned_ms(spt, m, batch, args.repeats)
             if not args.no_bf16:
                 results[m]["spt_bf16"] = learned_ms(spt, m, batch, args.repeats, bf16=True)
+        if before is not None:
+            before.close()
+            extra["before_process"] = before.settings
         extra["spt_peak_memory_mib"] = {
             m: {"fp32": peak_memory_mb(m)}
             | ({} if args.no_bf16 else {"bf16": peak_memory_mb(m, bf16=True)})

@@ -103,14 +103,17 @@ def test_benchmark_prints_ratios(tmp_path, capsys):
     assert "spt_bf16" not in figures and "bf16" not in written["spt_peak_memory_mib"]["15"]
     ratio = figures["scipy_dijkstra"] / figures["bfs_batched"]
     assert row[5] == f"{ratio:.0f}x"
-    # SPT's two paths side by side, and the path before 1.1 (glibc's allocator settings)
+    # SPT's two paths side by side, and the path before 1.1 in a process of its own
+    # (libgomp's default spin, glibc's allocator settings)
     paths = written["spt_paths"]["15"]
     rows = [ln.split(" | ") for ln in out.splitlines() if ln.startswith("| 15 |")]
     assert len(rows) == 2
     assert rows[1][3] == f"{paths['speedup']:.2f}x" and paths["max_abs_diff"] < 1e-4
     assert paths["train_grad_max_rel_diff"] < 1e-3
-    if written["keep_freed_memory"]:  # glibc
-        assert rows[1][11] == f"{paths['speedup_over_before']:.2f}x" and paths["before_ms"] > 0
+    assert rows[1][11] == f"{paths['speedup_over_before']:.2f}x" and paths["before_ms"] > 0
+    assert rows[1][12] == f"{paths['train_speedup_over_before']:.2f}x"
+    assert written["before_process"] == {"GOMP_SPINCOUNT": "300000", "keep_freed_memory": False}
+    assert written["openmp_spin"]["state"] in ("set", "late", "user")
     assert "chosen by this process's measurement" in out
 
 
