@@ -3,11 +3,13 @@
 For each GL platform (EGL, OSMesa), one process and ``--workers`` processes at once
 render the four views of random navigable cells of the mesh (default: the bundled
 small house) at 128x128; the figure is views rendered / wall time, scene set-up
-excluded. Each is run twice: as the renderer draws by default (parts prepared by
-``renderers.meshprep``, vertices clustered at ``--cluster`` m, ``--msaa`` samples) and
-as the baseline (the parts uploaded as loaded, pyrender's own 4x multisampling); the
-table gives the ratio. Also the seconds to load and to slice the mesh. Each platform
-runs in fresh processes, since a process can hold only one.
+excluded. Each is run three ways: as the renderer draws by default (parts prepared by
+``renderers.meshprep``, vertices clustered at ``--cluster`` m, ``--msaa`` samples, frames
+drawn by ``renderers.offscreen._LeanFrames``), *before 1.1* (the same settings, every frame
+through pyrender's ``render``: the same pixels) and as the baseline (the parts uploaded as
+loaded, pyrender's own 4x multisampling); the table gives the ratios. The default and
+before 1.1 alternate ``--rounds`` times (the median of each). Also the seconds to load and
+to slice the mesh. Each platform runs in fresh processes, since a process can hold only one.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -29,7 +32,7 @@ DEFAULT_MESH = Path(__file__).resolve().parents[1] / "scenes" / "small_house" / 
 #: The baseline: pyrender as it draws a loaded mesh, except that its shader programs are kept
 #: across frames (stock pyrender compiles them again every frame on OSMesa and grows by
 #: megabytes a view: the out-of-memory kill once seen here; on EGL it keeps them itself).
-BASELINE = {"prepare": False, "msaa": 4, "cluster": 0.0, "shading": "pbr"}
+BASELINE = {"prepare": False, "msaa": 4, "cluster": 0.0, "shading": "pbr", "lean": False}
 
 
 def worker(mesh: str, gl: str, views: int, image_size: int, seed: int,
@@ -107,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--subdivide", type=int, default=0, metavar="K",
                     help="split every face into four K times first (K = 2 makes the small "
                     "house's 146k faces 2.3 million: a scan-like mesh)")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="rounds of before 1.1 and the default, in turn (1; the median)")
     ap.add_argument("--json", help="also write the figures here")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
@@ -121,34 +126,50 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     ours = {"prepare": True, "msaa": args.msaa, "cluster": args.cluster,
             "shading": args.shading}
+    if args.rounds < 1:
+        ap.error("--rounds must be at least 1")
     results = {}
     for gl in args.gl:
         for n in sorted({1, args.workers}):
             lp = args.lp_threads if n > 1 else 0
-            results[f"{gl} x{n}"] = {
-                name: run(args.mesh, gl, n, views, args.image_size, settings, lp,
-                          args.subdivide)
-                for name, settings, views in (
-                    ("baseline", BASELINE, args.baseline_views or args.views),
-                    ("default", ours, args.views))}
+
+            def timed(settings: dict, views: int, gl=gl, n=n, lp=lp) -> dict:
+                return run(args.mesh, gl, n, views, args.image_size, settings, lp,
+                           args.subdivide)
+
+            r = {"baseline": timed(BASELINE, args.baseline_views or args.views)}
+            rounds = [(timed({**ours, "lean": False}, args.views), timed(ours, args.views))
+                      for _ in range(args.rounds)]
+            for k, name in enumerate(("before_1_1", "default")):
+                runs = [pair[k] for pair in rounds]
+                failed = next((x for x in runs if "error" in x), None)
+                r[name] = failed or {**runs[0], "views_per_s": statistics.median(
+                    x["views_per_s"] for x in runs), "rounds": [x["views_per_s"] for x in runs],
+                    "peak_mb": max(x["peak_mb"] for x in runs)}
+            results[f"{gl} x{n}"] = r
     print(f"{Path(args.mesh).parent.name}, {args.image_size}x{args.image_size}, "
           f"{args.views} views per process ({args.baseline_views or args.views} for the "
           f"baseline); default: cluster {args.cluster} m, msaa "
-          f"{args.msaa}, {args.shading} shading; baseline: parts as loaded, msaa 4, pbr "
+          f"{args.msaa}, {args.shading} shading, lean frames; before 1.1: the same through "
+          "pyrender's render; baseline: parts as loaded, msaa 4, pbr "
           "(programs kept across frames); "
-          f"LP_NUM_THREADS={args.lp_threads or 'default'} when processes > 1")
-    print("| GL | processes | baseline views/s | default views/s | ratio | peak MB per process "
-          "(baseline / default) |")
-    print("|---|---|---|---|---|---|")
+          f"LP_NUM_THREADS={args.lp_threads or 'default'} when processes > 1; "
+          f"median of {args.rounds} round(s) for before 1.1 and the default")
+    print("| GL | processes | baseline views/s | before 1.1 views/s | default views/s | "
+          "default vs baseline | default vs before 1.1 | peak MB per process "
+          "(baseline / before 1.1 / default) |")
+    print("|---|---|---|---|---|---|---|---|")
     for key, r in results.items():
         gl, n = key.split(" x")
-        base, new = r["baseline"], r["default"]
-        if "error" in base or "error" in new:
-            print(f"| {gl} | {n} | {base.get('error', '')} | {new.get('error', '')} | | |")
+        base, old, new = r["baseline"], r["before_1_1"], r["default"]
+        if any("error" in x for x in (base, old, new)):
+            print(f"| {gl} | {n} | {base.get('error', '')} | {old.get('error', '')} | "
+                  f"{new.get('error', '')} | | | |")
             continue
-        print(f"| {gl} | {n} | {base['views_per_s']:.0f} | {new['views_per_s']:.0f} | "
-              f"{new['views_per_s'] / base['views_per_s']:.1f}x | {base['peak_mb']:.0f} / "
-              f"{new['peak_mb']:.0f} |")
+        print(f"| {gl} | {n} | {base['views_per_s']:.0f} | {old['views_per_s']:.0f} | "
+              f"{new['views_per_s']:.0f} | {new['views_per_s'] / base['views_per_s']:.1f}x | "
+              f"{new['views_per_s'] / old['views_per_s']:.2f}x | {base['peak_mb']:.0f} / "
+              f"{old['peak_mb']:.0f} / {new['peak_mb']:.0f} |")
     first = next((r["default"] for r in results.values() if "error" not in r["default"]),
                  None)
     if first:

@@ -179,6 +179,292 @@ def backproject_open3d(depth: np.ndarray, pose: np.ndarray, hfov: float = 90.0,
     return np.asarray(cloud.points)
 
 
+#: faces per run that the frustum test keeps or drops as one (runs in the mesh's own order)
+CULL_RUN = 128
+#: the eight corners of a box as (x, y, z) picks between its low (False) and high (True) end
+_CORNERS = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)], bool)
+
+
+def frustum_keep(lo: np.ndarray, hi: np.ndarray, pose: np.ndarray, hfov: float,
+                 znear: float, zfar: float) -> np.ndarray:
+    """Which boxes (world corners ``lo``, ``hi``: (K, 3)) may show in a square ``hfov``-degree
+    view from ``pose`` (:func:`camera_pose`) between ``znear`` and ``zfar``: False only for a
+    box whose eight corners all lie outside one plane of the view's frustum, widened by a
+    margin, so nothing that reaches a pixel is ever dropped."""
+    corners = np.where(_CORNERS[None], hi[:, None, :], lo[:, None, :])  # K, 8, 3
+    cam = (corners - pose[:3, 3]) @ pose[:3, :3]  # camera frame: x right, y up, -z ahead
+    x, y, ahead = cam[..., 0], cam[..., 1], -cam[..., 2]
+    t = math.tan(math.radians(hfov) / 2) * 1.01
+    eps = 1e-4
+    out = ((ahead < 0.9 * znear).all(1) | (ahead > 1.01 * zfar + eps).all(1)
+           | (x - t * ahead > eps).all(1) | (-x - t * ahead > eps).all(1)
+           | (y - t * ahead > eps).all(1) | (-y - t * ahead > eps).all(1))
+    return ~out
+
+
+def _uniform(program_id: int, name: str, value):
+    """The GL call (function, arguments) that pyrender's ``ShaderProgram.set_uniform`` makes
+    for ``name`` = ``value``, its location looked up once; None where it makes none (a name the
+    shader lacks, a value type it ignores)."""
+    from OpenGL.GL import GL_TRUE, glGetUniformLocation, glUniform1f, glUniform1i
+    from pyrender.shader_program import ShaderProgram
+
+    loc = glGetUniformLocation(program_id, name)
+    if loc == -1:
+        return None
+    if isinstance(value, np.ndarray):
+        if value.ndim == 1:
+            if np.issubdtype(value.dtype, np.unsignedinteger):
+                kind, value = "u", value.astype(np.uint32)
+            elif np.issubdtype(value.dtype, np.integer):
+                kind, value = "i", value.astype(np.int32)
+            else:
+                kind, value = "f", value.astype(np.float32)
+            return ShaderProgram._FUNC_MAP[(value.shape[0], kind)], (loc, 1, value)
+        return ShaderProgram._FUNC_MAP[value.shape[:2]], (loc, 1, GL_TRUE, value)
+    if isinstance(value, float):
+        return glUniform1f, (loc, value)
+    if isinstance(value, int):
+        return glUniform1i, (loc, int(value))
+    return None
+
+
+class _LeanFrames:
+    """A ViewRenderer's frames drawn with the GL state and uniforms pyrender's forward pass
+    sets for its scenes, without pyrender's per-frame Python (about 0.6 ms a primitive:
+    uniform names looked up, lights sorted, transparency and texture sets recomputed), and
+    only the runs of ``CULL_RUN`` faces (in the mesh's own order, so the same faces are drawn
+    in the same order) whose bounding boxes may reach the view, each run a draw of its own
+    in one ``glMultiDrawArrays``: Mesa's draw module marks every vertex of a draw again each
+    time its vertex buffer fills, so one long draw spent 13% of a frame there (small house,
+    ``perf``). The same pixels as pyrender's render with its meshes in the same order (tested
+    bit for bit; ``order`` makes that order the same in every process). ``supported`` says
+    whether it can draw the scene (triangles at the identity pose, so the order of the meshes
+    never changes with the camera; directional lights only; a perspective camera with a far
+    plane; no shadows); where not, the renderer keeps pyrender's path. On EGL it draws into
+    pyrender's framebuffers, on OSMesa into the context's own buffer, as pyrender does."""
+
+    TEXTURES = (("NORMAL", "normalTexture", "normal_texture"),
+                ("OCCLUSION", "occlusionTexture", "occlusion_texture"),
+                ("EMISSIVE", "emissiveTexture", "emissive_texture"),
+                ("BASE_COLOR", "baseColorTexture", "base_color_texture"),
+                ("METALLIC_ROUGHNESS", "metallicRoughnessTexture",
+                 "metallic_roughness_texture"),
+                ("DIFFUSE", "diffuseTexture", "diffuse_texture"),
+                ("SPECULAR_GLOSSINESS", "specularGlossinessTexture",
+                 "specular_glossiness_texture"))
+
+    def __init__(self, view: ViewRenderer, flags: int) -> None:
+        import pyrender
+        from pyrender.constants import GLTF, ProgramFlags, TexFlags
+
+        self.view, self.flags = view, flags
+        self.renderer = r = view.renderer._renderer
+        scene = view.scene
+        lights = list(scene.light_nodes)
+        #: pyrender renders into framebuffers of its own where the platform has them (EGL), else
+        #: into the context's own buffer (OSMesa), read from its front
+        self.offscreen = view.renderer._platform.supports_framebuffers()
+        camera = scene.main_camera_node.camera
+        self.supported = (
+            isinstance(camera, pyrender.PerspectiveCamera) and camera.zfar is not None
+            and all(isinstance(n.light, pyrender.DirectionalLight) for n in lights)
+            and not flags & (pyrender.RenderFlags.SHADOWS_ALL | pyrender.RenderFlags.SEG
+                             | pyrender.RenderFlags.DEPTH_ONLY | pyrender.RenderFlags.FLAT
+                             | pyrender.RenderFlags.RGBA | pyrender.RenderFlags.VERTEX_NORMALS
+                             | pyrender.RenderFlags.FACE_NORMALS)
+            and all(np.array_equal(scene.get_pose(n), np.eye(4)) for n in scene.mesh_nodes)
+            and all(p.poses is None and p.indices is None and p.mode == GLTF.TRIANGLES
+                    for n in scene.mesh_nodes for p in n.mesh.primitives))
+        if not self.supported:
+            return
+        view.renderer._platform.make_current()
+        r._update_context(scene, flags)  # meshes and textures uploaded, as pyrender's render
+        #: the meshes in the order they are drawn: pyrender's, opaque before transparent and
+        #: each farthest first (all at the same pose here), but with ties in the order of the
+        #: parts where pyrender's follow a set of nodes hashed by their ids, which differs from
+        #: process to process (and with it, which of two parts shows at equal depth)
+        nodes = view.mesh_nodes
+        if set(nodes) == set(scene.mesh_nodes):
+            self.order = ([n for n in nodes if not n.mesh.is_transparent]
+                          + [n for n in nodes if n.mesh.is_transparent])
+        else:  # meshes added to the scene by hand: pyrender's order
+            self.order = r._sorted_mesh_nodes(scene)
+        #: runs of faces drawn and runs considered, over every frame so far
+        self.runs = [0, 0]
+        n_lights = r._compute_max_n_lights(flags)
+        self.lights = lights[:n_lights[0]]
+        self.draws = []
+        for node in self.order:
+            for prim in node.mesh.primitives:
+                program = r._get_primitive_program(prim, flags, ProgramFlags.USE_MATERIAL)
+                pid = program._program_id
+                material = prim.material
+                fixed = [("M", np.eye(4)), ("ambient_light", scene.ambient_light),
+                         ("n_directional_lights", len(self.lights)),
+                         ("n_spot_lights", 0), ("n_point_lights", 0)]
+                for i, n in enumerate(self.lights):
+                    b = f"directional_lights[{i}]."
+                    fixed += [(b + "color", n.light.color), (b + "intensity", n.light.intensity)]
+                textures = []
+                for flag, attr, name in self.TEXTURES:
+                    if material.tex_flags & getattr(TexFlags, flag):
+                        fixed.append(("material." + name, len(textures)))
+                        textures.append(getattr(material, attr))
+                fixed.append(("material.emissive_factor", material.emissiveFactor))
+                if isinstance(material, pyrender.MetallicRoughnessMaterial):
+                    fixed += [("material.base_color_factor", material.baseColorFactor),
+                              ("material.metallic_factor", material.metallicFactor),
+                              ("material.roughness_factor", material.roughnessFactor)]
+                elif isinstance(material, pyrender.SpecularGlossinessMaterial):
+                    fixed += [("material.diffuse_factor", material.diffuseFactor),
+                              ("material.specular_factor", material.specularFactor),
+                              ("material.glossiness_factor", material.glossinessFactor)]
+                calls = [c for c in (_uniform(pid, k, v) for k, v in fixed) if c is not None]
+                light_dirs = [_uniform(pid, f"directional_lights[{i}].direction",
+                                       np.zeros(3)) for i in range(len(self.lights))]
+                tri = np.asarray(prim.positions, np.float64).reshape(-1, 3, 3)
+                starts = np.arange(0, len(tri), CULL_RUN)
+                lo = np.minimum.reduceat(tri.min(1), starts) if len(tri) else np.zeros((0, 3))
+                hi = np.maximum.reduceat(tri.max(1), starts) if len(tri) else np.zeros((0, 3))
+                self.draws.append({
+                    "mesh": node.mesh, "program": pid, "vao": prim._vaid, "textures": textures,
+                    "calls": calls, "V": _uniform(pid, "V", np.eye(4)),
+                    "P": _uniform(pid, "P", np.eye(4)),
+                    "cam_pos": _uniform(pid, "cam_pos", np.zeros(3)),
+                    "light_dirs": light_dirs, "blend": material.alphaMode == "BLEND",
+                    "wire": bool(material.wireframe) != bool(
+                        flags & pyrender.RenderFlags.FLIP_WIREFRAME)
+                    or bool(flags & pyrender.RenderFlags.ALL_WIREFRAME),
+                    "cull": not (material.doubleSided
+                                 or flags & pyrender.RenderFlags.SKIP_CULL_FACES),
+                    "first": starts * 3, "end": np.minimum(starts + CULL_RUN, len(tri)) * 3,
+                    "lo": lo, "hi": hi})
+
+    def render(self, depth: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """The current poses' view: RGB (S, S, 3) and, with ``depth``, pyrender's linear
+        depth (S, S) float32."""
+        from OpenGL import GL
+
+        v, r, scene = self.view, self.renderer, self.view.scene
+        v.renderer._platform.make_current()
+        if self.offscreen:
+            r._configure_main_framebuffer()
+            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, r._main_fb_ms)
+        else:
+            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, 0)
+        GL.glViewport(0, 0, r.viewport_width, r.viewport_height)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glDepthFunc(GL.GL_LESS)
+        GL.glDepthRange(0.0, 1.0)
+        GL.glClearColor(*scene.bg_color)
+        GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+        GL.glEnable(GL.GL_MULTISAMPLE)
+        camera = scene.main_camera_node
+        pose = scene.get_pose(camera)
+        V = np.linalg.inv(pose)
+        P = camera.camera.get_projection_matrix(width=r.viewport_width,
+                                                height=r.viewport_height)
+        cam_pos = pose[:3, 3]
+        dirs = [-scene.get_pose(n)[:3, 2] for n in self.lights]
+        cam = camera.camera
+        drawn = False
+        for d in self.draws:
+            if not d["mesh"].is_visible:
+                continue
+            keep = frustum_keep(d["lo"], d["hi"], pose, math.degrees(cam.yfov), cam.znear,
+                                cam.zfar)
+            idx = np.flatnonzero(keep)
+            self.runs[0] += len(idx)
+            self.runs[1] += len(keep)
+            if len(idx) == 0:
+                continue
+            first = d["first"][idx]
+            count = d["end"][idx] - first
+            GL.glUseProgram(d["program"])
+            drawn = True
+            for fn, args in d["calls"]:
+                fn(*args)
+            for key, value in (("V", V), ("P", P), ("cam_pos", cam_pos)):
+                if d[key] is not None:
+                    fn, args = d[key]
+                    fn(*_with_value(args, value))
+            for call, value in zip(d["light_dirs"], dirs, strict=True):
+                if call is not None:
+                    fn, args = call
+                    fn(*_with_value(args, value))
+            GL.glBindVertexArray(d["vao"])
+            for unit, texture in enumerate(d["textures"]):
+                GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
+                texture._bind()
+            GL.glEnable(GL.GL_BLEND)
+            if d["blend"]:
+                GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+            else:
+                GL.glBlendFunc(GL.GL_ONE, GL.GL_ZERO)
+            GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_LINE if d["wire"] else GL.GL_FILL)
+            if d["cull"]:
+                GL.glEnable(GL.GL_CULL_FACE)
+                GL.glCullFace(GL.GL_BACK)
+            else:
+                GL.glDisable(GL.GL_CULL_FACE)
+            GL.glDisable(GL.GL_PROGRAM_POINT_SIZE)
+            if len(first) == 1:
+                GL.glDrawArrays(GL.GL_TRIANGLES, int(first[0]), int(count[0]))
+            else:
+                GL.glMultiDrawArrays(GL.GL_TRIANGLES, np.ascontiguousarray(first, np.int32),
+                                     np.ascontiguousarray(count, np.int32), len(first))
+            GL.glBindVertexArray(0)
+        if drawn:
+            GL.glUseProgram(0)
+        GL.glFlush()
+        return self._read(depth)
+
+    def _read(self, depth: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """pyrender's read-back (``Renderer._read_main_framebuffer`` with framebuffers, else
+        ``read_depth_buf`` and ``read_color_buf``), the depth only when asked for."""
+        from OpenGL import GL
+
+        r, camera = self.renderer, self.view.scene.main_camera_node.camera
+        z = None
+        if self.offscreen:
+            w, h = r._main_fb_dims[0], r._main_fb_dims[1]
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, r._main_fb_ms)
+            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, r._main_fb)
+            GL.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR)
+            if depth:
+                GL.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL.GL_DEPTH_BUFFER_BIT,
+                                     GL.GL_NEAREST)
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, r._main_fb)
+        else:
+            w, h = r.viewport_width, r.viewport_height
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, 0)
+            GL.glReadBuffer(GL.GL_FRONT)
+        if depth:
+            z = np.flip(np.frombuffer(GL.glReadPixels(0, 0, w, h, GL.GL_DEPTH_COMPONENT,
+                                                      GL.GL_FLOAT), np.float32
+                                      ).reshape(h, w), axis=0)
+            far = z == 1.0
+            z = 2.0 * z - 1.0
+            near_far = np.logical_not(far)
+            zn, zf = camera.znear, camera.zfar
+            z[near_far] = (2.0 * zn * zf) / (zf + zn - z[near_far] * (zf - zn))
+            z[far] = 0.0
+        color = np.frombuffer(GL.glReadPixels(0, 0, w, h, GL.GL_RGB, GL.GL_UNSIGNED_BYTE),
+                              np.uint8).reshape(h, w, 3)
+        return np.flip(color, axis=0), z
+
+
+def _with_value(args: tuple, value) -> tuple:
+    """A recorded uniform call's arguments with a new value in its last place, converted as
+    the recorded one was (``_uniform``)."""
+    old = args[-1]
+    if isinstance(old, np.ndarray) and old.ndim == 1:
+        value = np.asarray(value).astype(old.dtype)
+    return (*args[:-1], value)
+
+
 class ViewRenderer:
     """One pyrender scene and offscreen context, reused for every view of a mesh.
 
@@ -197,6 +483,11 @@ class ViewRenderer:
     benchmark's baseline); ``keep_programs=False`` keeps pyrender's own shader cache, which on
     OSMesa compiles every program again each frame and grows by megabytes a view (see
     ``_program_cache``; the benchmark's baseline keeps its programs, so its memory is bounded).
+    ``lean`` (the default since 1.1) draws each frame without pyrender's per-frame Python and
+    without the runs of faces outside the view (:class:`_LeanFrames`; the same pixels);
+    ``lean=False`` renders through pyrender's ``render``, as before 1.1. The lean frames
+    take the scene's meshes, materials and lights as they are at the first view (poses and
+    ``is_visible`` are read every view).
     """
 
     def __init__(self, parts: list, image_size: int = ViewSettings.image_size,
@@ -204,7 +495,7 @@ class ViewRenderer:
                  ambient: float = ViewSettings.ambient, light: float = ViewSettings.light,
                  cluster: float = ViewSettings.cluster,
                  msaa: int = ViewSettings.msaa, shading: str = ViewSettings.shading,
-                 prepare: bool = True, keep_programs: bool = True) -> None:
+                 prepare: bool = True, keep_programs: bool = True, lean: bool = True) -> None:
         if shading not in SHADINGS:
             raise RendererError(f"unknown shading '{shading}' (diffuse or pbr)")
         self.gl = select_gl(gl)
@@ -212,9 +503,12 @@ class ViewRenderer:
 
         _set_msaa(msaa)
         self.image_size = image_size
+        self.lean = lean
+        self._frames: _LeanFrames | None = None
         self.scene = pyrender.Scene(ambient_light=[ambient] * 3, bg_color=[0, 0, 0, 255])
-        for part in prepare_parts(parts, cluster) if prepare else parts:
-            self.scene.add(pyrender.Mesh.from_trimesh(part, smooth=False))
+        #: the mesh nodes in the order of the parts
+        self.mesh_nodes = [self.scene.add(pyrender.Mesh.from_trimesh(part, smooth=False))
+                           for part in (prepare_parts(parts, cluster) if prepare else parts)]
         fov = math.radians(hfov)
         self.camera = self.scene.add(pyrender.PerspectiveCamera(yfov=fov, aspectRatio=1.0,
                                                                 znear=0.05, zfar=100.0))
@@ -239,7 +533,16 @@ class ViewRenderer:
         self.scene.set_pose(self.camera, pose)
         self.scene.set_pose(self.light, pose)
         # both sides of every face: Gazebo-made meshes do not wind their faces consistently
-        color, z = self.renderer.render(self.scene, flags=pyrender.RenderFlags.SKIP_CULL_FACES)
+        flags = pyrender.RenderFlags.SKIP_CULL_FACES
+        if self.lean and self._frames is None:
+            offscreen = self.renderer._platform.supports_framebuffers()
+            self._frames = _LeanFrames(
+                self, flags | pyrender.RenderFlags.OFFSCREEN if offscreen else flags)
+            self.lean = self._frames.supported
+        if self.lean:
+            color, z = self._frames.render(depth)
+        else:
+            color, z = self.renderer.render(self.scene, flags=flags)
         color = np.ascontiguousarray(color[..., :3], dtype=np.uint8)
         return (color, z.astype(np.float32)) if depth else color
 

@@ -160,7 +160,7 @@ def test_osmesa_compiles_each_program_once():
             "box.visual.vertex_colors = [200, 100, 50, 255]\n"
             "for keep in (True, False):\n"
             "    with ViewRenderer([box], 16, prepare=False, shading='pbr',\n"
-            "                      keep_programs=keep) as r:\n"
+            "                      keep_programs=keep, lean=False) as r:\n"
             "        for _ in range(4):\n"
             "            r.render((0, -3, 0), (0, 1))\n"
             "        print(len(r.renderer._renderer._program_cache._program_cache))\n")

@@ -474,7 +474,10 @@ def test_the_render_benchmark_reports_speed_faces_and_memory(tmp_path, capsys):
                            "--subdivide", "1", "--json", str(out)]) == 0
     text = capsys.readouterr().out
     row = next(line for line in text.splitlines() if line.startswith("| egl | 1 |"))
-    assert row.count("|") == 7 and "x |" in row
+    assert row.count("|") == 9 and row.split(" | ")[6].endswith("x")
+    r = json.loads(out.read_text())["egl x1"]
+    ratio = r["default"]["views_per_s"] / r["before_1_1"]["views_per_s"]
+    assert row.split(" | ")[6] == f"{ratio:.2f}x"
     assert f"{4 * faces} faces" in text
     r = json.loads(out.read_text())["egl x1"]
     assert r["default"]["faces"] == 4 * faces and 50 < r["default"]["peak_mb"] < 8000
