@@ -96,3 +96,17 @@ def reference_distances(obstacle: np.ndarray, goal: tuple[int, int], torus: bool
     out = np.array(d)
     out[(out >= inf) | np.asarray(obstacle, bool)] = -1
     return out
+
+
+def run_osmesa(code: str, timeout: int = 300) -> str:
+    """What Python ``code`` prints, run in a subprocess from the repository's root (a process
+    holds one GL platform, so OSMesa checks run apart); skips where OSMesa is not installed."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                          text=True, timeout=timeout)
+    if proc.returncode != 0 and "OSMesa" in proc.stderr:
+        pytest.skip("OSMesa is not installed")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout

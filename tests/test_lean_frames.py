@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import REPO
+from conftest import REPO, run_osmesa
 
 from renderers.offscreen import ViewRenderer, camera_pose, frustum_keep
 from renderers.settings import COMPASS, ViewSettings
@@ -48,9 +48,6 @@ def test_lean_frames_draw_what_pyrender_draws_bit_for_bit(mesh):
 def test_lean_frames_on_osmesa_draw_what_pyrender_draws_bit_for_bit():
     """On OSMesa pyrender draws into the context's own buffer (no framebuffers); so do the lean
     frames. In a subprocess, as a process holds one GL platform."""
-    import subprocess
-    import sys
-
     code = ("import sys\n"
             "import numpy as np\n"
             "sys.path.insert(0, 'tests')\n"
@@ -69,12 +66,7 @@ def test_lean_frames_on_osmesa_draw_what_pyrender_draws_bit_for_bit():
             "same = all(np.array_equal(a, b) for x, y in zip(lean, old) for a, b in zip(x, y))\n"
             "shown = sum(c.std() > 5 for c, _ in old)\n"
             "print(ok, same, shown, len(old))\n")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
-                          text=True, timeout=300)
-    if proc.returncode != 0 and "OSMesa" in proc.stderr:
-        pytest.skip("OSMesa is not installed")
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    ok, same, shown, n = proc.stdout.split()[-4:]
+    ok, same, shown, n = run_osmesa(code).split()[-4:]
     assert ok == "True" and same == "True"
     assert int(shown) > int(n) // 2
 

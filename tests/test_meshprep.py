@@ -148,10 +148,7 @@ def test_contact_sheet_with_baseline_rows(tmp_path, capsys):
 def test_osmesa_compiles_each_program_once():
     """pyrender's cache missed on OSMesa every frame (a shader compile per primitive per
     view); ours keeps them. Checked in a subprocess, as a process holds one GL platform."""
-    import subprocess
-    import sys
-
-    from conftest import REPO
+    from conftest import run_osmesa
 
     code = ("import trimesh\n"
             "from renderers.offscreen import ViewRenderer, select_gl\n"
@@ -164,12 +161,7 @@ def test_osmesa_compiles_each_program_once():
             "        for _ in range(4):\n"
             "            r.render((0, -3, 0), (0, 1))\n"
             "        print(len(r.renderer._renderer._program_cache._program_cache))\n")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
-                          text=True, timeout=120)
-    if proc.returncode != 0 and "OSMesa" in proc.stderr:
-        pytest.skip("OSMesa is not installed")
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    ours, stock = (int(x) for x in proc.stdout.split())
+    ours, stock = (int(x) for x in run_osmesa(code, timeout=120).split())
     assert ours == 1
     assert stock == 4  # what the fix is for (fails if pyrender or PyOpenGL change)
 
