@@ -256,10 +256,10 @@ class _LeanFrames:
 
     def __init__(self, view: ViewRenderer, flags: int) -> None:
         import pyrender
-        from pyrender.constants import GLTF, ProgramFlags, TexFlags
+        from pyrender.constants import GLTF
 
         self.view, self.flags = view, flags
-        self.renderer = r = view.renderer._renderer
+        self.renderer = view.renderer._renderer
         scene = view.scene
         lights = list(scene.light_nodes)
         #: pyrender renders into framebuffers of its own where the platform has them (EGL), else
@@ -279,6 +279,17 @@ class _LeanFrames:
         if not self.supported:
             return
         view.renderer._platform.make_current()
+        try:
+            self._record(view, flags)
+        finally:
+            _release(view.renderer._platform)
+
+    def _record(self, view: ViewRenderer, flags: int) -> None:
+        """The scene uploaded as pyrender's render would, then each primitive's draw."""
+        import pyrender
+        from pyrender.constants import ProgramFlags, TexFlags
+
+        r, scene = self.renderer, view.scene
         r._update_context(scene, flags)  # meshes and textures uploaded, as pyrender's render
         #: the meshes in the order they are drawn: pyrender's, opaque before transparent and
         #: each farthest first (all at the same pose here), but with ties in the order of the
@@ -293,7 +304,7 @@ class _LeanFrames:
         #: runs of faces drawn and runs considered, over every frame so far
         self.runs = [0, 0]
         n_lights = r._compute_max_n_lights(flags)
-        self.lights = lights[:n_lights[0]]
+        self.lights = list(scene.light_nodes)[:n_lights[0]]
         self.draws = []
         for node in self.order:
             for prim in node.mesh.primitives:
@@ -343,11 +354,19 @@ class _LeanFrames:
 
     def render(self, depth: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """The current poses' view: RGB (S, S, 3) and, with ``depth``, pyrender's linear
-        depth (S, S) float32."""
+        depth (S, S) float32. The context is current only meanwhile, as with pyrender, so
+        the renderer may be used from another thread next."""
+        platform = self.view.renderer._platform
+        platform.make_current()
+        try:
+            return self._draw(depth)
+        finally:
+            _release(platform)
+
+    def _draw(self, depth: bool) -> tuple[np.ndarray, np.ndarray | None]:
         from OpenGL import GL
 
-        v, r, scene = self.view, self.renderer, self.view.scene
-        v.renderer._platform.make_current()
+        r, scene = self.renderer, self.view.scene
         if self.offscreen:
             r._configure_main_framebuffer()
             GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, r._main_fb_ms)
@@ -454,6 +473,18 @@ class _LeanFrames:
         color = np.frombuffer(GL.glReadPixels(0, 0, w, h, GL.GL_RGB, GL.GL_UNSIGNED_BYTE),
                               np.uint8).reshape(h, w, 3)
         return np.flip(color, axis=0), z
+
+
+def _release(platform) -> None:
+    """Make ``platform``'s GL context current in no thread (pyrender's EGL platform does not,
+    in its ``make_uncurrent``), so that another thread can make it current next."""
+    display = getattr(platform, "_egl_display", None)
+    if display is None:
+        platform.make_uncurrent()
+        return
+    from OpenGL.EGL import EGL_NO_CONTEXT, EGL_NO_SURFACE, eglMakeCurrent
+
+    eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT)
 
 
 def _with_value(args: tuple, value) -> tuple:

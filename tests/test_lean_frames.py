@@ -93,6 +93,25 @@ def test_parts_at_equal_depth_show_the_first_part_in_every_process(first):
     assert (red > blue + 50) if first == "red" else (blue > red + 50)
 
 
+def test_a_renderer_draws_the_same_from_another_thread():
+    """The lean frames leave the context current in no thread (pyrender's EGL platform kept
+    it current in the thread that drew last, so another thread could not draw)."""
+    import threading
+
+    parts, views = _views("small_house", 1)
+    view = ViewSettings()
+    with ViewRenderer(parts, **view.renderer_options()) as r:
+        here = [r.render(p, d, pitch=view.pitch) for p, d in views]
+        there = []
+        worker = threading.Thread(
+            target=lambda: there.extend(r.render(p, d, pitch=view.pitch) for p, d in views))
+        worker.start()
+        worker.join()
+    assert len(there) == len(here)
+    for a, b in zip(here, there, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_a_scene_it_cannot_draw_keeps_pyrenders_path(tmp_path):
     import pyrender
     import trimesh
