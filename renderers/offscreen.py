@@ -258,13 +258,15 @@ class _LeanFrames:
         import pyrender
         from pyrender.constants import GLTF
 
-        self.view, self.flags = view, flags
+        self.view = view
         self.renderer = view.renderer._renderer
         scene = view.scene
         lights = list(scene.light_nodes)
         #: pyrender renders into framebuffers of its own where the platform has them (EGL), else
         #: into the context's own buffer (OSMesa), read from its front
         self.offscreen = view.renderer._platform.supports_framebuffers()
+        if self.offscreen:
+            flags |= pyrender.RenderFlags.OFFSCREEN  # as pyrender's OffscreenRenderer adds
         camera = scene.main_camera_node.camera
         self.supported = (
             isinstance(camera, pyrender.PerspectiveCamera) and camera.zfar is not None
@@ -566,9 +568,7 @@ class ViewRenderer:
         # both sides of every face: Gazebo-made meshes do not wind their faces consistently
         flags = pyrender.RenderFlags.SKIP_CULL_FACES
         if self.lean and self._frames is None:
-            offscreen = self.renderer._platform.supports_framebuffers()
-            self._frames = _LeanFrames(
-                self, flags | pyrender.RenderFlags.OFFSCREEN if offscreen else flags)
+            self._frames = _LeanFrames(self, flags)
             self.lean = self._frames.supported
         if self.lean:
             color, z = self._frames.render(depth)
