@@ -11,6 +11,12 @@ leaves a half-written scene, and a rerun skips the finished ones. ``--shard i/n`
 every n-th scene (sorted by path) starting at i, to split scenes over machines; ``--only``
 renders the named scenes alone, each with the seed it has in the whole folder.
 
+``--workers N`` processes render (default: one per core, at most four): scenes in parallel
+where there are at least N to render, else one scene after another with each scene's views
+files split over the N, so a lone scene uses every core too. Views are the same bytes
+whatever N. A process that dies (killed for memory) ends the run with an error; a rerun
+renders what is not finished.
+
 Layout: ``DIR/<scene>/grid.npz`` (the slice and ``cells``, the navigable cells in view
 order; with ``--only-crop-cells`` only those some crop uses), ``views_NNN.npz`` (``views``
 uint8 (n, 4, S, S, 3) for up to ``--chunk`` cells), ``crops.npz`` (maps, goals, dist,
@@ -22,6 +28,7 @@ views file is in ``e2e.views``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -42,6 +49,10 @@ from scenes.slice import MIN_STOREY_CELLS, NoFloorError, floor_arg, slice_mesh, 
 
 #: Where the dataset goes by default, and where ``e2e.train`` reads it by default.
 DEFAULT_OUT = "data/rendered"
+
+#: ``--workers 0`` renders with one process per core, at most this many (each holds its scene's
+#: mesh: about 1 GB for the small house)
+AUTO_WORKERS = 4
 
 FORMAT_VERSION = 4  # 4: light strengths recorded; 3: camera pitch recorded; 2: views
 # encoded image by image (e2e.views); 1: raw arrays
@@ -100,7 +111,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     storeys (recorded, so that a split by scene can keep a building's storeys together)."""
     from tqdm import tqdm
 
-    from renderers.offscreen import ViewRenderer
+    from renderers.offscreen import select_gl
 
     t0 = time.perf_counter()
     mesh = mesh if mesh is not None else load_mesh(mesh_path, up=args.up)
@@ -133,22 +144,24 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
                                 "origin": np.array(grid.origin), "cell": np.float64(grid.cell),
                                 "floor_z": np.float64(grid.floor_z), "cells": cells})
     view = scene_light(ViewSettings.from_args(args), args.light_jitter, seed)
-    with ViewRenderer(parts, gl=args.gl, **view.renderer_options()) as renderer:
-        bar = tqdm(total=len(cells), unit="cell", disable=not progress,
-                   desc=f"{out_dir.name} ({renderer.gl})", leave=False,
-                   mininterval=0.1 if sys.stderr.isatty() else 30)
-        for start in range(0, len(cells), args.chunk):
-            block = cells[start: start + args.chunk]
-            views = np.empty((len(block), 4, args.image_size, args.image_size, 3), np.uint8)
-            for i, (r, c) in enumerate(block):
-                pos = grid.cell_centre(r, c, view.camera_height)
-                for k, d in enumerate(VIEW_DIRECTIONS):
-                    views[i, k] = renderer.render(pos, d, pitch=view.pitch)
-                bar.update(1)
-            save_npz(tmp / f"views_{start // args.chunk:03d}.npz",
-                     encode_views(views, args.encoding, args.jpeg_quality))
-        bar.close()
-        gl = renderer.gl
+    gl = select_gl(args.gl)
+    starts = list(range(0, len(cells), args.chunk))
+    bar = tqdm(total=len(cells), unit="cell", disable=not progress,
+               desc=f"{out_dir.name} ({gl})", leave=False,
+               mininterval=0.1 if sys.stderr.isatty() else 30)
+    work = (parts, view, grid, cells, args, tmp)
+    split = min(getattr(args, "split", 1), len(starts))
+    if split > 1:  # the scene's views files over processes of their own
+        for _, n in pool_map(_render_chunk, starts, split, work):
+            bar.update(n)
+    else:
+        _chunk_worker(*work)
+        try:
+            for start in starts:
+                _render_chunk(start, bar)
+        finally:
+            _close_chunk_worker()
+    bar.close()
     save_npz(tmp / "crops.npz", {"maps": crops.maps, "goals": crops.goals, "dist": crops.dist,
                                  "cell_index": crops.cell_index, "window": crops.window,
                                  "rotation": crops.rotation})
@@ -164,6 +177,49 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     (tmp / "scene.json").write_text(json.dumps(info, indent=2))
     tmp.rename(out_dir)
     return info
+
+
+#: what this process renders views files of (``_chunk_worker``): the scene's parts, view
+#: settings, slice, cells, arguments and temporary folder, and its renderer once made
+_CHUNKS: dict = {}
+
+
+def _chunk_worker(parts: list, view: ViewSettings, grid, cells: np.ndarray,
+                  args: argparse.Namespace, tmp: Path) -> None:
+    """Make this process the renderer of one scene's views files (``_render_chunk``): in a
+    worker of the pool that splits a scene, or in the process that renders it alone."""
+    _CHUNKS.clear()
+    _CHUNKS.update(parts=parts, view=view, grid=grid, cells=cells, args=args, tmp=tmp)
+
+
+def _render_chunk(start: int, bar=None) -> tuple[str, int]:
+    """Render the views file of the cells from ``start`` (``--chunk`` of them) into the
+    scene's temporary folder; the GL platform used and the number of cells."""
+    from renderers.offscreen import ViewRenderer
+
+    c = _CHUNKS
+    view, grid, args = c["view"], c["grid"], c["args"]
+    if "renderer" not in c:
+        c["renderer"] = ViewRenderer(c["parts"], gl=args.gl, **view.renderer_options())
+    renderer = c["renderer"]
+    block = c["cells"][start: start + args.chunk]
+    views = np.empty((len(block), 4, args.image_size, args.image_size, 3), np.uint8)
+    for i, (r, col) in enumerate(block):
+        pos = grid.cell_centre(r, col, view.camera_height)
+        for k, d in enumerate(VIEW_DIRECTIONS):
+            views[i, k] = renderer.render(pos, d, pitch=view.pitch)
+        if bar is not None:
+            bar.update(1)
+    save_npz(c["tmp"] / f"views_{start // args.chunk:03d}.npz",
+             encode_views(views, args.encoding, args.jpeg_quality))
+    return renderer.gl, len(block)
+
+
+def _close_chunk_worker() -> None:
+    renderer = _CHUNKS.pop("renderer", None)
+    if renderer is not None:
+        renderer.close()
+    _CHUNKS.clear()
 
 
 def storey_seed(seed: int, level: int) -> int:
@@ -230,31 +286,92 @@ def write_summary(out: Path) -> dict:
     return summary
 
 
+def auto_workers() -> int:
+    """``--workers 0``: one process per core this process may use, at most ``AUTO_WORKERS``."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, AUTO_WORKERS))
+
+
 def iter_jobs(fn, jobs: list, workers: int):
     """``fn(j)`` for each job, yielded as each finishes, over ``workers`` spawned processes
     when more than one (each with one llvmpipe raster thread: with a process per core they
     would otherwise compete, as measured in renderers.benchmark); ``fn`` must be importable
     (module level)."""
     if workers > 1 and len(jobs) > 1:
-        import multiprocessing as mp
-
-        os.environ.setdefault("LP_NUM_THREADS", "1")
-        with mp.get_context("spawn").Pool(workers, initializer=die_with_parent) as pool:
-            yield from pool.imap_unordered(fn, jobs)
+        yield from pool_map(fn, jobs, workers)
     else:
         yield from map(fn, jobs)
+
+
+def pool_map(fn, jobs: list, workers: int, work: tuple = ()):
+    """``fn(j)`` for each job over ``workers`` spawned processes (``render_worker(*work)``
+    starts each), yielded as each finishes. A process that dies (killed for memory, a crash
+    in GL) is an error that names it, not a wait for ever."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    with one_raster_thread(), ProcessPoolExecutor(
+            workers, mp_context=mp.get_context("spawn"), initializer=render_worker,
+            initargs=work) as pool:
+        try:
+            for future in as_completed([pool.submit(fn, j) for j in jobs]):
+                yield future.result()
+        except BaseException as e:
+            pool.shutdown(cancel_futures=True)  # nothing more is started
+            if isinstance(e, BrokenProcessPool):
+                raise RuntimeError("a rendering process died (killed for lack of memory? "
+                                   "fewer --workers need less); a rerun renders what is not "
+                                   "finished") from e
+            raise
+
+
+@contextlib.contextmanager
+def one_raster_thread():
+    """Processes started meanwhile get one llvmpipe raster thread (``LP_NUM_THREADS=1``)
+    unless it is set: with a process per core they would otherwise compete, as measured in
+    renderers.benchmark; this process keeps its own setting."""
+    before = os.environ.get("LP_NUM_THREADS")
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("LP_NUM_THREADS", None)
+
+
+def render_worker(*work) -> None:
+    """The start of a process of this command's pools: it dies with its parent, renders only
+    (``renderers.offscreen.renders_only``) and, given a scene's ``work``, renders its views
+    files (``_chunk_worker``)."""
+    import faulthandler
+
+    from renderers.offscreen import renders_only
+
+    faulthandler.enable()  # a crash in GL says where
+    die_with_parent()
+    renders_only()
+    if work:
+        _chunk_worker(*work)
 
 
 def die_with_parent() -> None:
     """In a worker process: be killed when the process that started it dies (Linux), so a
     killed run leaves no worker finishing a scene with the settings of the run before."""
     import ctypes
+    import multiprocessing as mp
     import signal
 
     try:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
-        pass  # not Linux: a killed run's workers finish their scene
+        return  # not Linux: a killed run's workers finish their scene
+    parent = mp.parent_process()
+    if parent is not None and os.getppid() != parent.pid:  # it died while this one started
+        os._exit(1)
 
 
 def map_jobs(fn, jobs: list, workers: int) -> list:
@@ -263,9 +380,11 @@ def map_jobs(fn, jobs: list, workers: int) -> list:
 
 
 def _job(job: tuple) -> list[tuple[str, dict | str]]:
+    import multiprocessing as mp
+
     mesh, out_dir, args, seed = job
     try:
-        return render_mesh(mesh, out_dir, args, seed, progress=args.workers == 1)
+        return render_mesh(mesh, out_dir, args, seed, progress=mp.parent_process() is None)
     except (MeshFileError, ValueError, RuntimeError) as e:
         for tmp in out_dir.parent.glob(f".{out_dir.name}*.tmp"):
             shutil.rmtree(tmp, ignore_errors=True)
@@ -296,7 +415,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="where the floor is assumed, draw one in the views (a flat "
                     "rectangle under the whole mesh), as a mesh with a floor would show")
     ap.add_argument("--gl", choices=("auto", "egl", "osmesa"), default="auto")
-    ap.add_argument("--workers", type=int, default=1, help="scenes rendered in parallel")
+    ap.add_argument("--workers", type=int, default=0, metavar="N",
+                    help="processes that render: scenes in parallel where there are at least "
+                    "N to render, else one scene after another, each scene's views files "
+                    f"split over the N (default 0: one per core, at most {AUTO_WORKERS})")
     ap.add_argument("--shard", default="0/1", help="i/n: this machine's share of the scenes")
     ap.add_argument("--only", default="", metavar="NAME[,NAME...]",
                     help="render only these scenes (folder names), with the crop seeds they "
@@ -345,20 +467,32 @@ def main(argv: list[str] | None = None) -> int:
             continue
         jobs.append((mesh, out_dir, args, int(seeds[k])))
     failed = []
+    if args.workers < 0:
+        ap.error(f"--workers must be >= 0, got {args.workers}")
+    workers = args.workers or auto_workers()
+    # fewer scenes than processes: one scene at a time, its views files split over them
+    args.split = workers if len(jobs) < workers else 1
     if jobs:
-        print(f"rendering {len(jobs)} scene(s) into {out}/ (a rerun skips finished scenes)",
-              flush=True)
-    for k, results in enumerate(iter_jobs(_job, jobs, args.workers), 1):
-        for name, res in results:
-            if res == "skip":
-                print(f"[{k}/{len(jobs)}] skip {name}: already rendered", flush=True)
-            elif isinstance(res, str):
-                failed.append(res)
-                print(f"[{k}/{len(jobs)}] error: {res}", file=sys.stderr, flush=True)
-            else:
-                print(f"[{k}/{len(jobs)}] {name}: {res['navigable_cells']} cells, "
-                      f"{res['views']} views, {res['maps']} maps in {res['seconds']:.1f} s "
-                      f"({res['renderer']})", flush=True)
+        how = (f"{min(workers, len(jobs))} at a time" if args.split == 1 and workers > 1
+               else f"each over {workers} processes" if args.split > 1 else "one process")
+        print(f"rendering {len(jobs)} scene(s) into {out}/, {how} (a rerun skips finished "
+              "scenes)", flush=True)
+    try:
+        for k, results in enumerate(iter_jobs(_job, jobs, workers if args.split == 1 else 1),
+                                    1):
+            for name, res in results:
+                if res == "skip":
+                    print(f"[{k}/{len(jobs)}] skip {name}: already rendered", flush=True)
+                elif isinstance(res, str):
+                    failed.append(res)
+                    print(f"[{k}/{len(jobs)}] error: {res}", file=sys.stderr, flush=True)
+                else:
+                    print(f"[{k}/{len(jobs)}] {name}: {res['navigable_cells']} cells, "
+                          f"{res['views']} views, {res['maps']} maps in "
+                          f"{res['seconds']:.1f} s ({res['renderer']})", flush=True)
+    except RuntimeError as e:  # the pool of scenes broke: the scenes finished stay
+        failed.append(str(e))
+        print(f"error: {e}", file=sys.stderr, flush=True)
     summary = write_summary(out)
     print(f"{out}/summary.json: {summary['scenes']} scenes, {summary['views']} views, "
           f"{summary['maps']} maps" + (f"; {len(failed)} scene(s) failed" if failed else ""))

@@ -58,9 +58,19 @@ def _load_triton_first() -> None:
         pass
 
 
+#: whether this process may import torch after its first renderer (``renders_only``)
+_TORCH_LATER = True
+
+
+def renders_only() -> None:
+    """Promise that this process will never import torch (a rendering worker), so that its
+    renderers need not load torch's compiler stack first (about 3 s; ``_load_triton_first``)."""
+    global _TORCH_LATER
+    _TORCH_LATER = False
+
+
 def select_gl(gl: str = "auto") -> str:
     """Fix the process's OpenGL platform (before PyOpenGL is imported) and return it."""
-    _load_triton_first()
     current = os.environ.get("PYOPENGL_PLATFORM")
     if "OpenGL" in sys.modules:
         if current is None or (gl != "auto" and gl != current):
@@ -532,6 +542,8 @@ class ViewRenderer:
         if shading not in SHADINGS:
             raise RendererError(f"unknown shading '{shading}' (diffuse or pbr)")
         self.gl = select_gl(gl)
+        if _TORCH_LATER:
+            _load_triton_first()
         import pyrender
 
         _set_msaa(msaa)

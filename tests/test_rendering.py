@@ -483,9 +483,42 @@ def test_the_render_benchmark_reports_speed_faces_and_memory(tmp_path, capsys):
     assert r["default"]["faces"] == 4 * faces and 50 < r["default"]["peak_mb"] < 8000
 
 
-def test_a_killed_render_leaves_no_worker_behind(tmp_path):
-    """Kill render_dataset (SIGKILL) while its two worker processes render: the workers die
-    with it, so no scene of the killed run is finished later behind a rerun's back."""
+def test_one_scene_split_over_processes_writes_the_same_files(tmp_path, capsys):
+    """With fewer scenes than --workers, each scene's views files are rendered by that many
+    processes: every file the same byte for byte as one process writes (scene.json and
+    summary.json hold the run's seconds)."""
+    import filecmp
+
+    from e2e import render_dataset
+
+    (tmp_path / "scenes").mkdir()
+    write_room(tmp_path / "scenes" / "room.glb", 5.0, seed=3)
+    args = ["--size", "6", "--maps-per-scene", "3", "--image-size", "24", "--chunk", "40"]
+    for w in ("1", "2"):
+        assert render_dataset.main([str(tmp_path / "scenes"), "--out", str(tmp_path / w),
+                                    "--workers", w, *args]) == 0
+    out = capsys.readouterr().out
+    assert "1 scene(s) into" in out and "each over 2 processes" in out
+    one, two = tmp_path / "1" / "room", tmp_path / "2" / "room"
+    names = sorted(p.name for p in one.iterdir())
+    assert names == sorted(p.name for p in two.iterdir())
+    assert len([n for n in names if n.startswith("views_")]) >= 3  # several files to split
+    for name in names:
+        if name != "scene.json":
+            assert filecmp.cmp(one / name, two / name, shallow=False), name
+    a, b = (json.loads((d / "scene.json").read_text()) for d in (one, two))
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b
+    with pytest.raises(SystemExit):
+        render_dataset.main([str(tmp_path / "scenes"), "--out", str(tmp_path / "x"),
+                             "--workers", "-1"])
+    assert "--workers must be >= 0" in capsys.readouterr().err
+
+
+def test_a_rendering_process_that_dies_is_an_error_not_a_hang(tmp_path):
+    """One scene split over two processes, one of them killed (as the kernel kills for
+    memory): the run ends with an error that says so, the scene is not half written, and a
+    rerun renders it."""
     import os
     import signal
     import subprocess
@@ -493,12 +526,56 @@ def test_a_killed_render_leaves_no_worker_behind(tmp_path):
     import time
 
     (tmp_path / "scenes").mkdir()
-    for k in range(3):
+    write_room(tmp_path / "scenes" / "room.glb", 6.0)
+    out = tmp_path / "r"
+    cmd = [sys.executable, "-m", "e2e.render_dataset", str(tmp_path / "scenes"), "--out",
+           str(out), "--workers", "2", "--image-size", "64", "--maps-per-scene", "2", "--size",
+           "6", "--chunk", "32"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not list(out.glob(".*.tmp/views_*.npz")) and time.time() < deadline:
+        time.sleep(0.1)
+    with open(f"/proc/{proc.pid}/task/{proc.pid}/children") as f:
+        children = [int(p) for p in f.read().split()]
+
+    def is_worker(pid: int) -> bool:  # a spawned worker, not multiprocessing's resource tracker
+        try:
+            line = open(f"/proc/{pid}/cmdline", "rb").read()
+        except FileNotFoundError:
+            return False
+        return b"spawn_main" in line and b"resource_tracker" not in line
+
+    workers = [p for p in children if is_worker(p)]
+    assert workers, "no worker to kill"
+    os.kill(workers[0], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=120)
+    said = f"killed {workers[0]} of {children}\n{stdout}\n{stderr[-3000:]}"
+    assert proc.returncode == 1, said
+    assert "a rendering process died" in stderr, said
+    assert not (out / "room").exists() and not list(out.glob(".*.tmp")), said
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (out / "room" / "scene.json").exists()
+
+
+@pytest.mark.parametrize("scenes", [3, 1])
+def test_a_killed_render_leaves_no_worker_behind(tmp_path, scenes):
+    """Kill render_dataset (SIGKILL) while its two worker processes render (three scenes, one
+    each; or one scene, its views files split between them): the workers die with it, so
+    no scene of the killed run is finished later behind a rerun's back."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    (tmp_path / "scenes").mkdir()
+    for k in range(scenes):
         write_room(tmp_path / "scenes" / f"room{k}.glb", 6.0, seed=k)
     out = tmp_path / "r"
     proc = subprocess.Popen([sys.executable, "-m", "e2e.render_dataset", str(tmp_path / "scenes"),
                              "--out", str(out), "--workers", "2", "--image-size", "64",
-                             "--maps-per-scene", "2", "--size", "6"],
+                             "--maps-per-scene", "2", "--size", "6", "--chunk", "64"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def children() -> list[int]:
@@ -513,8 +590,10 @@ def test_a_killed_render_leaves_no_worker_behind(tmp_path):
         time.sleep(0.2)
     workers = children()
     assert len(workers) >= 2, "the pool did not start"
-    while not list(out.glob(".*.tmp")) and time.time() < deadline:
-        time.sleep(0.2)  # a worker is writing a scene
+    # a worker is writing a scene (split: a views file of it is written)
+    pattern = ".*.tmp" if scenes > 1 else ".*.tmp/views_*.npz"
+    while not list(out.glob(pattern)) and time.time() < deadline:
+        time.sleep(0.2)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     time.sleep(3)
