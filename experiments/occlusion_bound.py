@@ -20,13 +20,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from renderers.offscreen import ViewRenderer, frustum_keep, select_gl  # noqa: E402
+from renderers.offscreen import _CORNERS, ViewRenderer, frustum_keep, select_gl  # noqa: E402
 from renderers.settings import COMPASS, ViewSettings  # noqa: E402
 from scenes.mesh import load_mesh  # noqa: E402
 from scenes.slice import slice_mesh  # noqa: E402
-
-#: the eight corners of a box (lo, hi) as masks picking hi along x, y, z
-CORNERS = np.array([[(b >> k) & 1 for k in range(3)] for b in range(8)], bool)
 
 
 def hidden_runs(draw: dict, keep: np.ndarray, view: np.ndarray, depth: np.ndarray,
@@ -36,7 +33,7 @@ def hidden_runs(draw: dict, keep: np.ndarray, view: np.ndarray, depth: np.ndarra
     size = depth.shape[0]
     idx = np.flatnonzero(keep)
     lo, hi = draw["lo"][idx], draw["hi"][idx]
-    corners = np.where(CORNERS[None], hi[:, None], lo[:, None])  # (R, 8, 3)
+    corners = np.where(_CORNERS[None], hi[:, None], lo[:, None])  # (R, 8, 3)
     cam = corners @ view[:3, :3].T + view[:3, 3]
     z = -cam[..., 2]
     f = 1 / math.tan(yfov / 2)

@@ -479,7 +479,6 @@ def test_the_render_benchmark_reports_speed_faces_and_memory(tmp_path, capsys):
     ratio = r["default"]["views_per_s"] / r["before_1_1"]["views_per_s"]
     assert row.split(" | ")[6] == f"{ratio:.2f}x"
     assert f"{4 * faces} faces" in text
-    r = json.loads(out.read_text())["egl x1"]
     assert r["default"]["faces"] == 4 * faces and 50 < r["default"]["peak_mb"] < 8000
 
 
