@@ -55,6 +55,12 @@ class TrainConfig:
     run_dir: str | None = None
     model_args: dict = field(default_factory=dict)
     epochs: int = 40
+    steps: int = 0  # training steps; 0 = epochs x steps per epoch
+    # a run in legs (the larger maps' queue): this run is the steps [schedule_offset,
+    # schedule_offset + its own) of one schedule of schedule_steps (0: this run's own), each leg
+    # warm-started (--init) from the one before; warm-up counts this run's own steps
+    schedule_offset: int = 0
+    schedule_steps: int = 0
     batch_size: int = 20
     optimizer: str = "sgd"  # sgd | adamw
     lr: float = 1.0
@@ -81,6 +87,11 @@ class TrainConfig:
     device: str = "auto"
 
 
+#: Settings a warm start (``--init``) may change: VIN's and GPPN's weights are those of one
+#: iteration, whatever their count K (SPT's do not depend on M either, which is no setting).
+WARM_START_FREE = frozenset({"k"})
+
+
 def git_commit() -> str:
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
@@ -98,13 +109,19 @@ def warmup_cosine(step: int, total: int, warmup_steps: int) -> float:
     return warm * 0.5 * (1 + math.cos(math.pi * min(step, total) / total))
 
 
+def total_steps(cfg: TrainConfig, steps_per_epoch: int) -> int:
+    """The steps of this run: ``--steps``, else its epochs."""
+    return cfg.steps or cfg.epochs * steps_per_epoch
+
+
 def lr_factor(cfg: TrainConfig, step: int, steps_per_epoch: int) -> float:
-    total = cfg.epochs * steps_per_epoch
+    total = cfg.schedule_steps or total_steps(cfg, steps_per_epoch)
     warm = min(1.0, (step + 1) / cfg.warmup_steps) if cfg.warmup_steps else 1.0
+    at = step + cfg.schedule_offset  # where this step is on the schedule
     if cfg.schedule == "step":
-        return warm * cfg.lr_decay ** (step // steps_per_epoch)
+        return warm * cfg.lr_decay ** (at // steps_per_epoch)
     if cfg.schedule == "cosine":
-        return warmup_cosine(step, total, cfg.warmup_steps)
+        return warm * 0.5 * (1 + math.cos(math.pi * min(at, total) / total))
     if cfg.schedule == "constant":
         return warm
     raise ValueError(f"unknown schedule '{cfg.schedule}' (step, cosine or constant)")
@@ -414,16 +431,26 @@ def setup_run(cfg: TrainConfig) -> Run:
         from planners.checkpoints import load_model
 
         start, init_info = load_model(cfg.init, expect=cfg.model)
-        if start.config != model.config:
+        differ = {k for k in start.config.keys() | model.config.keys()
+                  if start.config.get(k) != model.config.get(k)}
+        if differ - WARM_START_FREE:
             raise ValueError(f"{cfg.init}: settings {start.config} differ from this run's "
-                             f"{model.config}")
+                             f"{model.config} (a warm start may change only "
+                             f"{', '.join(sorted(WARM_START_FREE))})")
         model.load_state_dict(start.state_dict())
         info["init"] = {k: init_info.get(k) for k in  # what the start had been through
                         ("training", "validation", "init", "git_commit")}
+        info["init"] |= {"checkpoint": str(cfg.init), "config": start.config,
+                         "train_size": init_info.get("train_meta", {}).get("size")}
     train_set = _as_tensors(train_data, device, cfg.max_train_maps)
     steps_per_epoch = len(train_set[0]) // cfg.batch_size
     if steps_per_epoch == 0:
         raise DatasetError(f"{cfg.data}: {len(train_set[0])} maps are fewer than one batch")
+    if cfg.schedule_steps and (cfg.schedule_offset < 0 or cfg.schedule_offset
+                               + total_steps(cfg, steps_per_epoch) > cfg.schedule_steps):
+        raise ValueError(f"--schedule-offset {cfg.schedule_offset} + this run's "
+                         f"{total_steps(cfg, steps_per_epoch)} steps lie outside the schedule "
+                         f"of --schedule-steps {cfg.schedule_steps}")
     val_limit = cfg.val_maps or len(val_data["maps"])
     info["selected_on"] = {"data": cfg.val, "seed": val_data["meta"].get("seed"),
                            "maps": min(val_limit, len(val_data["maps"])),
@@ -528,7 +555,7 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     opt = make_optimizer(cfg, run.model)
     resume_run(run, opt)
     ddp = wrap_ddp(run.model, run.world, run.device)
-    total = cfg.epochs * run.steps_per_epoch
+    total = total_steps(cfg, run.steps_per_epoch)
     val_every = cfg.val_every or run.steps_per_epoch
     logs = None
     if run.rank == 0:

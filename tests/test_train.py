@@ -8,6 +8,7 @@ import torch
 from conftest import assert_same_resume, is_commit, run_torchrun, signal_at
 
 import planners.train as train_module
+from planners.checkpoints import load_model
 from planners.datasets import DatasetSpec, generate, load_dataset, save_dataset
 from planners.evaluate import evaluate, model_planner
 from planners.models import SPT
@@ -190,6 +191,25 @@ def test_paper_defaults_and_schedules():
     cos = TrainConfig("spt", "d", "v", "o", schedule="cosine", epochs=2, warmup_steps=10)
     assert lr_factor(cos, 0, 100) == pytest.approx(0.1)
     assert lr_factor(cos, 100, 100) == pytest.approx(0.5)
+
+
+def test_a_schedule_in_legs_follows_the_whole_runs_curve(tiny_sets, tmp_path):
+    """A run in legs (--steps, --schedule-offset, --schedule-steps): each leg's rate is the
+    whole schedule's at the same place, after the leg's own warm-up."""
+    whole = TrainConfig("spt", "d", "v", "o", schedule="cosine", steps=300, lr=1.0)
+    legs = [TrainConfig("spt", "d", "v", "o", schedule="cosine", steps=100, lr=1.0,
+                        schedule_offset=100 * k, schedule_steps=300, warmup_steps=10)
+            for k in range(3)]
+    for k, leg in enumerate(legs):
+        for step in (10, 55, 99):
+            assert lr_factor(leg, step, 7) == pytest.approx(lr_factor(whole, 100 * k + step, 7))
+        assert lr_factor(leg, 0, 7) == pytest.approx(0.1 * lr_factor(whole, 100 * k, 7))
+    assert lr_factor(legs[2], 100, 7) == pytest.approx(0.0)
+    past = config(tiny_sets, tmp_path, steps=5, schedule_offset=296, schedule_steps=300)
+    with pytest.raises(ValueError, match="outside the schedule"):
+        train(past, progress=False)
+    run = train(config(tiny_sets, tmp_path / "s", steps=5, epochs=1000), progress=False)
+    assert run["step"] == 5  # --steps, not the epochs, ends the run
 
 
 def test_cli_errors(tiny_sets, tmp_path, capsys):
@@ -406,6 +426,29 @@ def test_absolute_arm_angles_are_a_shear_and_conventions_keep_exact_distances(tm
     with pytest.raises(SystemExit):  # bounded maps are refused
         conv.main(["--checkpoints", run["out"], "--data", str(tmp_path / "nav.npz"),
                    "--json", str(out)])
+
+
+def test_init_may_change_k_alone(tiny_sets, tmp_path):
+    """VIN's and GPPN's weights do not depend on K: a start with another K is taken (the
+    larger maps' warm starts, M = 15 -> 30), and recorded; another width is refused."""
+    tiny_gppn = {"k": 2, "hidden": 4, "kernel": 3}
+    first = config(tiny_sets, tmp_path / "a", model="gppn", epochs=1, model_args=tiny_gppn,
+                   out=str(tmp_path / "a" / "ck" / "gppn_tiny"))
+    train(first, progress=False)
+    warm = config(tiny_sets, tmp_path / "b", model="gppn", epochs=1, lr=0.0, init=first.out,
+                  model_args={**tiny_gppn, "k": 5}, out=str(tmp_path / "b" / "ck" / "gppn_k5"))
+    train(warm, progress=False)
+    info = json.loads((tmp_path / "b" / "ck" / "gppn_k5.json").read_text())
+    assert info["config"]["k"] == 5 and info["init"]["config"]["k"] == 2
+    assert info["init"]["checkpoint"] == first.out and info["init"]["train_size"] == 6
+    start, _ = load_model(first.out)
+    warmed, _ = load_model(warm.out)
+    for name, value in start.state_dict().items():  # lr 0: the same weights, another K
+        assert torch.equal(value, warmed.state_dict()[name])
+    wider = config(tiny_sets, tmp_path / "c", model="gppn", init=first.out,
+                   model_args={**tiny_gppn, "hidden": 6}, out=str(tmp_path / "c" / "g"))
+    with pytest.raises(ValueError, match="may change only k"):
+        train(wider, progress=False)
 
 
 def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):

@@ -1,0 +1,253 @@
+"""The paper's larger maps (Tables 1 and 2 at nav M = 30 / 50, manip M = 36) as one resumable
+queue of training legs, for a 2-core CPU (docs/large_maps.md has the budget).
+
+    python scripts/large_maps.py status              # every leg: step, validation, ETA
+    python scripts/large_maps.py run spt             # lane "spt": its legs in order
+    python scripts/large_maps.py run conv            # lane "conv": GPPN's and VIN's legs
+    python scripts/large_maps.py plan                # the legs and what each trains on
+
+A *run* (say ``spt_nav30``) is one cosine schedule over ``MAPS`` training maps, cut into
+legs of ``LEG_MAPS`` maps (``spt_nav30_l1`` ...). Leg 1 starts (``--init``) from the shipped
+M = 15 / 18 checkpoint of the same model (M = 50 from the finished M = 30 run), every later leg
+from the leg before; each leg takes its share of the one schedule (``--schedule-offset``,
+``--schedule-steps``) with a fresh optimiser and a short warm-up, so the chain is recorded in
+each checkpoint's ``init``. A finished leg leaves its best-on-validation weights in
+``checkpoints/archive/large/NAME`` and its log in ``results/large/NAME_log.csv`` (tracked, small:
+what survives a move to another machine); its resume state stays in the queue's run folder
+(``$SPT_QUEUE_RUNS``, default ``~/.cache/spatial-planning-transformers/queue``, outside the
+checkout so that a checkout laid anew keeps it), so rerunning the same command resumes a cut
+leg where it was, or on a new machine restarts that one leg from its start.
+
+Equal budgets within a size: every model sees the same maps (``MAPS``) in the same legs. K by
+the paper's rule, measured on this machine (``results/large/k_rule_*.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+PY = os.environ.get("PY", str(REPO / ".venv" / "bin" / "python"))
+KEPT = REPO / "checkpoints" / "archive" / "large"
+RESULTS = REPO / "results" / "large"
+BATCH = 32
+LEG_MAPS = 50_000
+
+
+def queue_runs() -> Path:
+    default = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) \
+        / "spatial-planning-transformers" / "queue"
+    return Path(os.environ.get("SPT_QUEUE_RUNS", default))
+
+
+@dataclass(frozen=True)
+class Run:
+    """One model at one size: ``maps`` training maps in legs of ``LEG_MAPS``."""
+    model: str
+    domain: str  # nav30 | nav50 | manip36
+    maps: int
+    lr: float  # the schedule's peak
+    model_args: tuple[str, ...] = ()
+    start: str = ""  # leg 1's --init
+
+    @property
+    def name(self) -> str:
+        return f"{self.model}_{self.domain}"
+
+    @property
+    def legs(self) -> int:
+        return -(-self.maps // LEG_MAPS)
+
+    def leg(self, k: int) -> str:
+        return f"{self.name}_l{k}"
+
+    def leg_steps(self) -> int:
+        return LEG_MAPS // BATCH
+
+
+#: K at M = 30 / 50 by the paper's rule on this machine (results/large/k_rule_m30_m50_t1.json):
+#: see docs/large_maps.md. GPPN keeps the shipped width (64 channels), VIN the paper's.
+RUNS = {r.name: r for r in (
+    Run("spt", "nav30", 200_000, 4e-4, start="checkpoints/spt_nav15"),
+    Run("gppn", "nav30", 200_000, 5.7e-4, ("k=30",), start="checkpoints/gppn_nav15"),
+    Run("vin", "nav30", 200_000, 1.7e-3, ("k=60",), start="checkpoints/vin_nav15"),
+    Run("spt", "manip36", 200_000, 4e-4, start="checkpoints/spt_manip18"),
+    Run("gppn", "manip36", 200_000, 5.7e-4, ("k=30",), start="checkpoints/gppn_manip18"),
+    Run("vin", "manip36", 200_000, 1.7e-3, ("k=60",), start="checkpoints/vin_manip18"),
+    Run("spt", "nav50", 100_000, 2e-4, start="spt_nav30"),
+    Run("gppn", "nav50", 100_000, 3e-4, ("k=60",), start="gppn_nav30"),
+    Run("vin", "nav50", 100_000, 1e-3, ("k=90",), start="vin_nav30"),
+)}
+#: The lanes, each on one thread beside the other: the answer (SPT against GPPN at nav 30)
+#: first, then manipulation 36, then nav 50; VIN is cheap and rides in GPPN's lane.
+LANES = {
+    "spt": ("spt_nav30", "spt_manip36", "spt_nav50"),
+    "conv": ("gppn_nav30", "vin_nav30", "gppn_manip36", "vin_manip36", "gppn_nav50",
+             "vin_nav50"),
+}
+
+
+def augment(domain: str) -> str:
+    return "conventions" if domain.startswith("manip") else "dihedral"
+
+
+def finished(leg: str) -> bool:
+    return (KEPT / f"{leg}.json").exists() and (RESULTS / f"{leg}_log.csv").exists()
+
+
+def init_of(run: Run, k: int) -> str:
+    """Leg k's start: leg k - 1's kept checkpoint, or for leg 1 the run's start (the last leg
+    of another run when ``start`` names one)."""
+    if k > 1:
+        return str(KEPT / run.leg(k - 1))
+    if run.start in RUNS:
+        before = RUNS[run.start]
+        return str(KEPT / before.leg(before.legs))
+    return run.start
+
+
+def leg_command(run: Run, k: int, threads: int) -> list[str]:
+    steps = run.leg_steps()
+    return [PY, "-m", "planners.train", "--model", run.model,
+            *[f"--model-arg={a}" for a in run.model_args],
+            "--data", f"data/{run.domain}_train.npz", "--val", f"data/{run.domain}_val.npz",
+            "--init", init_of(run, k), "--steps", str(steps),
+            "--schedule-offset", str((k - 1) * steps), "--schedule-steps", str(run.legs * steps),
+            "--batch-size", str(BATCH), "--optimizer", "adamw", "--lr", str(run.lr),
+            "--schedule", "cosine", "--warmup-steps", "100", "--grad-clip", "1.0",
+            "--augment", augment(run.domain), "--seed", str(k),
+            "--val-every", "250", "--val-maps", "1000", "--save-every", "50",
+            "--log-every", "50", "--threads", str(threads),
+            "--out", str(queue_runs() / "best" / run.leg(k)),
+            "--run-dir", str(queue_runs() / run.leg(k))]
+
+
+def need(*sets: str) -> None:
+    """Make the missing data/NAME.npz with scripts/datasets.sh's settings."""
+    missing = [s for s in sets if not (REPO / "data" / f"{s}.npz").exists()]
+    if missing:
+        subprocess.run(["bash", "-c", 'source scripts/datasets.sh && need "$@"', "need",
+                        *missing], cwd=REPO, check=True, env={**os.environ, "PY": PY})
+
+
+def keep(run: Run, k: int) -> None:
+    """A finished leg's best weights and log into the tracked folders (temp, then rename)."""
+    leg, best = run.leg(k), queue_runs() / "best" / run.leg(k)
+    KEPT.mkdir(parents=True, exist_ok=True)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    for suffix in (".safetensors", ".json"):  # the JSON last: it marks the pair complete
+        shutil.copyfile(best.with_suffix(suffix), KEPT / f".{leg}{suffix}.tmp")
+        os.replace(KEPT / f".{leg}{suffix}.tmp", KEPT / f"{leg}{suffix}")
+    shutil.copyfile(queue_runs() / leg / "log.csv", RESULTS / f".{leg}_log.csv.tmp")
+    os.replace(RESULTS / f".{leg}_log.csv.tmp", RESULTS / f"{leg}_log.csv")
+
+
+def run_lane(lane: str, threads: int, only: str = "") -> int:
+    for name in LANES[lane]:
+        run = RUNS[name]
+        if only and name != only:
+            continue
+        need(f"{run.domain}_train", f"{run.domain}_val")
+        for k in range(1, run.legs + 1):
+            if finished(run.leg(k)):
+                continue
+            start = init_of(run, k)
+            if not Path(start).with_suffix(".json").exists() and not (
+                    REPO / start).with_suffix(".json").exists():
+                print(f"{run.leg(k)}: waits for {start} (another lane's)", file=sys.stderr)
+                return 3
+            print(f"== {run.leg(k)} (from {Path(start).name})", file=sys.stderr, flush=True)
+            rc = subprocess.run(leg_command(run, k, threads), cwd=REPO).returncode
+            if rc:
+                return rc
+            keep(run, k)
+    return 0
+
+
+def leg_state(run: Run, k: int) -> dict:
+    """What a leg has done: steps, the last validation, seconds a step, from its log."""
+    leg = run.leg(k)
+    log = RESULTS / f"{leg}_log.csv"
+    if not log.exists():
+        log = queue_runs() / leg / "log.csv"
+    state = {"leg": leg, "steps": run.leg_steps(), "step": 0, "val": None, "s_per_step": None,
+             "done": finished(leg)}
+    if not log.exists():
+        return state
+    with log.open() as f:
+        rows = list(csv.DictReader(f))
+    if rows:
+        last = rows[-1]
+        state["step"] = int(last["step"])
+        state["s_per_step"] = float(last["seconds"]) / max(1, int(last["step"]))
+        vals = [float(r["val_accuracy"]) for r in rows if r.get("val_accuracy")]
+        state["val"] = vals[-1] if vals else None
+        state["best"] = max(vals) if vals else None
+    return state
+
+
+def status() -> int:
+    print(f"queue run folder: {queue_runs()}")
+    print(f"{'leg':<18} {'step':>11} {'last val':>9} {'best val':>9} {'s/step':>7} {'ETA':>9}")
+    for lane, names in LANES.items():
+        print(f"-- lane {lane}")
+        left = 0.0
+        for name in names:
+            run = RUNS[name]
+            for k in range(1, run.legs + 1):
+                s = leg_state(run, k)
+                rate = s["s_per_step"]
+                todo = 0 if s["done"] else run.leg_steps() - s["step"]
+                eta = f"{todo * rate / 3600:.1f} h" if rate and todo else (
+                    "done" if s["done"] else "-")
+                left += todo * rate if rate else 0
+                val = f"{100 * s['val']:.2f}" if s["val"] is not None else "-"
+                best = f"{100 * s['best']:.2f}" if s.get("best") is not None else "-"
+                rs = f"{rate:.2f}" if rate else "-"
+                print(f"{s['leg']:<18} {s['step']:>5}/{s['steps']:<5} {val:>9} {best:>9} "
+                      f"{rs:>7} {eta:>9}")
+        print(f"   lane {lane}: {left / 3600:.1f} h left of the legs begun (at their rate)")
+    return 0
+
+
+def plan() -> int:
+    for lane, names in LANES.items():
+        print(f"lane {lane}:")
+        for name in names:
+            run = RUNS[name]
+            print(f"  {name}: {run.maps:,} maps in {run.legs} legs of {run.leg_steps()} steps "
+                  f"(batch {BATCH}), peak lr {run.lr}, {' '.join(run.model_args) or 'defaults'}"
+                  f", from {run.start}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python scripts/large_maps.py", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="what", required=True)
+    r = sub.add_parser("run", help="train a lane's legs in order (rerun to resume)")
+    r.add_argument("lane", choices=sorted(LANES))
+    r.add_argument("--threads", type=int, default=1)
+    r.add_argument("--only", default="", help="only this run of the lane (e.g. spt_nav30)")
+    sub.add_parser("status", help="each leg's step, validation and ETA")
+    sub.add_parser("plan", help="the legs")
+    args = ap.parse_args(argv)
+    if args.what == "run":
+        t = time.time()
+        rc = run_lane(args.lane, args.threads, args.only)
+        print(f"lane {args.lane}: exit {rc} after {(time.time() - t) / 3600:.2f} h",
+              file=sys.stderr)
+        return rc
+    return status() if args.what == "status" else plan()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
