@@ -42,8 +42,8 @@ demo-full: setup
 		$(PY) -m scenes.slice scenes/$$scene/scene.glb --out $(DEMO)/slices/$$scene.npz \
 			--png $(DEMO)/slices/$$scene.png || exit 1; \
 	done
-	$(PY) -m renderers.sheet scenes/small_house/scene.glb --out $(DEMO)/small_house_views.png
-	$(PY) -m e2e.render_dataset scenes/small_house --out $(DEMO)/rendered --maps-per-scene 100
+	$(PY) -m renderers.sheet scenes/train/small_house/scene.glb --out $(DEMO)/small_house_views.png
+	$(PY) -m e2e.render_dataset scenes/train/small_house --out $(DEMO)/rendered --maps-per-scene 100
 	$(PY) -m scenes.generate --count 3 --seed 0 --out $(DEMO)/generated
 	$(PY) -m e2e.render_dataset $(DEMO)/generated --out $(DEMO)/rendered_generated \
 		--maps-per-scene 20 --image-size 64 --workers 2
@@ -60,7 +60,7 @@ demo-full: setup
 		--data $(DEMO)/rendered --json $(DEMO)/e2e_classical.json
 	# the shipped navigation mapper (views -> map, through the frozen SPT) on the held-out
 	# cafe (never trained or selected on), beside the trivial map on the same crops
-	$(PY) -m e2e.render_dataset scenes/cafe --out $(DEMO)/rendered_cafe --maps-per-scene 100 \
+	$(PY) -m e2e.render_dataset scenes/test/cafe --out $(DEMO)/rendered_cafe --maps-per-scene 100 \
 		--seed 7
 	$(PY) -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --data $(DEMO)/rendered_cafe \
 		--bf16 --json $(DEMO)/e2e_spt_nav15_cafe.json
@@ -94,5 +94,5 @@ demo-full: setup
 		--json $(DEMO)/e2e_manip_geometric.json
 	# anytime navigation: the shipped SPT trained on Fast Marching distances, and exact Fast
 	# Marching, drive a point agent through the cafe on partial maps (120 moves; GIF + plot)
-	$(PY) -m e2e.anytime_eval --scenes scenes/cafe --episodes 4 --planner spt fmm fmm-true \
+	$(PY) -m e2e.anytime_eval --scenes scenes/test/cafe --episodes 4 --planner spt fmm fmm-true \
 		--out-dir $(DEMO)/anytime

@@ -51,7 +51,7 @@ from planners.windowed import WindowedPlanner
 LEARNED = ("spt", "gppn", "vin")
 #: The checkout, where the bundled ``scenes/`` are.
 CHECKOUT = Path(__file__).resolve().parents[1]
-DEFAULT_SCENES = ("scenes/bookstore", "scenes/cafe", "scenes/clearpath_office")
+DEFAULT_SCENES = ("scenes/test/bookstore", "scenes/test/cafe", "scenes/unseen/clearpath_office")
 WINDOW = 15  # M of the exact window planner (the shipped learned planners' size)
 
 

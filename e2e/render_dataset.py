@@ -58,16 +58,68 @@ FORMAT_VERSION = 4  # 4: light strengths recorded; 3: camera pitch recorded; 2: 
 # encoded image by image (e2e.views); 1: raw arrays
 
 
+#: A folder below the one rendered that holds this file is not looked into: models that are
+#: not scenes (scenes/furniture) and held-out scenes (scenes/test, scenes/unseen), which are
+#: rendered by naming their folder. The file says what the folder is for.
+SKIP_MARK = "SKIP.md"
+#: A folder that holds this file is a split (scenes/train, scenes/val): its scenes render into
+#: the same sub-folder of --out, with its settings ("maps_per_scene", "seed") where the flags
+#: are not given.
+SPLIT_FILE = "render.json"
+SPLIT_KEYS = {"maps_per_scene": int, "seed": int}
+
+
+def skipped_folders(root: str | Path) -> list[Path]:
+    """The folders below ``root`` that discovery does not look into (``SKIP_MARK``)."""
+    root = Path(root)
+    if root.is_file():
+        return []
+    return sorted(p.parent for p in root.rglob(SKIP_MARK) if p.parent != root)
+
+
 def find_meshes(root: str | Path) -> list[Path]:
     """Mesh files under a folder (or the file itself), sorted; one scene per file. A
-    folder's OBJ/PLY copies of a GLB with the same stem are skipped."""
+    folder's OBJ/PLY copies of a GLB with the same stem are skipped, and so is every folder
+    below ``root`` that holds a ``SKIP.md`` (``skipped_folders``)."""
     root = Path(root)
     if root.is_file():
         return [root]
-    found = sorted(p for p in root.rglob("*") if p.suffix.lower() in MESH_SUFFIXES)
+    skip = skipped_folders(root)
+    found = sorted(p for p in root.rglob("*") if p.suffix.lower() in MESH_SUFFIXES
+                   and not any(p.is_relative_to(d) for d in skip))
     stems = {(p.parent, p.stem) for p in found if p.suffix.lower() in (".glb", ".gltf")}
     return [p for p in found if p.suffix.lower() in (".glb", ".gltf")
             or (p.parent, p.stem) not in stems]
+
+
+def split_of(mesh: Path, root: Path) -> Path:
+    """The split folder a mesh belongs to: its nearest folder (``root`` or below) holding a
+    ``render.json``; ``root`` itself when none does."""
+    if root.is_file():
+        return root.parent if (root.parent / SPLIT_FILE).exists() else root
+    for folder in mesh.parents:
+        if (folder / SPLIT_FILE).exists():
+            return folder
+        if folder == root:
+            break
+    return root
+
+
+def split_settings(folder: Path) -> dict:
+    """A split's ``render.json``: ``maps_per_scene`` and ``seed``, checked."""
+    path = folder / SPLIT_FILE
+    if not path.exists():
+        return {}
+    try:
+        settings = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: not a JSON object of render settings: {e}") from e
+    if not isinstance(settings, dict) or set(settings) - set(SPLIT_KEYS) or not all(
+            isinstance(v, SPLIT_KEYS[k]) and not isinstance(v, bool) and v >= 0
+            for k, v in settings.items()):
+        raise ValueError(f"{path}: expected an object with {' and '.join(SPLIT_KEYS)} "
+                         f"(integers >= 0), got {settings}")
+    return settings
 
 
 def scene_name(path: Path, root: Path) -> str:
@@ -78,6 +130,33 @@ def scene_name(path: Path, root: Path) -> str:
     if parts[-1] == "scene":
         parts = parts[:-1] or (path.parent.name,)
     return "__".join(parts)
+
+
+def plan_scenes(root: Path, out: Path, meshes: list[Path],
+                args: argparse.Namespace) -> list[tuple[Path, Path, argparse.Namespace, int]]:
+    """Every scene to render: (mesh, its output folder, its split's settings, its crop seed).
+    A split (a folder with ``render.json``) renders into the same sub-folder of ``out`` with
+    its crops and seed where ``args`` leaves them ``None``; each scene's seed is drawn from its
+    split's seed by its place in the split's sorted meshes."""
+    splits: dict[Path, list[Path]] = {}  # split folder -> its meshes, sorted
+    for mesh in meshes:
+        splits.setdefault(split_of(mesh, root), []).append(mesh)
+    scenes = []
+    for split, group in splits.items():
+        settings = split_settings(split)
+        sargs = argparse.Namespace(**vars(args))
+        sargs.maps_per_scene = args.maps_per_scene if args.maps_per_scene is not None \
+            else settings.get("maps_per_scene", 500)
+        sargs.seed = args.seed if args.seed is not None else settings.get("seed", 0)
+        sout = out if split == root or root.is_file() else out / split.relative_to(root)
+        seeds = np.random.SeedSequence(sargs.seed).generate_state(len(group))
+        if len(splits) > 1 or split != root:
+            print(f"{split}/: {len(group)} scene(s) into {sout}/ ({sargs.maps_per_scene} "
+                  f"crops each, seed {sargs.seed})")
+        base = split if split.is_dir() and not root.is_file() else root
+        scenes += [(mesh, sout / scene_name(mesh, base), sargs, int(seed))
+                   for mesh, seed in zip(group, seeds, strict=True)]
+    return scenes
 
 
 def scene_light(view: ViewSettings, jitter: float, seed: int) -> ViewSettings:
@@ -397,7 +476,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("scenes", help="a folder of meshes (searched recursively) or one mesh")
     ap.add_argument("--out", default=DEFAULT_OUT, help=f"dataset folder ({DEFAULT_OUT})")
     ap.add_argument("--size", type=int, default=15, help="crop side M (15)")
-    ap.add_argument("--maps-per-scene", type=int, default=500, help="crops per scene (500)")
+    ap.add_argument("--maps-per-scene", type=int, default=None,
+                    help="crops per scene (500, or the split's render.json)")
     ViewSettings.add_arguments(ap, ("image_size", "hfov", "camera_height", "pitch"))
     ap.add_argument("--cell", type=float, default=0.25, help="metres per cell (0.25)")
     ap.add_argument("--up", choices=("z", "y"), default="z", help="the meshes' up axis (z)")
@@ -435,7 +515,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only-crop-cells", action="store_true",
                     help="render only the cells the crops use (a quick look at a large "
                     "scene; the views of other cells are not in the dataset)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=None,
+                    help="crop seed (0, or the split's render.json)")
     args = ap.parse_args(argv)
     try:
         i, n = (int(x) for x in args.shard.split("/"))
@@ -445,33 +526,43 @@ def main(argv: list[str] | None = None) -> int:
     if args.light_jitter < 1:
         ap.error(f"--light-jitter must be >= 1, got {args.light_jitter}")
     root, out = Path(args.scenes), Path(args.out)
+    if not root.exists():
+        print(f"error: {root}: no such folder or mesh", file=sys.stderr)
+        return 2
     meshes = find_meshes(root)
+    for folder in skipped_folders(root):
+        print(f"not looked into: {folder}/ ({SKIP_MARK} there says why; render it by name)")
     if not meshes:
         print(f"error: {root}: no {', '.join(MESH_SUFFIXES)} files found", file=sys.stderr)
         return 2
-    out.mkdir(parents=True, exist_ok=True)
-    seeds = np.random.SeedSequence(args.seed).generate_state(len(meshes))
+    try:
+        scenes = plan_scenes(root, out, meshes, args)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     only = {name for name in args.only.split(",") if name}
-    unknown = only - {scene_name(mesh, root) for mesh in meshes}
+    unknown = only - {d.name for _, d, _, _ in scenes}
     if unknown:
         print(f"error: --only: no scene {', '.join(sorted(unknown))} under {root}",
               file=sys.stderr)
         return 2
     jobs = []
-    for k, mesh in enumerate(meshes):
-        if k % n != i or (only and scene_name(mesh, root) not in only):
+    for k, (mesh, out_dir, sargs, seed) in enumerate(scenes):
+        if k % n != i or (only and out_dir.name not in only):
             continue
-        out_dir = out / scene_name(mesh, root)
         if (out_dir / "scene.json").exists():
             print(f"skip {out_dir.name}: already rendered")
             continue
-        jobs.append((mesh, out_dir, args, int(seeds[k])))
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
+        jobs.append((mesh, out_dir, sargs, seed))
     failed = []
     if args.workers < 0:
         ap.error(f"--workers must be >= 0, got {args.workers}")
     workers = args.workers or auto_workers()
     # fewer scenes than processes: one scene at a time, its views files split over them
     args.split = workers if len(jobs) < workers else 1
+    for job in jobs:
+        job[2].split = args.split
     if jobs:
         how = (f"{min(workers, len(jobs))} at a time" if args.split == 1 and workers > 1
                else f"each over {workers} processes" if args.split > 1 else "one process")
@@ -493,10 +584,16 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as e:  # the pool of scenes broke: the scenes finished stay
         failed.append(str(e))
         print(f"error: {e}", file=sys.stderr, flush=True)
-    summary = write_summary(out)
-    print(f"{out}/summary.json: {summary['scenes']} scenes, {summary['views']} views, "
-          f"{summary['maps']} maps" + (f"; {len(failed)} scene(s) failed" if failed else ""))
-    if summary["scenes"]:
+    outs = sorted({d.parent for _, d, _, _ in scenes})
+    total = 0
+    for folder in outs:
+        summary = write_summary(folder)
+        total += summary["scenes"]
+        print(f"{folder}/summary.json: {summary['scenes']} scenes, {summary['views']} views, "
+              f"{summary['maps']} maps")
+    if failed:
+        print(f"{len(failed)} scene(s) failed")
+    if total:
         data = "" if Path(args.out) == Path(DEFAULT_OUT) else f" --data {out}"
         print(f"the dataset is in {out}/; next, train a mapper on it through the frozen "
               f"shipped SPT:\n  python -m e2e.train --planner spt --freeze{data}")

@@ -1,14 +1,17 @@
 """Train a mapper through a pretrained planner, from action distances only.
 
-    python -m e2e.train --planner spt --freeze    # on data/rendered, split by scene
+    python -m e2e.train --planner spt --freeze    # data/rendered/train, validated on .../val
     python -m e2e.train --planner spt --freeze --data DIR --val DIR --out runs/mine/checkpoint
     python -m e2e.train --planner spt --freeze --data manip18_train.npz --val manip18_val.npz
 
 Flags not given take the shipped recipe of the data's domain (``RECIPES``: navigation is
-``checkpoints/e2e_spt_nav15``'s, manipulation ``checkpoints/e2e_spt_manip18``'s). Without
-``--val`` a navigation run validates on a seeded ``--val-fraction`` of the ``--data`` scenes
-(printed, and recorded as ``val_scenes``). Without ``--out`` the checkpoint is
-``runs/e2e_<planner>_<domain>/checkpoint`` beside its logs.
+``checkpoints/e2e_spt_nav15``'s, manipulation ``checkpoints/e2e_spt_manip18``'s). A ``--data``
+folder in splits (``DIR/train`` and ``DIR/val``, as ``python -m e2e.render_dataset scenes/``
+writes them from ``scenes/train`` and ``scenes/val``) trains on the one and validates on the
+other: with the defaults that is the shipped mapper's recipe on its own 45 training and 7
+validation buildings. Any other folder without ``--val`` validates on a seeded
+``--val-fraction`` of its scenes (printed, and recorded as ``val_scenes``). Without ``--out``
+the checkpoint is ``runs/e2e_<planner>_<domain>/checkpoint`` beside its logs.
 
 The domain follows from the data: folders written by ``e2e.render_dataset`` (``--data`` takes
 several) train the navigation mapper (``NavTask``); a manipulation planner dataset (``.npz``
@@ -721,6 +724,18 @@ def domain_of(data: list[str]) -> str:
     return "manip" if is_arm_data(data) else "nav"
 
 
+def split_folders(data: str) -> tuple[list[str], str]:
+    """A rendered folder laid out in splits (``e2e.render_dataset scenes/`` makes
+    ``DIR/train`` and ``DIR/val`` from ``scenes/train`` and ``scenes/val``): train on the one,
+    validate on the other, by name. Any other folder: itself, and no validation folder (a
+    share of its scenes validates)."""
+    root = Path(data)
+    train, val = root / "train", root / "val"
+    if all(any(d.glob("*/scene.json")) for d in (train, val)):
+        return [str(train)], str(val)
+    return [data], ""
+
+
 def parse_args(argv: list[str] | None = None) -> E2EConfig:
     ap = argparse.ArgumentParser(
         prog="python -m e2e.train", description="\n\n".join(__doc__.split("\n\n")[:3]),
@@ -768,6 +783,8 @@ def parse_args(argv: list[str] | None = None) -> E2EConfig:
             value = recipe.get(f.name, getattr(plain, f.name))
         settings[f.name] = value
     settings["data"] = data
+    if len(data) == 1 and not settings["val"] and not settings["val_scenes"]:
+        settings["data"], settings["val"] = split_folders(data[0])
     if isinstance(settings["init_trunk"], str):
         settings["init_trunk"] = settings["init_trunk"].format(size=settings["image_size"])
     if not settings["out"]:

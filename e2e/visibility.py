@@ -7,7 +7,7 @@ counts the views in which at least ``min_pixels`` pixels land inside the facing 
 footprint and the slicer's obstacle band. A level 90-degree camera at 1.25 m sees the floor
 only from 1.25 m ahead, so low obstacles right in front are out of view.
 
-    python -m e2e.visibility scenes/small_house/scene.glb --pitch 0 -20 -30 -40
+    python -m e2e.visibility scenes/train/small_house/scene.glb --pitch 0 -20 -30 -40
 """
 
 from __future__ import annotations

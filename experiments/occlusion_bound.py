@@ -51,7 +51,7 @@ def hidden_runs(draw: dict, keep: np.ndarray, view: np.ndarray, depth: np.ndarra
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("mesh", nargs="?", default="scenes/small_house/scene.glb")
+    ap.add_argument("mesh", nargs="?", default="scenes/train/small_house/scene.glb")
     ap.add_argument("--cells", type=int, default=15)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)

@@ -56,7 +56,7 @@ STEPS = [
          ["plan_spt.json", "plan_spt.png"], ["plan_spt.png"]),
     Step("render", "e2e.render_dataset: a scene no mapper trained on (the bookstore), 10 "
          "crops, four 128 px views of each navigable cell they use",
-         "{py} -m e2e.render_dataset scenes/bookstore --out {d}/rendered --maps-per-scene 10 "
+         "{py} -m e2e.render_dataset scenes/test/bookstore --out {d}/rendered --maps-per-scene 10 "
          "--only-crop-cells --seed 7", ["rendered/summary.json"]),
     Step("mapper", "e2e.evaluate: the shipped mapper (views -> map) through the frozen SPT on "
          "those crops", "{py} -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --data "
@@ -85,7 +85,7 @@ STEPS = [
          ["e2e_train/checkpoint.json", "e2e_train_curves.png"], ["e2e_train_curves.png"]),
     Step("anytime", "e2e.anytime_eval: a point agent with 120 moves on the map it has seen so "
          "far (cafe, 2 episodes): SPT, Fast Marching on the partial map, on the true map",
-         "{py} -m e2e.anytime_eval --scenes scenes/cafe --episodes 2 --planner spt fmm "
+         "{py} -m e2e.anytime_eval --scenes scenes/test/cafe --episodes 2 --planner spt fmm "
          "fmm-true --out-dir {d}/anytime", ["anytime/anytime.json"],
          ["anytime/trajectories.png", "anytime/spt_episode.gif"]),
 ]

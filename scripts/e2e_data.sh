@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# The end-to-end navigation datasets: generated + real training scenes, real validation
-# scenes, and the held-out test scenes (bookstore, cafe). Rerun to resume: finished scenes
+# The end-to-end navigation datasets from the bundled scenes: scenes/train (40 generated + 5
+# real buildings), scenes/val (4 + 3) and the held-out scenes/test (bookstore, cafe), each with
+# the crops and seed of its render.json; scenes/unseen and the Open-RMF buildings for the
+# unseen table. Rerun to resume: finished scenes
 # are skipped. Usage: bash scripts/e2e_data.sh [train|train_wide|train_light|val|val_light|test|
 # train_furnished|unseen|unseen_meshes|calib|all] (default all). unseen_meshes: only build
 # unseen's Open-RMF meshes. calib (not in all): a few crops of the five real training scenes,
@@ -18,7 +20,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
-SHARED=${SHARED:-../shared/data/meshes}
 D=data/e2e
 WORKERS=${WORKERS:-2}
 what=${1:-all}
@@ -45,14 +46,8 @@ rmf_meshes() {  # the Open-RMF buildings of the unseen set, built from scenes/rm
 if [[ $what == unseen_meshes ]]; then  # the Open-RMF meshes of unseen only, not rendered
     rmf_meshes
 fi
-if [[ $what == train || $what == all ]]; then
-    $PY -m scenes.generate --count 40 --seed 1000 --out $D/generated_train >/dev/null
-    for g in $D/generated_train/generated_*/; do link "$g/scene.glb" $D/scenes_train "$(basename "$g")"; done
-    link scenes/small_house/scene.glb $D/scenes_train small_house
-    for s in fetch_test_zone fetchit_warehouse rmf_hotel_rooms rmf_hotel_lobby; do
-        link $SHARED/$s/scene.glb $D/scenes_train $s
-    done
-    render $D/scenes_train $D/train 500 10
+if [[ $what == train || $what == all ]]; then  # what `e2e.render_dataset scenes/` renders
+    render scenes/train $D/train 500 10
 fi
 if [[ $what == train_wide ]]; then  # more training variety (not in all): 24 more generated
     # scenes, half of them without a floor mesh (render_dataset assumes and draws a floor)
@@ -68,37 +63,29 @@ if [[ $what == train_furnished ]]; then  # public furniture models in place of b
     render $D/scenes_furnished $D/train_furnished 500 16
 fi
 if [[ $what == train_light ]]; then  # same scenes (linked by train) and crops, other light
-    [[ -d $D/scenes_train ]] || { echo "run: bash scripts/e2e_data.sh train" >&2; exit 2; }
-    render $D/scenes_train $D/train_light 500 10 --light-jitter 1.7
+    render scenes/train $D/train_light 500 10 --light-jitter 1.7
 fi
 if [[ $what == val || $what == all ]]; then
-    $PY -m scenes.generate --count 4 --seed 2000 --out $D/generated_val >/dev/null
-    for g in $D/generated_val/generated_*/; do link "$g/scene.glb" $D/scenes_val "val_$(basename "$g")"; done
-    for s in husarion_office pal_home rmf_office; do link $SHARED/$s/scene.glb $D/scenes_val $s; done
-    render $D/scenes_val $D/val 100 11
+    render scenes/val $D/val 100 11
 fi
 if [[ $what == val_light ]]; then  # same scenes (linked by val) and crops, other light
-    [[ -d $D/scenes_val ]] || { echo "run: bash scripts/e2e_data.sh val" >&2; exit 2; }
-    render $D/scenes_val $D/val_light 100 11 --light-jitter 1.7
+    render scenes/val $D/val_light 100 11 --light-jitter 1.7
 fi
 if [[ $what == calib ]]; then  # views of the five real training scenes for int8 ranges
-    link scenes/small_house/scene.glb $D/scenes_calib small_house
-    for s in fetch_test_zone fetchit_warehouse rmf_hotel_rooms rmf_hotel_lobby; do
-        link $SHARED/$s/scene.glb $D/scenes_calib $s
+    for s in small_house fetch_test_zone fetchit_warehouse rmf_hotel_rooms rmf_hotel_lobby; do
+        link scenes/train/$s/scene.glb $D/scenes_calib $s
     done
     render $D/scenes_calib $D/calib 4 17 --only-crop-cells
 fi
 if [[ $what == test || $what == all ]]; then  # held out: touched for the final table only
-    link scenes/bookstore/scene.glb $D/scenes_test bookstore
-    link scenes/cafe/scene.glb $D/scenes_test cafe
-    render $D/scenes_test $D/test 500 12
+    render scenes/test $D/test 500 12
 fi
 if [[ $what == unseen ]]; then  # held out too: scored for the final table only
-    link $SHARED/clearpath_office/scene.glb $D/scenes_unseen clearpath_office
-    ln -sfn "$(realpath $SHARED/clearpath_office/scene.ply)" $D/scenes_unseen/clearpath_office_flat.ply
+    link scenes/unseen/clearpath_office/scene.glb $D/scenes_unseen clearpath_office
+    ln -sfn "$(realpath scenes/unseen/clearpath_office/scene.ply)" $D/scenes_unseen/clearpath_office_flat.ply
     render $D/scenes_unseen $D/unseen 200 13
     # no floor mesh: the slicer is told where the floor is
-    link $SHARED/turtlebot3_house/scene.glb $D/scenes_unseen_nofloor turtlebot3_house
+    link scenes/unseen/turtlebot3_house/scene.glb $D/scenes_unseen_nofloor turtlebot3_house
     render $D/scenes_unseen_nofloor $D/unseen 200 13 --assume-floor 0
     # Open-RMF buildings (scenes/rmf_maps; meshes built by scenes.rmf): the two-storey clinic
     # (a scene per storey), an airport terminal, a home, two small offices, and one office

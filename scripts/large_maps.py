@@ -73,18 +73,22 @@ class Run:
         return LEG_MAPS // BATCH
 
 
-#: K at M = 30 / 50 by the paper's rule on this machine (results/large/k_rule_m30_m50_t1.json):
-#: see docs/large_maps.md. GPPN keeps the shipped width (64 channels), VIN the paper's.
+#: K: GPPN (the shipped 64 channels) by the paper's rule as planners.benchmark --choose-k
+#: measures it on this machine (the largest multiple of 10 within 1.1x SPT's inference time;
+#: results/large/k_rule_*.json): K = 10 at M = 30, 20 at M = 36 and 50. VIN fits any K up
+#: to the search's 400 (a VIN iteration is a tiny convolution on a CPU), so, as the paper tunes
+#: K on validation and our M = 15 search chose K = 2M (30 over 60), VIN takes K = 2M (70 at 36).
+#: docs/large_maps.md has the measurements.
 RUNS = {r.name: r for r in (
     Run("spt", "nav30", 200_000, 4e-4, start="checkpoints/spt_nav15"),
-    Run("gppn", "nav30", 200_000, 5.7e-4, ("k=30",), start="checkpoints/gppn_nav15"),
+    Run("gppn", "nav30", 200_000, 5.7e-4, ("k=10",), start="checkpoints/gppn_nav15"),
     Run("vin", "nav30", 200_000, 1.7e-3, ("k=60",), start="checkpoints/vin_nav15"),
     Run("spt", "manip36", 200_000, 4e-4, start="checkpoints/spt_manip18"),
-    Run("gppn", "manip36", 200_000, 5.7e-4, ("k=30",), start="checkpoints/gppn_manip18"),
-    Run("vin", "manip36", 200_000, 1.7e-3, ("k=60",), start="checkpoints/vin_manip18"),
+    Run("gppn", "manip36", 200_000, 5.7e-4, ("k=20",), start="checkpoints/gppn_manip18"),
+    Run("vin", "manip36", 200_000, 1.7e-3, ("k=70",), start="checkpoints/vin_manip18"),
     Run("spt", "nav50", 100_000, 2e-4, start="spt_nav30"),
-    Run("gppn", "nav50", 100_000, 3e-4, ("k=60",), start="gppn_nav30"),
-    Run("vin", "nav50", 100_000, 1e-3, ("k=90",), start="vin_nav30"),
+    Run("gppn", "nav50", 100_000, 3e-4, ("k=20",), start="gppn_nav30"),
+    Run("vin", "nav50", 100_000, 1e-3, ("k=100",), start="vin_nav30"),
 )}
 #: The lanes, each on one thread beside the other: the answer (SPT against GPPN at nav 30)
 #: first, then manipulation 36, then nav 50; VIN is cheap and rides in GPPN's lane.

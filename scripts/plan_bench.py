@@ -23,8 +23,10 @@ from planners.models import MODELS
 from planners.plan import learned_distance, load_user_map
 from planners.windowed import WindowedPlanner
 
-MAPS = sorted(str(p) for p in (Path(__file__).resolve().parents[1] / "planners" /
-                               "real_maps").glob("*/*.yaml"))
+#: The three building maps the table was made on (planners/real_maps holds more since 1.1)
+MAPS = sorted(str(Path(__file__).resolve().parents[1] / "planners" / "real_maps" / m) for m in (
+    "mit_building_31/building_31.yaml", "s3dis_area_3/area_3.yaml",
+    "strands_tum_kitchen/tum_kitchen.yaml"))
 
 
 def readme_table(results: Path) -> str:

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-MAPS = SHARED / "data" / "maps"
+#: The bundled meshes by name (links into scenes/, plus two test-only meshes), and maps
+MESHES = REPO / "tests" / "meshes"
+MAPS = REPO / "planners" / "real_maps"
 
 
 def run_torchrun(procs: int | str, port: int, module: str, args: list[str],
@@ -66,7 +67,7 @@ def signal_at(monkeypatch, module, name: str, step: int, step_of, signum: int = 
 @pytest.fixture
 def shared_maps() -> Path:
     if not MAPS.is_dir():
-        pytest.skip(f"{MAPS} not found (the project's shared data sits beside the checkout)")
+        pytest.skip(f"{MAPS} not found (the bundled building maps)")
     return MAPS
 
 

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import SHARED
+from conftest import MESHES
 
 from e2e import anytime_eval
 from e2e.anytime import (
@@ -176,17 +176,17 @@ def test_same_seed_same_episodes_and_results(tmp_path, monkeypatch):
 
 
 def test_a_missing_checkpoint_is_refused_before_any_work(tmp_path, capsys):
-    rc = anytime_eval.main(["--scenes", "scenes/cafe", "--planner", "spt",
+    rc = anytime_eval.main(["--scenes", "scenes/test/cafe", "--planner", "spt",
                             "--checkpoint-pattern", str(tmp_path / "{name}_none"),
                             "--out-dir", str(tmp_path / "out")])
     assert rc == 2 and "spt_none.safetensors: no such checkpoint" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 
-SIMPLE_ROOM = SHARED / "data" / "meshes" / "simple_room"
+SIMPLE_ROOM = MESHES / "simple_room"
 
 
-@pytest.mark.skipif(not SIMPLE_ROOM.is_dir(), reason="shared meshes not found")
+@pytest.mark.skipif(not SIMPLE_ROOM.is_dir(), reason="bundled test meshes not found")
 def test_the_depth_map_of_simple_room_agrees_with_its_slice(tmp_path):
     """Four rendered depth images back-projected with open3d: the cells they mark agree
     with the slicer's map on >= 90% (the issue's bar), at several places in the room."""

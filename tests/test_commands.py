@@ -59,7 +59,7 @@ def test_the_three_commands_run_as_written_from_another_folder(tmp_path, monkeyp
         checkpoints.SHIPPED / "spt_nav15")
     assert (run / "log.csv").exists() and (run / "checkpoint_last.json").exists()
 
-    rc = anytime_eval.main(["--scenes", "scenes/cafe", "--episodes", "1",
+    rc = anytime_eval.main(["--scenes", "scenes/test/cafe", "--episodes", "1",
                             "--planner", "spt", "fmm", "--no-gif"])
     assert rc == 0
     report = json.loads((tmp_path / "runs" / "anytime" / "anytime.json").read_text())
@@ -172,7 +172,7 @@ def test_installed_outside_the_checkout_says_where_it_looked_then_plans(tmp_path
 
 def test_scene_names_follow_the_folders(tmp_path):
     name = render_dataset.scene_name
-    for folder in ("scenes/cafe", "x/y"):
+    for folder in ("scenes/test/cafe", "x/y"):
         (tmp_path / folder).mkdir(parents=True)
     cafe, x = tmp_path / "scenes", tmp_path / "x"
     assert name(cafe / "cafe/scene.glb", cafe) == "cafe"  # the bundled layout

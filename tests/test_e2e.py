@@ -11,7 +11,7 @@ from collections import Counter
 import numpy as np
 import pytest
 import torch
-from conftest import REPO, SHARED, assert_same_resume, is_commit, run_torchrun, signal_at
+from conftest import MESHES, REPO, assert_same_resume, is_commit, run_torchrun, signal_at
 from test_rendering import write_room
 
 from e2e import render_dataset
@@ -24,7 +24,6 @@ from planners.grid import ACTIONS
 from planners.train import RunInterrupted
 
 torch.set_num_threads(1)
-MESHES = SHARED / "data" / "meshes"
 
 
 @pytest.fixture(scope="module")
@@ -470,7 +469,7 @@ def test_evaluate_json_and_baselines(rendered, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
+@pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="bundled test meshes not found")
 def test_tiny_overfit_on_simple_room(tmp_path):
     """Two crops of simple_room at 32 px: the mapper learns their maps through the frozen
     SPT from action distances alone."""

@@ -125,15 +125,15 @@ def test_bad_settings_are_refused(textured_scene):
 
 
 def test_contact_sheet_with_baseline_rows(tmp_path, capsys):
-    from conftest import SHARED
+    from conftest import MESHES
     from PIL import Image
 
     from renderers import sheet
 
-    mesh = SHARED / "data" / "meshes" / "simple_room"
+    mesh = MESHES / "simple_room"
     mesh = next(iter(sorted(mesh.glob("*.glb"))), None)
     if mesh is None:
-        pytest.skip("shared meshes not found")
+        pytest.skip("bundled test meshes not found")
     out = tmp_path / "sheet.png"
     assert sheet.main([str(mesh), "--out", str(out), "--cells", "2", "--image-size", "32",
                        "--compare"]) == 0

@@ -5,13 +5,11 @@ import json
 import numpy as np
 import pytest
 import torch
-from conftest import SHARED
+from conftest import MESHES
 
 from planners.exact import action_distances
 from planners.grid import ACTIONS
 from scenes.crops import rotated_view_order, sample_crops
-
-MESHES = SHARED / "data" / "meshes"
 
 
 def colored_box(lo, hi, rgb):
@@ -214,7 +212,7 @@ def test_light_jitter_varies_the_light_per_scene_not_the_crops(tmp_path):
     assert (a["views"][~free] == b["views"][~free]).all()  # blocked cells stay all zero
 
 
-@pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="shared meshes not found")
+@pytest.mark.skipif(not (MESHES / "simple_room").is_dir(), reason="bundled test meshes not found")
 def test_render_dataset_simple_room(tmp_path):
     from e2e import render_dataset
 

@@ -2,13 +2,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SHARED
+from conftest import MESHES
 
 from planners.maps_io import load_map, resample
 from scenes import slice as slicer
 from scenes.mesh import Y_UP_TO_Z_UP, MeshFileError, load_mesh
-
-MESHES = SHARED / "data" / "meshes"
 
 
 @pytest.fixture

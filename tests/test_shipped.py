@@ -248,8 +248,8 @@ def test_shipped_arm_mappers_keep_the_papers_order(arm_scores, group):
     assert plan == sorted(plan, reverse=True) and len(set(plan)) == len(plan), (order, plan)
 
 
-@pytest.mark.skipif(not (REPO.parent / "shared" / "data" / "meshes" / "rmf_clinic").is_dir(),
-                    reason="shared meshes not found")
+@pytest.mark.skipif(not (REPO / "tests" / "meshes" / "rmf_clinic").is_dir(),
+                    reason="bundled test meshes not found")
 def test_shipped_depth_network_against_rendered_depth():
     """The shipped depth network on views of a mesh it never saw (rmf_clinic, in no split)
     against the renderer's depth: the validation error it recorded, give or take."""
@@ -265,7 +265,7 @@ def test_shipped_depth_network_against_rendered_depth():
     if not (CHECKPOINTS / "depth_nav64.json").exists():
         pytest.skip("checkpoints/depth_nav64 is not shipped yet")
     net, _ = load_depthnet(CHECKPOINTS / "depth_nav64")
-    mesh = load_mesh(REPO.parent / "shared" / "data" / "meshes" / "rmf_clinic" / "scene.glb")
+    mesh = load_mesh(REPO / "tests" / "meshes" / "rmf_clinic" / "scene.glb")
     grid = slice_mesh(mesh, cell=0.25)
     cells = np.argwhere(grid.navigable)
     cells = cells[np.random.default_rng(0).choice(len(cells), 40, replace=False)]
