@@ -19,8 +19,11 @@ from planners.models import MODELS, GridPlanner
 
 #: The shipped checkpoints, beside the packages (in a checkout or an editable install).
 SHIPPED = Path(__file__).resolve().parents[1] / "checkpoints"
-#: The variable that points elsewhere (e.g. at a clone's ``checkpoints/`` when the package is
-#: installed on its own, without them).
+#: An installed package's copy of the shipped planner checkpoints (``setup.py`` puts them in
+#: the wheel), used where ``SHIPPED`` is not there: planners work when installed.
+PACKAGED = Path(__file__).resolve().parent / "shipped"
+#: The variable that points elsewhere (e.g. at a clone's ``checkpoints/``, for the mappers,
+#: which only a clone has).
 SHIPPED_ENV = "SPT_CHECKPOINTS"
 
 
@@ -35,8 +38,11 @@ def stem(path: str | Path) -> Path:
 
 
 def shipped_dir() -> Path:
-    """The folder of the shipped checkpoints: ``$SPT_CHECKPOINTS``, else ``SHIPPED``."""
-    return Path(os.environ[SHIPPED_ENV]) if os.environ.get(SHIPPED_ENV) else SHIPPED
+    """The folder of the shipped checkpoints: ``$SPT_CHECKPOINTS``, else ``SHIPPED`` (a
+    checkout's), else the installed package's copy of the planners (``PACKAGED``)."""
+    if os.environ.get(SHIPPED_ENV):
+        return Path(os.environ[SHIPPED_ENV])
+    return SHIPPED if SHIPPED.is_dir() or not PACKAGED.is_dir() else PACKAGED
 
 
 def locate(path: str | Path) -> Path:

@@ -130,26 +130,33 @@ def test_a_shipped_checkpoint_missing_names_the_folder_and_the_variable(tmp_path
     assert path == checkpoints.SHIPPED / "spt_nav15"
 
 
-def test_installed_outside_the_checkout_says_where_it_looked_then_plans(tmp_path):
-    """``pip install .`` into a folder of its own (the package alone, without the
-    checkpoints), then ``planners.plan`` from another folder: a clear error naming the folder
-    looked in and the variable; with the variable pointing at the checkout's checkpoints it
-    plans."""
+def test_installed_outside_the_checkout_plans_with_the_shipped_planners(tmp_path):
+    """``pip install .`` into a folder of its own, then ``planners.plan --planner spt`` from
+    another folder with no variable set: the wheel carries the shipped planner checkpoints
+    (setup.py) and plans with them. A mapper, which only a clone has, is refused with the
+    folder looked in and the variable named; with the variable it is found."""
     import os
     import shutil
     import subprocess
     import sys
 
     src, site = tmp_path / "src", tmp_path / "site"  # built from a copy: nothing lands here
-    for name in ("pyproject.toml", "README.md"):
-        (src / name).parent.mkdir(parents=True, exist_ok=True)
+    src.mkdir()
+    for name in ("pyproject.toml", "setup.py", "README.md"):
         shutil.copy(REPO / name, src / name)
     for package in ("fileio", "planners", "scenes", "renderers", "e2e"):
         shutil.copytree(REPO / package, src / package,
                         ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(REPO / "checkpoints", src / "checkpoints",
+                    ignore=shutil.ignore_patterns("archive", "gpu", "e2e_*"))
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
                     "--no-build-isolation", "--disable-pip-version-check", "--target",
                     str(site), str(src)], check=True, capture_output=True, timeout=300)
+    packaged = sorted(p.name for p in (site / "planners" / "shipped").iterdir())
+    assert packaged == sorted(f"{m}_{s}{x}" for m in ("spt", "gppn", "vin")
+                              for s in ("nav15", "manip18", "nav15_fmm")
+                              for x in (".json", ".safetensors"))
+    assert not (site / "checkpoints").exists()
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k != checkpoints.SHIPPED_ENV}
@@ -160,19 +167,25 @@ def test_installed_outside_the_checkout_says_where_it_looked_then_plans(tmp_path
     cmd = [sys.executable, "-m", "planners.plan",
            str(site / "planners/real_maps/s3dis_area_3/area_3.yaml"), "--start", "3.0", "7.7",
            "--goal", "20.0", "0.0", "--planner", "spt", "--json", "plan.json"]
-    lost = subprocess.run(cmd, cwd=elsewhere, env=env, capture_output=True, text=True,
+    planned = subprocess.run(cmd, cwd=elsewhere, env=env, capture_output=True, text=True,
+                             timeout=300)
+    assert planned.returncode == 0, planned.stderr
+    plan = json.loads((elsewhere / "plan.json").read_text())
+    assert plan["reached"] and plan["planner"] == "spt"
+    mapper = [sys.executable, "-c", "from e2e.model import load_e2e; "
+              "load_e2e('checkpoints/e2e_spt_nav15')"]
+    lost = subprocess.run(mapper, cwd=elsewhere, env=env, capture_output=True, text=True,
                           timeout=300)
-    assert lost.returncode == 2, lost.stderr
-    assert str(site / "checkpoints") in lost.stderr and "SPT_CHECKPOINTS" in lost.stderr
-    found = subprocess.run(cmd, cwd=elsewhere, capture_output=True, text=True, timeout=300,
+    assert lost.returncode == 1, lost.stderr
+    assert str(site / "planners" / "shipped") in lost.stderr and "SPT_CHECKPOINTS" in lost.stderr
+    found = subprocess.run(mapper, cwd=elsewhere, capture_output=True, text=True, timeout=300,
                            env={**env, checkpoints.SHIPPED_ENV: str(REPO / "checkpoints")})
     assert found.returncode == 0, found.stderr
-    assert json.loads((elsewhere / "plan.json").read_text())["reached"]
 
 
 def test_scene_names_follow_the_folders(tmp_path):
     name = render_dataset.scene_name
-    for folder in ("scenes/test/cafe", "x/y"):
+    for folder in ("scenes/cafe", "x/y"):
         (tmp_path / folder).mkdir(parents=True)
     cafe, x = tmp_path / "scenes", tmp_path / "x"
     assert name(cafe / "cafe/scene.glb", cafe) == "cafe"  # the bundled layout
