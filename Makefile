@@ -53,7 +53,7 @@ demo-full: setup
 	$(PY) -m e2e.evaluate --baseline trivial --data $(DEMO)/rendered --json $(DEMO)/e2e_trivial.json
 	# the Classical pipeline (depth -> open3d points -> map -> BFS) on rendered depth, and on
 	# the shipped depth network's (the small house is one of its training scenes)
-	$(PY) -m e2e.depth render $(DEMO)/rendered --out $(DEMO)/depth --cells 100000
+	$(PY) -m e2e.nav.depth render $(DEMO)/rendered --out $(DEMO)/depth --cells 100000
 	$(PY) -m e2e.evaluate --baseline classical-rendered --depth-data $(DEMO)/depth \
 		--data $(DEMO)/rendered --json $(DEMO)/e2e_classical_rendered.json
 	$(PY) -m e2e.evaluate --baseline classical --depth-checkpoint checkpoints/depth_nav64 \

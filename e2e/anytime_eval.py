@@ -5,7 +5,7 @@
 
 With no flags: the bundled scenes no planner was trained on (bookstore, cafe,
 clearpath_office), 34 episodes each, every planner, results under ``runs/anytime/``. The agent,
-its observation, moves, controller, budget and success rule are in :mod:`e2e.anytime`.
+its observation, moves, controller, budget and success rule are in :mod:`e2e.anytime.agent`.
 
 Planners: ``spt``, ``gppn``, ``vin`` (learned, size M, in the M x M window on the partial map;
 checkpoints ``--checkpoint-pattern``, default ``checkpoints/{name}_nav15_fmm``, the planners
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from e2e.anytime import (
+from e2e.anytime.agent import (
     BUDGET,
     GEODESIC,
     REACH,
@@ -284,7 +284,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--budget", type=int, default=BUDGET, help="decisions per episode")
     ap.add_argument("--observe", choices=("oracle", "depth"), default="oracle",
                     help="oracle: the true map in line of sight within 3 m; depth: four "
-                    "rendered depth images back-projected with open3d (e2e.anytime)")
+                    "rendered depth images back-projected with open3d (e2e.anytime.agent)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", default="runs/anytime",
                     help="episodes, per-planner results, slices, plots")

@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from e2e.dataset import RenderedDataset, RenderedScenes
-from e2e.mapper import NORMS, NavMapper
 from e2e.model import load_planner
+from e2e.nav.dataset import RenderedDataset, RenderedScenes
+from e2e.nav.mapper import NORMS, NavMapper
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients
 from fileio import atomic_write
 from planners.precision import use_bf16
@@ -76,18 +76,20 @@ def bench_evaluate(args: argparse.Namespace) -> dict:
     checkpoint on the first ``--max-maps`` crops of each scene: the path before 1.1 (the
     mapper's plain trunk; every view of a scene decoded on one thread) against the folded
     trunk (``NavMapper.folded_trunk``; only the views the crops use decoded, on torch's
-    threads) and, with ``--int8``, the int8 trunk (``e2e.quantize``, from the checkpoint's
+    threads) and, with ``--int8``, the int8 trunk (``e2e.nav.quantize``, from the checkpoint's
     ``NAME.int8.json``), in turn in every round, best of ``--repeats``, same crops. Every
     row decodes its views on the clock (the cache emptied before it) unless
     ``--decoded-beforehand``. The fp32 rows must agree; int8's scores are printed beside
     them."""
-    from e2e.model import evaluate_scenes, load_e2e, mapper_bf16
+    from e2e.model import load_e2e
+    from e2e.nav.mapper import mapper_bf16
+    from e2e.nav.scoring import evaluate_scenes
 
     mapper, planner, _ = load_e2e(args.evaluate)
     bf16 = mapper_bf16(args.bf16, mapper, torch.device("cpu"))
     int8 = None
     if args.int8:
-        from e2e.quantize import load_int8
+        from e2e.nav.quantize import load_int8
 
         t0 = time.perf_counter()
         record = load_int8(mapper, args.evaluate)

@@ -8,14 +8,14 @@
     python -m e2e.evaluate --checkpoint checkpoints/e2e_spt_manip18_polar \
         --data data/manip18_val.npz --max-maps 1000 --choose-views 1 1m 3m 6m
 
-Manipulation (``--data`` a planner ``.npz`` with ``workspace``, see ``e2e.arm``): the fields
+Manipulation (``--data`` a planner ``.npz`` with ``workspace``, see ``e2e.arm.mapper``): the fields
 are ``map_accuracy`` over all M^2 configurations, ``plan_accuracy`` (wrap-around), ``mse``,
 ``maps``, ``cells``, ``ms_per_map``; baselines ``oracle`` (the true configuration space),
 ``free`` (every configuration free: what the planner does knowing only the goal) and
 ``geometric`` (classical, no learning: a configuration collides when a pixel under one of its
-links is an obstacle pixel; it knows the arm, ``e2e.arm.geometric_maps``).
+links is an obstacle pixel; it knows the arm, ``e2e.arm.mapper.geometric_maps``).
 A manipulation mapper may average its prediction over symmetries of the workspace (turns
-about the arm's base, mirror images; ``e2e.arm.ArmMapper.views``): ``--turns`` / ``--mirror``
+about the arm's base, mirror images; ``e2e.arm.mapper.ArmMapper.views``): ``--turns`` / ``--mirror``
 override the checkpoint's setting, ``--choose-views`` picks it on the run's validation set.
 
 Navigation:
@@ -47,10 +47,18 @@ from pathlib import Path
 
 import torch
 
-from e2e.arm import ARM_BASELINES, ArmData, evaluate_arm, is_arm_data, predict_maps, score_maps
-from e2e.dataset import RenderedDataError, RenderedScenes
-from e2e.mapper import UNSEEN, logit_shift
-from e2e.model import evaluate_scenes, load_e2e, load_planner, mapper_bf16
+from e2e.arm.mapper import (
+    ARM_BASELINES,
+    ArmData,
+    evaluate_arm,
+    is_arm_data,
+    predict_maps,
+    score_maps,
+)
+from e2e.model import load_e2e, load_planner
+from e2e.nav.dataset import RenderedDataError, RenderedScenes
+from e2e.nav.mapper import UNSEEN, logit_shift, mapper_bf16
+from e2e.nav.scoring import evaluate_scenes
 from fileio import atomic_write
 from planners.allocator import keep_freed_memory
 from planners.checkpoints import CheckpointError, stem, weights_sha256
@@ -58,20 +66,21 @@ from planners.precision import use_bf16
 
 
 def classical(args: argparse.Namespace) -> tuple:
-    """The Classical baseline's mapper, planner, data and record (``e2e.classical``)."""
-    from e2e.classical import ClassicalMapper, ExactPlanner
-    from e2e.depth import load_depthnet
+    """The Classical baseline's mapper, planner, data and record (``e2e.nav.classical``)."""
+    from e2e.nav.classical import ClassicalMapper, ExactPlanner
+    from e2e.nav.depth import load_depthnet
 
     if args.baseline == "classical":
         if not args.depth_checkpoint:
-            raise ValueError("--baseline classical needs --depth-checkpoint (e2e.depth train)")
+            raise ValueError("--baseline classical needs --depth-checkpoint (e2e.nav.depth train)")
         net, dinfo = load_depthnet(args.depth_checkpoint)
         source, size = net, net.cfg.image_size
         record = {"depth_checkpoint": str(args.depth_checkpoint),
                   "depth_validation": dinfo.get("validation")}
     else:
         if not args.depth_data:
-            raise ValueError("--baseline classical-rendered needs --depth-data (e2e.depth render)")
+            raise ValueError("--baseline classical-rendered needs --depth-data "
+                             "(python -m e2e.nav.depth render)")
         source, size, record = args.depth_data, None, {"depth_data": str(args.depth_data)}
     mapper = ClassicalMapper(source, args.min_points, args.max_range, bf16=True)
     data = RenderedScenes(args.data, scenes=args.scenes, image_size=size, cache_gb=args.cache_gb)
@@ -132,7 +141,7 @@ def run(args: argparse.Namespace) -> dict:
         logit_shift(mapper.cfg.threshold)  # refuses a threshold outside (0, 1)
         int8 = None
         if getattr(args, "int8", None) is not None:
-            from e2e.quantize import load_int8, sidecar
+            from e2e.nav.quantize import load_int8, sidecar
 
             if args.device != "cpu":
                 raise ValueError("--int8 runs on the CPU only")
@@ -345,9 +354,9 @@ def parser() -> argparse.ArgumentParser:
                     "_manip18 on a manipulation set)")
     ap.add_argument("--planner-checkpoint", default=None)
     ap.add_argument("--depth-checkpoint", default=None,
-                    help="--baseline classical: the depth network (e2e.depth train)")
+                    help="--baseline classical: the depth network (e2e.nav.depth train)")
     ap.add_argument("--depth-data", default=None,
-                    help="--baseline classical-rendered: rendered depth (e2e.depth render)")
+                    help="--baseline classical-rendered: rendered depth (e2e.nav.depth render)")
     ap.add_argument("--min-points", type=int, default=1024,
                     help="classical: band points that make a cell an obstacle (1024, chosen "
                     "on validation: experiments/select_classical.py)")
@@ -370,7 +379,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--int8", nargs="?", const="", default=None, metavar="RECORD",
                     help="navigation --checkpoint: the mapper's trunk in int8 on the CPU, its "
                     "activation ranges from RECORD (default the checkpoint's NAME.int8.json, "
-                    "made by e2e.quantize); bf16 then does not apply")
+                    "made by e2e.nav.quantize); bf16 then does not apply")
     ap.add_argument("--unseen", choices=UNSEEN, default=None,
                     help="override the mapper's rule for cells no navigable neighbour faces")
     ap.add_argument("--binary", action=argparse.BooleanOptionalAction, default=None,

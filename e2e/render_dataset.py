@@ -22,17 +22,15 @@ order; with ``--only-crop-cells`` only those some crop uses), ``views_NNN.npz`` 
 uint8 (n, 4, S, S, 3) for up to ``--chunk`` cells), ``crops.npz`` (maps, goals, dist,
 cell_index, window, rotation), ``scene.json``; and ``DIR/summary.json`` over all finished
 scenes. Views are stored PNG-encoded by default (``--encoding png|jpeg|raw``; the layout of a
-views file is in ``e2e.views``).
+views file is in ``e2e.nav.views``).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import json
 import math
-import os
 import shutil
 import sys
 import time
@@ -40,7 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-from e2e.views import ENCODINGS, VIEW_DIRECTIONS, encode_views
+from e2e.nav.pool import AUTO_WORKERS, auto_workers, iter_jobs, pool_map
+from e2e.nav.views import ENCODINGS, VIEW_DIRECTIONS, encode_views, finished_scenes
 from fileio import atomic_write, save_npz
 from renderers.settings import ViewSettings
 from scenes.crops import sample_crops
@@ -50,12 +49,9 @@ from scenes.slice import MIN_STOREY_CELLS, NoFloorError, floor_arg, slice_mesh, 
 #: Where the dataset goes by default, and where ``e2e.train`` reads it by default.
 DEFAULT_OUT = "data/rendered"
 
-#: ``--workers 0`` renders with one process per core, at most this many (each holds its scene's
-#: mesh: about 1 GB for the small house)
-AUTO_WORKERS = 4
 
 FORMAT_VERSION = 4  # 4: light strengths recorded; 3: camera pitch recorded; 2: views
-# encoded image by image (e2e.views); 1: raw arrays
+# encoded image by image (e2e.nav.views); 1: raw arrays
 
 
 #: A folder below the one rendered that holds this file is not looked into: models that are
@@ -231,7 +227,7 @@ def render_scene(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed:
     work = (parts, view, grid, cells, args, tmp)
     split = min(getattr(args, "split", 1), len(starts))
     if split > 1:  # the scene's views files over processes of their own
-        for _, n in pool_map(_render_chunk, starts, split, work):
+        for _, n in pool_map(_render_chunk, starts, split, work, init=_chunk_worker):
             bar.update(n)
     else:
         _chunk_worker(*work)
@@ -337,13 +333,6 @@ def render_mesh(mesh_path: Path, out_dir: Path, args: argparse.Namespace, seed: 
     return done
 
 
-def finished_scenes(root: Path) -> list[Path]:
-    """The scene folders of a dataset folder, sorted: those with a ``scene.json``, except
-    hidden ones (``.NAME.tmp``: a scene still being written, renamed when complete)."""
-    return sorted(p.parent for p in Path(root).glob("*/scene.json")
-                  if not p.parent.name.startswith("."))
-
-
 def write_summary(out: Path) -> dict:
     scenes = [json.loads((d / "scene.json").read_text()) for d in finished_scenes(out)]
     summary = {
@@ -363,99 +352,6 @@ def write_summary(out: Path) -> dict:
     atomic_write(out / "summary.json", lambda t: Path(t).write_text(json.dumps(summary,
                                                                               indent=2)))
     return summary
-
-
-def auto_workers() -> int:
-    """``--workers 0``: one process per core this process may use, at most ``AUTO_WORKERS``."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, AUTO_WORKERS))
-
-
-def iter_jobs(fn, jobs: list, workers: int):
-    """``fn(j)`` for each job, yielded as each finishes, over ``workers`` spawned processes
-    when more than one (each with one llvmpipe raster thread: with a process per core they
-    would otherwise compete, as measured in renderers.benchmark); ``fn`` must be importable
-    (module level)."""
-    if workers > 1 and len(jobs) > 1:
-        yield from pool_map(fn, jobs, workers)
-    else:
-        yield from map(fn, jobs)
-
-
-def pool_map(fn, jobs: list, workers: int, work: tuple = ()):
-    """``fn(j)`` for each job over ``workers`` spawned processes (``render_worker(*work)``
-    starts each), yielded as each finishes. A process that dies (killed for memory, a crash
-    in GL) is an error that names it, not a wait for ever."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from concurrent.futures.process import BrokenProcessPool
-
-    with one_raster_thread(), ProcessPoolExecutor(
-            workers, mp_context=mp.get_context("spawn"), initializer=render_worker,
-            initargs=work) as pool:
-        try:
-            for future in as_completed([pool.submit(fn, j) for j in jobs]):
-                yield future.result()
-        except BaseException as e:
-            pool.shutdown(cancel_futures=True)  # nothing more is started
-            if isinstance(e, BrokenProcessPool):
-                raise RuntimeError("a rendering process died (killed for lack of memory? "
-                                   "fewer --workers need less); a rerun renders what is not "
-                                   "finished") from e
-            raise
-
-
-@contextlib.contextmanager
-def one_raster_thread():
-    """Processes started meanwhile get one llvmpipe raster thread (``LP_NUM_THREADS=1``)
-    unless it is set: with a process per core they would otherwise compete, as measured in
-    renderers.benchmark; this process keeps its own setting."""
-    before = os.environ.get("LP_NUM_THREADS")
-    os.environ.setdefault("LP_NUM_THREADS", "1")
-    try:
-        yield
-    finally:
-        if before is None:
-            os.environ.pop("LP_NUM_THREADS", None)
-
-
-def render_worker(*work) -> None:
-    """The start of a process of this command's pools: it dies with its parent, renders only
-    (``renderers.offscreen.renders_only``) and, given a scene's ``work``, renders its views
-    files (``_chunk_worker``)."""
-    import faulthandler
-
-    from renderers.offscreen import renders_only
-
-    faulthandler.enable()  # a crash in GL says where
-    die_with_parent()
-    renders_only()
-    if work:
-        _chunk_worker(*work)
-
-
-def die_with_parent() -> None:
-    """In a worker process: be killed when the process that started it dies (Linux), so a
-    killed run leaves no worker finishing a scene with the settings of the run before."""
-    import ctypes
-    import multiprocessing as mp
-    import signal
-
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        return  # not Linux: a killed run's workers finish their scene
-    parent = mp.parent_process()
-    if parent is not None and os.getppid() != parent.pid:  # it died while this one started
-        os._exit(1)
-
-
-def map_jobs(fn, jobs: list, workers: int) -> list:
-    """``list(iter_jobs(fn, jobs, workers))``."""
-    return list(iter_jobs(fn, jobs, workers))
 
 
 def _job(job: tuple) -> list[tuple[str, dict | str]]:

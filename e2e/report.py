@@ -242,7 +242,7 @@ ARM_PAPER = {
 ARM_LABELS = {"spt": "SPT", "gppn": "GPPN", "vin": "VIN"}
 
 
-#: The arm mapper's encoders (``e2e.arm``) and the suffix of their runs' names.
+#: The arm mapper's encoders (``e2e.arm.mapper``) and the suffix of their runs' names.
 ARM_ENCODERS = {"grid": "", "polar": "_polar"}
 
 
@@ -271,7 +271,7 @@ def arm_table(results: Path, splits: tuple[str, ...] = ("test", "more")) -> str:
             return "-"
         text = f"{100 * r['map_accuracy']:.2f} / {100 * r['plan_accuracy']:.2f}"
         views = r.get("turns", 1) * (2 if r.get("mirror") else 1)
-        if views > 1:  # test-time views (e2e.arm.ArmMapper.views)
+        if views > 1:  # test-time views (e2e.arm.mapper.ArmMapper.views)
             text += f" ({views} views)"
         free = load(f"free_{planner}", split) if planner else None
         if free and abs(r["map_accuracy"] - free["map_accuracy"]) < 0.001:
@@ -399,7 +399,7 @@ def arm_figure(checkpoint: Path, data: Path, out: Path, maps: int = 3, seed: int
     import matplotlib.pyplot as plt
     import torch
 
-    from e2e.arm import ArmData
+    from e2e.arm.mapper import ArmData
     from e2e.model import load_e2e
 
     mapper, planner, info = load_e2e(checkpoint, kind="e2e_manip")
@@ -438,14 +438,14 @@ def arm_errors(checkpoint: Path, data: Path, out: Path, maps: int = 4, count: in
     """Where a mapper's configuration space is wrong, beside the classical geometric map's
     (``--baseline geometric``): per configuration missed collisions (red) and false ones
     (blue), for ``maps`` of the first ``count`` maps of ``data``; the rates over all
-    ``count``, and the share of the errors on the bands' edges (``e2e.arm.edge_cells``),
+    ``count``, and the share of the errors on the bands' edges (``e2e.arm.mapper.edge_cells``),
     in the title and returned."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from e2e.arm import ArmData, edge_cells, predict_maps
+    from e2e.arm.mapper import ArmData, edge_cells, predict_maps
     from e2e.model import load_e2e
 
     mapper, _, _ = load_e2e(checkpoint, kind="e2e_manip")
@@ -489,8 +489,8 @@ def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 
     import matplotlib.pyplot as plt
     import torch
 
-    from e2e.dataset import RenderedDataset
     from e2e.model import load_e2e
+    from e2e.nav.dataset import RenderedDataset
 
     mapper, planner, info = load_e2e(checkpoint)
     ds = RenderedDataset(data, image_size=mapper.cfg.image_size)
@@ -526,8 +526,10 @@ def figure(checkpoint: Path, data: Path, out: Path, crops: int = 3, seed: int = 
 
 
 def curves(logs: list[Path], out: Path) -> None:
-    """Learning curves: validation map and plan accuracy and loss against the step, one line
-    per ``e2e.train`` log (``log.csv``; named by its file, less ``_log`` / ``log``)."""
+    """Learning curves, one line per ``e2e.train`` log (``log.csv``; named by its file, less
+    ``_log`` / ``log``): the training loss at each logged step (the steps' own crops: what
+    moves first, and what a short run shows), then validation map and plan accuracy and
+    loss against the step."""
     import csv
 
     import matplotlib
@@ -535,19 +537,21 @@ def curves(logs: list[Path], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-    keys = (("val_map_accuracy", "validation map accuracy (%)", 100),
+    fig, axes = plt.subplots(1, 4, figsize=(16, 3.6))
+    keys = (("train_loss", "training loss (MSE, its crops)", 1),
+            ("val_map_accuracy", "validation map accuracy (%)", 100),
             ("val_plan_accuracy", "validation plan accuracy (%)", 100),
             ("val_loss", "validation MSE", 1))
     for log in logs:
         with log.open() as f:
-            rows = [r for r in csv.DictReader(f) if r.get("val_map_accuracy")]
-        if not rows:
+            every = list(csv.DictReader(f))
+        if not any(r.get("val_map_accuracy") for r in every):
             raise ValueError(f"{log}: no validation rows (an e2e.train log.csv?)")
         name = log.stem.removesuffix("_log") if log.stem != "log" else log.parent.name
-        steps = [int(r["step"]) for r in rows]
         for ax, (key, label, scale) in zip(axes, keys, strict=True):
-            ax.plot(steps, [scale * float(r[key]) for r in rows], marker=".", label=name)
+            rows = [r for r in every if r.get(key)]
+            ax.plot([int(r["step"]) for r in rows], [scale * float(r[key]) for r in rows],
+                    marker=".", label=name)
             ax.set_xlabel("step")
             ax.set_ylabel(label)
     axes[0].legend(fontsize=7)

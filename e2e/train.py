@@ -16,7 +16,7 @@ the checkpoint is ``runs/e2e_<planner>_<domain>/checkpoint`` beside its logs.
 The domain follows from the data: folders written by ``e2e.render_dataset`` (``--data`` takes
 several) train the navigation mapper (``NavTask``); a manipulation planner dataset (``.npz``
 with ``workspace``) trains the arm's workspace -> configuration-space mapper (``ArmTask``,
-``e2e.arm``). The planner is the shipped ``checkpoints/<planner>_nav15`` (or ``_manip18``)
+``e2e.arm.mapper``). The planner is the shipped ``checkpoints/<planner>_nav15`` (or ``_manip18``)
 unless ``--planner-checkpoint`` names another; ``--freeze`` keeps its weights fixed and it in
 eval mode, otherwise it is fine-tuned jointly. The loss is the planner-training MSE between
 predicted and true action distances (-1 on obstacles and unreachable cells; the arm's
@@ -57,7 +57,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
-from e2e.arm import (
+from e2e.arm.mapper import (
     ENCODERS,
     SUPERVISION,
     ArmData,
@@ -69,21 +69,20 @@ from e2e.arm import (
     require_circles,
     supervision,
 )
-from e2e.dataset import RenderedDataError, RenderedScenes, augment_views
-from e2e.flips import RULES, flip_surrogate, without_goals
-from e2e.mapper import NavMapper, crop_maps, faced_cells, norm_layers, planner_input, unseen_value
+from e2e.common import planner_input
 from e2e.model import (
     Mapper,
     e2e_tensors,
-    evaluate_scenes,
     kind_of,
     load_e2e,
     load_e2e_tensors,
     load_planner,
-    mapper_bf16,
     save_e2e,
-    used_cells,
 )
+from e2e.nav.dataset import RenderedDataError, RenderedScenes, augment_views, used_cells
+from e2e.nav.flips import RULES, flip_surrogate, without_goals
+from e2e.nav.mapper import NavMapper, crop_maps, faced_cells, mapper_bf16, norm_layers, unseen_value
+from e2e.nav.scoring import evaluate_scenes
 from e2e.render_dataset import DEFAULT_OUT as DEFAULT_DATA
 from planners.allocator import keep_freed_memory
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
@@ -133,11 +132,11 @@ class E2EConfig:
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle | free
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
     # soft: back-propagate the loss through the soft map; flip: plan the thresholded map with
-    # single cells flipped and follow the loss changes (e2e.flips; needs --freeze)
+    # single cells flipped and follow the loss changes (e2e.nav.flips; needs --freeze)
     estimator: str = "soft"
     flips: int = 16  # cells flipped per map (crop) and step with --estimator flip
     # what the flips' loss changes train: surrogate (their sizes) or label (their signs, as
-    # class-balanced labels "obstacle helps"; e2e.flips)
+    # class-balanced labels "obstacle helps"; e2e.nav.flips)
     flip_rule: str = "surrogate"
     flip_balance: bool = True  # with --flip-rule label: both classes weigh half a batch
     # with --flip-rule label: the weight of the "obstacle helps" labels (< 1: an obstacle is
@@ -145,7 +144,7 @@ class E2EConfig:
     flip_pos_weight: float = 1.0
     eval_binary: bool = False  # train on soft maps; validate (select) and ship thresholded
     init_logit: float = 0.0  # initial bias of the mapper's last layer (-3: p = 0.05, "free")
-    init_trunk: str = ""  # start the trunk from a depth network's (e2e.depth train)
+    init_trunk: str = ""  # start the trunk from a depth network's (e2e.nav.depth train)
     # start the whole mapper from an e2e checkpoint of the same kind, mapper settings and planner
     # (a second stage; fresh optimiser and schedule; the planner still from --planner-checkpoint)
     init: str = ""
@@ -176,10 +175,10 @@ class E2EConfig:
     seed: int = 0
     threads: int = 0
     device: str = "auto"
-    # manipulation only (e2e.arm)
+    # manipulation only (e2e.arm.mapper)
     supervision: str = "dense"  # dense | noisy | sparse | noisy-sparse (paper Section 5)
     # the mapper's down-sampling: grid (max-pool the image's grid) | polar (about the arm's
-    # base, token rows = theta1; e2e.arm)
+    # base, token rows = theta1; e2e.arm.mapper)
     arm_encoder: str = "grid"
     batch_size: int = 32  # maps per step
     max_train_maps: int = 0  # train on the first N maps of --data (0 = all)
@@ -358,7 +357,7 @@ class NavTask:
 
 
 class ArmTask:
-    """Manipulation: workspace images -> configuration space (``e2e.arm``); a step =
+    """Manipulation: workspace images -> configuration space (``e2e.arm.mapper``); a step =
     ``--batch-size`` maps of an epoch's permutation, with the run's supervision."""
 
     def __init__(self, cfg: E2EConfig) -> None:
@@ -501,7 +500,7 @@ def build(cfg: E2EConfig, device: torch.device):
 
 def init_trunk(mapper: NavMapper, path: str) -> dict:
     """Copy a depth network's trunk into the mapper's; what the checkpoint records of it."""
-    from e2e.depth import load_depthnet
+    from e2e.nav.depth import load_depthnet
 
     net, info = load_depthnet(path)
     if net.config["image_size"] != mapper.config["image_size"]:
@@ -758,9 +757,9 @@ def parse_args(argv: list[str] | None = None) -> E2EConfig:
                     "E2EConfig defaults (as the research scripts ran)")
     research = ap.add_argument_group("research settings")
     research.add_argument("--supervision", choices=SUPERVISION, default=plain.supervision,
-                          help="manipulation: the distance targets (dense; e2e.arm)")
+                          help="manipulation: the distance targets (dense; e2e.arm.mapper)")
     research.add_argument("--arm-encoder", choices=ENCODERS, default=plain.arm_encoder,
-                          help="manipulation: the mapper's down-sampling (grid; e2e.arm)")
+                          help="manipulation: the mapper's down-sampling (grid; e2e.arm.mapper)")
     research.add_argument("--select", choices=sorted(SELECT), default=plain.select,
                           help="validation metric of the kept checkpoint (plan_accuracy)")
     research.add_argument("--augment", nargs="*", choices=("flip", "jitter"),

@@ -2,7 +2,7 @@
 
     python experiments/arm_encoder_probe.py --encoder grid polar --steps 750 --json OUT.json
 
-Trains ``e2e.arm.ArmMapper`` (each ``--encoder``) *directly* on the true configuration spaces
+Trains ``e2e.arm.mapper.ArmMapper`` (each ``--encoder``) *directly* on the true configuration spaces
 of the first 40k training maps (binary cross-entropy, batch 32, AdamW, one-cycle schedule),
 scoring map accuracy on the first 1,000 validation maps every 250 steps. The labels never
 reach a shipped model: this only says which encoder learns faster, before an end-to-end run
@@ -22,7 +22,7 @@ import torch
 from torch import nn
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from e2e.arm import ENCODERS, ArmMapper  # noqa: E402
+from e2e.arm.mapper import ENCODERS, ArmMapper  # noqa: E402
 
 
 def probe(encoder: str, steps: int, lr: float, train: dict, val: dict) -> list[dict]:

@@ -19,9 +19,9 @@ import json
 import numpy as np
 import torch
 
-from e2e.arm import SUPERVISION, ArmData, masked_mse, supervision
+from e2e.arm.mapper import SUPERVISION, ArmData, masked_mse, supervision
 from e2e.model import load_planner
-from e2e.probe import auc
+from e2e.nav.probe import auc
 
 
 @torch.no_grad()

@@ -24,7 +24,7 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from e2e.arm import ArmData, evaluate_arm  # noqa: E402
+from e2e.arm.mapper import ArmData, evaluate_arm  # noqa: E402
 from e2e.model import load_e2e, load_planner  # noqa: E402
 from fileio import atomic_write  # noqa: E402
 from planners.datasets import DatasetSpec, generate, save_dataset  # noqa: E402

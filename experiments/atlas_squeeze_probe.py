@@ -24,7 +24,7 @@ def main() -> int:
     import torch
 
     from e2e.model import load_e2e
-    from e2e.views import VIEW_DIRECTIONS
+    from e2e.nav.views import VIEW_DIRECTIONS
     from planners.grid import ACTIONS
     from renderers import meshprep
     from renderers.offscreen import ViewRenderer

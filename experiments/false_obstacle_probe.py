@@ -25,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from e2e.model import load_e2e
-    from e2e.views import decode_views
+    from e2e.nav.views import decode_views
     from planners.grid import ACTIONS
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

@@ -30,9 +30,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from e2e.mapper import faced_cells
 from e2e.model import load_planner
-from e2e.probe import auc
+from e2e.nav.mapper import faced_cells
+from e2e.nav.probe import auc
 from planners.metrics import action_accuracy
 from scenes.crops import sample_crops
 from scenes.mesh import load_mesh

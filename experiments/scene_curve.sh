@@ -55,7 +55,7 @@ for s in chosen:
 EOF
         fi
     fi
-    crops=$($PY -c "import sys; from e2e.dataset import RenderedScenes; print(RenderedScenes(sys.argv[1]).maps)" "$pick")
+    crops=$($PY -c "import sys; from e2e.nav.dataset import RenderedScenes; print(RenderedScenes(sys.argv[1]).maps)" "$pick")
     epochs=$($PY -c "import sys; print(216 * 32 / int(sys.argv[1]))" "$crops")
     $PY -m e2e.train --planner spt --freeze --recipe none --data "$pick" --val $D/val \
         --image-size 64 --crops-per-step 32 --slack 3 --seed 0 --lr 1e-4 --epochs "$epochs" \

@@ -11,10 +11,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from e2e.classical import ClassicalMapper, ExactPlanner  # noqa: E402
-from e2e.dataset import RenderedScenes  # noqa: E402
-from e2e.depth import load_depthnet  # noqa: E402
-from e2e.model import evaluate_scenes  # noqa: E402
+from e2e.nav.classical import ClassicalMapper, ExactPlanner  # noqa: E402
+from e2e.nav.dataset import RenderedScenes  # noqa: E402
+from e2e.nav.depth import load_depthnet  # noqa: E402
+from e2e.nav.scoring import evaluate_scenes  # noqa: E402
 
 MIN_POINTS = [int(x) for x in (sys.argv[4] if len(sys.argv) > 4 else "16,64,256,1024").split(",")]
 MAX_RANGE = [float(x) for x in (sys.argv[5] if len(sys.argv) > 5 else "1,1.5,2,3").split(",")]

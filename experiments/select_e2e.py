@@ -22,8 +22,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from e2e.dataset import RenderedScenes  # noqa: E402
-from e2e.model import evaluate_scenes, load_e2e  # noqa: E402
+from e2e.model import load_e2e
+from e2e.nav.dataset import RenderedScenes  # noqa: E402
+from e2e.nav.scoring import evaluate_scenes  # noqa: E402
 
 KEYS = ("map_accuracy", "plan_accuracy", "mse", "maps", "map_accuracy_faced",
         "obstacle_recall_faced", "false_obstacle_rate_faced")

@@ -22,8 +22,8 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from e2e.mapper import normalise  # noqa: E402
 from e2e.model import load_e2e  # noqa: E402
+from e2e.nav.mapper import normalise  # noqa: E402
 
 
 def best_of(fn, repeats: int = 3) -> float:

@@ -27,7 +27,8 @@ import numpy as np
 
 from renderers.settings import COMPASS, ViewSettings
 
-DEFAULT_MESH = Path(__file__).resolve().parents[1] / "scenes" / "small_house" / "scene.glb"
+DEFAULT_MESH = (Path(__file__).resolve().parents[1] / "scenes" / "train" / "small_house"
+                / "scene.glb")
 
 #: The baseline: pyrender as it draws a loaded mesh, except that its shader programs are kept
 #: across frames (stock pyrender compiles them again every frame on OSMesa and grows by

@@ -76,10 +76,11 @@ STEPS = [
          "e2e.render_dataset {d}/generated --out {d}/rendered_generated --maps-per-scene 20 "
          "--image-size 64 --workers 2", ["rendered_generated/summary.json"]),
     Step("train", "e2e.train: a minute of the shipped recipe through the frozen SPT (two "
-         "scenes train, the third validates; a minute does not move the map far from where it "
-         "starts, near the trivial map: the shipped mapper's run took 89 minutes)",
+         "scenes train, the third validates). The training loss (left) is logged at every "
+         "step and falls within the minute; the validation map starts near the trivial map "
+         "and a minute hardly moves it (the shipped mapper's run took 89 minutes)",
          "{py} -m e2e.train --planner spt --freeze --data {d}/rendered_generated "
-         "--image-size 64 --epochs 8 --val-every 4 --max-minutes 1 --out "
+         "--image-size 64 --epochs 8 --val-every 4 --log-every 1 --max-minutes 1 --out "
          "{d}/e2e_train/checkpoint --run-dir {d}/e2e_train && {py} -m e2e.report --curves "
          "{d}/e2e_train/log.csv --figure-out {d}/e2e_train_curves.png",
          ["e2e_train/checkpoint.json", "e2e_train_curves.png"], ["e2e_train_curves.png"]),

@@ -6,7 +6,7 @@
 # are skipped. Usage: bash scripts/e2e_data.sh [train|train_wide|train_light|val|val_light|test|
 # train_furnished|unseen|unseen_meshes|calib|all] (default all). unseen_meshes: only build
 # unseen's Open-RMF meshes. calib (not in all): a few crops of the five real training scenes,
-# the views e2e.quantize measures int8 activation ranges on. train_wide (not in all): 24 more
+# the views e2e.nav.quantize measures int8 activation ranges on. train_wide (not in all): 24 more
 # generated training scenes, half of them floorless. train_furnished (not in all): 24 more, where each
 # furniture and clutter box is a public Gazebo model (scenes/furniture) with probability 0.6.
 # train_light / val_light (not in all): the training / validation scenes and crops again,

@@ -15,7 +15,7 @@ through() {  # the planner checkpoint a mapper checkpoint plans through (its rec
     $PY -c "import json, sys; print(json.load(open(sys.argv[1] + '.json'))['planner']['checkpoint'])" "$1"
 }
 [[ -f data/e2e/depth_$S/summary.json ]] ||
-    $PY -m e2e.depth render $T --out data/e2e/depth_$S --cells 100000 --workers ${WORKERS:-1}
+    $PY -m e2e.nav.depth render $T --out data/e2e/depth_$S --cells 100000 --workers ${WORKERS:-1}
 # the trivial and true maps through the very planner the mapper plans through
 $PY -m e2e.evaluate --baseline trivial --planner-checkpoint "$(through "$CK")" --data $T \
     --json $R/trivial_$S.json

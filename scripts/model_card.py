@@ -30,7 +30,7 @@ through the commands (`--planner spt` loads `spt_nav15`). Outside the checkout, 
 accuracy (mappers), %, on the test sets of [docs/](../docs/); `archive/` keeps the first
 release's planners (`v1/`), the race's stages (`race/`) and other intermediates that records
 name. `e2e_spt_nav15.int8.json` holds the activation ranges that `e2e.evaluate --int8` runs the
-mapper's trunk in int8 with (made by `python -m e2e.quantize checkpoints/e2e_spt_nav15 --data
+mapper's trunk in int8 with (made by `python -m e2e.nav.quantize checkpoints/e2e_spt_nav15 --data
 data/e2e/calib`, on training scenes; tied to the weights by their SHA-256).
 
 This table is written by `python scripts/model_card.py`; do not edit it by hand.

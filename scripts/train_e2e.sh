@@ -26,7 +26,7 @@ case ${1:?name} in
             --unseen obstacle --init-logit -3 --logit-margin 4 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64c --run-dir runs/e2e_spt_nav15_64c ;;
     e2e_spt_nav15_64p)  # as _64c on views rendered 30 degrees down (render_dataset's default
-        # since e2e.visibility showed a level camera misses 20-50% of the obstacles in front)
+        # since e2e.nav.visibility showed a level camera misses 20-50% of the obstacles in front)
         $PY -m e2e.train --planner spt --freeze "${common[@]}" --lr 2e-4 --epochs 0.5 \
             --unseen obstacle --init-logit -3 --logit-margin 4 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64p --run-dir runs/e2e_spt_nav15_64p ;;
@@ -93,7 +93,7 @@ case ${1:?name} in
             --select mse --eval-binary --unseen obstacle --init-logit -3 --logit-margin 4 \
             --val-every 10 --val-maps 30 --init-trunk checkpoints/depth_nav64 --trunk-lr 0 \
             --threads ${THREADS:-2} --out runs/cand/e2e_spt_nav15_64h --run-dir runs/e2e_spt_nav15_64h ;;
-    e2e_spt_nav15_64i)  # the flip estimator's label rule (e2e.flips): the planner, fed the
+    e2e_spt_nav15_64i)  # the flip estimator's label rule (e2e.nav.flips): the planner, fed the
         # thresholded map (from the trivial one: --init-logit -3), says for 16 faced cells per
         # crop whether an obstacle there lowers the loss, and the mapper learns those signs by
         # cross-entropy; unbalanced (--no-flip-balance), since at the trivial map 83% of the

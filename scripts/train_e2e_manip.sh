@@ -70,11 +70,11 @@ case $name in
         stage2 checkpoints/e2e_spt_manip18_polar 0.25 --arm-encoder polar --arm-raster \
             --seed 2 --logit-margin 6 --logit-margin-final 0; exit ;;
 esac
-# A _flip suffix trains with the flip estimator (e2e.flips: thresholded maps, 8 single-cell
+# A _flip suffix trains with the flip estimator (e2e.nav.flips: thresholded maps, 8 single-cell
 # flips per map planned without gradient) instead of the soft map's gradient, from p = 0.27
 # (logit -1: the all-free base map, where the flips rank the true obstacles best).
 # _fliplabel: the same flips, trained on their signs (--flip-rule label, class-balanced).
-# _polar: the mapper's polar encoder (e2e.arm: the image resampled about the arm's base, token
+# _polar: the mapper's polar encoder (e2e.arm.mapper: the image resampled about the arm's base, token
 # rows = theta1) instead of the grid's max-pool.
 re='^e2e_(spt|gppn|vin)_manip18(_(noisy|sparse|noisy_sparse))?(_polar)?(_flip|_fliplabel)?$'
 if [[ $name =~ $re ]]; then

@@ -9,7 +9,7 @@ import pytest
 from conftest import MESHES
 
 from e2e import anytime_eval
-from e2e.anytime import (
+from e2e.anytime.agent import (
     OBSTACLE,
     SENSE_RADIUS,
     UNKNOWN,

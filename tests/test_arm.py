@@ -1,4 +1,4 @@
-"""End-to-end manipulation (e2e.arm): the workspace -> configuration-space mapper, sparse and
+"""End-to-end manipulation (e2e.arm.mapper): the workspace -> configuration-space mapper, sparse and
 noisy supervision, training through a frozen planner without the true configuration space,
 resume, evaluation."""
 
@@ -12,7 +12,7 @@ import torch
 from conftest import REPO, assert_same_resume, is_commit
 
 from e2e import evaluate, report
-from e2e.arm import (
+from e2e.arm.mapper import (
     ArmData,
     ArmMapper,
     PolarPool,
@@ -397,7 +397,7 @@ def test_arm_raster_redraws_each_map_by_a_rule_from_seed_map_and_step(arm_sets, 
     """--arm-raster: every image is its circles drawn by one of the raster rules, which
     comes from the seed, the map's index and the step alone (not the batch it is in); over
     steps every rule appears; a set without circles is refused; the run records the flag."""
-    from e2e.arm import redrawn_workspaces
+    from e2e.arm.mapper import redrawn_workspaces
     from planners.domains.manip import RASTER_RULES
 
     data = ArmData(arm_sets / "train.npz")

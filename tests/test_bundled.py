@@ -56,6 +56,13 @@ def test_the_design_cards_render_finds_the_training_and_validation_buildings(tmp
     assert flags[0][3] == int(np.random.SeedSequence(3).generate_state(45)[0])
 
 
+def test_the_splits_are_the_shipped_mappers_buildings():
+    """scenes/train and scenes/val hold the scenes the shipped mapper's record names."""
+    info = json.loads((REPO / "checkpoints" / "e2e_spt_nav15.json").read_text())
+    assert sorted(info["data"]["scenes"]) == TRAIN
+    assert sorted(info["val_data"]["scenes"]) == VAL
+
+
 def test_split_settings_are_checked(tmp_path):
     (tmp_path / "render.json").write_text('{"maps_per_scene": "many"}')
     with pytest.raises(ValueError, match="render.json: expected an object"):
@@ -107,7 +114,7 @@ def test_every_bundled_mesh_and_map_says_where_it_came_from():
 
 
 def test_no_user_page_names_a_folder_outside_the_repository():
-    pages = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+    pages = [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))]
     for page in pages:
         assert "../shared" not in page.read_text(), page
 

@@ -1,6 +1,6 @@
-"""The depth network (e2e.depth) and the Classical baseline (e2e.classical): depth targets at
-the dataset's cameras, the pipeline on rendered depth against the true map, the exact planner,
-training and resume, the trunk handed to the mapper."""
+"""The depth network (e2e.nav.depth) and the Classical baseline (e2e.nav.classical): depth
+targets at the dataset's cameras, the pipeline on rendered depth against the true map, the
+exact planner, training and resume, the trunk handed to the mapper."""
 
 from __future__ import annotations
 
@@ -12,13 +12,14 @@ import torch
 from conftest import REPO, assert_same_resume
 from test_rendering import write_room
 
-from e2e import depth as depthmod
 from e2e import evaluate, render_dataset
-from e2e.classical import ExactPlanner
-from e2e.dataset import RenderedDataError, RenderedScenes
-from e2e.depth import DepthNet, DepthTrainConfig, init_weights, load_depthnet, train_depth
-from e2e.mapper import NavMapper
-from e2e.model import evaluate_scenes, load_planner
+from e2e.model import load_planner
+from e2e.nav import depth as depthmod
+from e2e.nav.classical import ExactPlanner
+from e2e.nav.dataset import RenderedDataError, RenderedScenes
+from e2e.nav.depth import DepthNet, DepthTrainConfig, init_weights, load_depthnet, train_depth
+from e2e.nav.mapper import NavMapper
+from e2e.nav.scoring import evaluate_scenes
 from e2e.train import init_trunk
 from planners.checkpoints import CheckpointError
 from planners.exact import action_distances
@@ -164,7 +165,7 @@ def test_depth_training_lowers_the_error_and_resumes_bit_identically(room, tmp_p
 
 
 def test_probe_labels_and_auc(room):
-    from e2e.probe import auc, facing_labels
+    from e2e.nav.probe import auc, facing_labels
 
     with np.load(room / "r" / "a" / "grid.npz") as z:
         nav, cells = z["navigable"], z["cells"]

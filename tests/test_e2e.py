@@ -15,9 +15,11 @@ from conftest import MESHES, REPO, assert_same_resume, is_commit, run_torchrun, 
 from test_rendering import write_room
 
 from e2e import render_dataset
-from e2e.dataset import RenderedDataError, RenderedDataset, RenderedScenes
-from e2e.mapper import NavMapper, crop_maps, planner_input
-from e2e.model import evaluate_scenes, load_e2e, load_planner, recorded_planner
+from e2e.common import planner_input
+from e2e.model import load_e2e, load_planner, recorded_planner
+from e2e.nav.dataset import RenderedDataError, RenderedDataset, RenderedScenes
+from e2e.nav.mapper import NavMapper, crop_maps
+from e2e.nav.scoring import evaluate_scenes
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients, train
 from planners.checkpoints import CheckpointError
 from planners.grid import ACTIONS
@@ -112,7 +114,7 @@ def test_scenes_too_large_for_the_cache_decode_only_the_cells_asked(rendered):
 
 
 def test_views_decode_alike_on_any_number_of_threads_and_evaluation_keeps_none(rendered):
-    from e2e.views import decode_views, read_views_entries
+    from e2e.nav.views import decode_views, read_views_entries
 
     path = sorted((rendered / "r16" / "a").glob("views_*.npz"))[0]
     entries = read_views_entries(path)
@@ -564,7 +566,7 @@ def test_where_the_map_matters_is_where_exact_planning_on_the_trivial_map_steps_
     """A wall the trivial map misses (it faces navigable cells, so the trivial map calls it
     free): exact planning on the trivial map walks into it from the cells beside it, and
     only those cells (plus none elsewhere) are where a map can matter."""
-    from e2e.model import trivial_plan_correct
+    from e2e.nav.scoring import trivial_plan_correct
     from planners.exact import action_distances
 
     true_map = np.zeros((1, 5, 5), np.uint8)
@@ -599,7 +601,7 @@ def test_evaluate_reports_plan_accuracy_where_the_map_matters(rendered):
 
 
 def test_each_unseen_rule_fills_the_cells_no_view_faces():
-    from e2e.mapper import unseen_value
+    from e2e.nav.mapper import unseen_value
 
     index = np.full((1, 4, 4), -1)
     index[0, 1, 1] = 0  # one cell with views: it faces its four neighbours
@@ -621,7 +623,7 @@ def test_the_true_map_is_where_views_exist_until_views_are_taken_away(rendered, 
     off where views exist is the true map; with only half the cells' views given
     (``keep_views``) it is not, and every mapper sees fewer cells."""
     from e2e import evaluate
-    from e2e.model import drop_views, kept_cells
+    from e2e.nav.scoring import drop_views, kept_cells
 
     data = RenderedScenes(rendered / "r16")
     for c in data.crops:  # the data's contract that makes the "views" map exact

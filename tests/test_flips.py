@@ -1,4 +1,4 @@
-"""The flip estimator (e2e.flips, e2e.train --estimator flip): loss changes against brute
+"""The flip estimator (e2e.nav.flips, e2e.train --estimator flip): loss changes against brute
 force, the surrogate's gradient, a descent that finds the true map, and training runs that
 never read the true map."""
 
@@ -10,7 +10,7 @@ import torch
 from conftest import assert_same_resume
 from torch import nn
 
-from e2e.flips import flip_deltas, flip_surrogate, label_objective, sample_cells, without_goals
+from e2e.nav.flips import flip_deltas, flip_surrogate, label_objective, sample_cells, without_goals
 from e2e.train import train
 
 torch.set_num_threads(1)

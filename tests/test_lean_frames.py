@@ -17,7 +17,7 @@ def _views(mesh: str, cells: int, seed: int = 0):
     from scenes.mesh import load_mesh
     from scenes.slice import slice_mesh
 
-    m = load_mesh(REPO / "scenes" / mesh / "scene.glb")
+    m = load_mesh(REPO / "tests" / "meshes" / mesh / "scene.glb")
     grid = slice_mesh(m)
     nav = np.argwhere(grid.navigable)
     pick = nav[np.random.default_rng(seed).integers(len(nav), size=cells)]

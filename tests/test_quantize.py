@@ -1,4 +1,4 @@
-"""int8 inference for the navigation mapper's trunk (e2e.quantize)."""
+"""int8 inference for the navigation mapper's trunk (e2e.nav.quantize)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 import torch
 from conftest import REPO
 
-from e2e import quantize
-from e2e.mapper import NavMapper
 from e2e.model import load_e2e
+from e2e.nav import quantize
+from e2e.nav.mapper import NavMapper
 from planners.checkpoints import CheckpointError
 
 torch.set_num_threads(1)
@@ -60,7 +60,7 @@ def test_record_rebuilds_the_same_trunk_through_json(mapper):
     record = quantize.calibrate(mapper, smooth_images(32, 32, 2))
     again = json.loads(json.dumps(record))
     images = smooth_images(8, 32, 3)
-    from e2e.mapper import normalise
+    from e2e.nav.mapper import normalise
 
     x = normalise(images, mapper.mean, mapper.std, mapper.cfg.norm)
     a = quantize.int8_trunk(mapper, record)(x)
@@ -91,7 +91,7 @@ def test_shipped_int8_record_belongs_to_the_shipped_weights(tmp_path):
     wrong.write_text(json.dumps({**record, "checkpoint_sha256": "0" * 64}))
     with pytest.raises(CheckpointError, match="other weights"):
         quantize.load_int8(mapper, SHIPPED, wrong)
-    with pytest.raises(CheckpointError, match="e2e.quantize"):
+    with pytest.raises(CheckpointError, match="e2e.nav.quantize"):
         quantize.load_int8(mapper, SHIPPED, tmp_path / "none.int8.json")
     (tmp_path / "bad.int8.json").write_text("{")
     with pytest.raises(CheckpointError, match="not an int8 calibration"):

@@ -126,7 +126,7 @@ def test_pitch_and_backprojection(renderer_parts):
 
 
 def test_visibility_of_the_cell_in_front(tmp_path):
-    from e2e.visibility import facing_obstacles, visible_fraction
+    from e2e.nav.visibility import facing_obstacles, visible_fraction
     from scenes.mesh import load_mesh
     from scenes.slice import slice_mesh
 
@@ -143,7 +143,7 @@ def test_visibility_of_the_cell_in_front(tmp_path):
 
 def test_render_dataset_end_to_end(tmp_path):
     from e2e import render_dataset
-    from e2e.dataset import RenderedDataset
+    from e2e.nav.dataset import RenderedDataset
 
     scenes = tmp_path / "scenes"
     scenes.mkdir()
@@ -178,7 +178,7 @@ def test_render_dataset_end_to_end(tmp_path):
 
 def test_light_jitter_varies_the_light_per_scene_not_the_crops(tmp_path):
     from e2e import render_dataset
-    from e2e.dataset import RenderedDataset
+    from e2e.nav.dataset import RenderedDataset
     from renderers.settings import ViewSettings
 
     view = ViewSettings()
@@ -265,7 +265,7 @@ def test_coloured_parts_are_merged_for_speed(renderer_parts, tmp_path):
 
 def test_view_directions_follow_the_actions():
     """View k of a cell faces the neighbour along action k, in the renderer's own order."""
-    from e2e.views import VIEW_DIRECTIONS
+    from e2e.nav.views import VIEW_DIRECTIONS
     from renderers.settings import COMPASS
 
     assert VIEW_DIRECTIONS == COMPASS
@@ -277,7 +277,7 @@ def test_only_crop_cells_renders_the_same_views_of_fewer_cells(tmp_path):
     """``--only-crop-cells``: the same crops (maps, goals, distances), views of only the cells
     some crop uses, each the same image the full dataset has for that crop position."""
     from e2e import render_dataset
-    from e2e.dataset import RenderedScenes
+    from e2e.nav.dataset import RenderedScenes
 
     (tmp_path / "scenes").mkdir()
     write_room(tmp_path / "scenes" / "a.glb", 5.0, seed=3)
@@ -306,7 +306,7 @@ def test_a_floorless_mesh_gets_a_drawn_floor_that_looks_like_its_floor(tmp_path,
     import trimesh
 
     from e2e import render_dataset
-    from e2e.dataset import RenderedScenes
+    from e2e.nav.dataset import RenderedScenes
     from renderers.offscreen import ViewRenderer
     from scenes.mesh import floor_part, load_mesh
 
@@ -337,7 +337,7 @@ def test_a_floorless_mesh_gets_a_drawn_floor_that_looks_like_its_floor(tmp_path,
     assert data.info[0]["floor"] == "assumed at z = 0.000, drawn"
     assert data.views(0)[:, :, 24:].mean() > 40  # the views' floor rows are not black
     # the depth targets see the drawn floor as the views do (no hit reads 0 without it)
-    from e2e import depth
+    from e2e.nav import depth
 
     assert depth.main(["render", str(out), "--out", str(tmp_path / "d"), "--cells", "4"]) == 0
     with np.load(tmp_path / "d" / "bare.npz") as z:
@@ -370,7 +370,7 @@ def test_every_storey_of_a_building_is_a_scene_of_its_own(tmp_path, capsys):
     each with its own obstacles and views of its own floor; the roof is no storey; --floor K
     renders one; the ground floor renders as a one-storey mesh would (same seed)."""
     from e2e import render_dataset
-    from e2e.dataset import RenderedScenes
+    from e2e.nav.dataset import RenderedScenes
     from scenes import slice as slicer
     from scenes.mesh import load_mesh
 
@@ -426,7 +426,7 @@ def test_a_y_up_export_renders_and_scores_as_its_z_up_original(tmp_path):
     import trimesh
 
     from e2e import evaluate, render_dataset
-    from e2e.dataset import RenderedScenes
+    from e2e.nav.dataset import RenderedScenes
     from scenes.mesh import Y_UP_TO_Z_UP
 
     for d in ("z", "y"):
@@ -448,7 +448,7 @@ def test_a_y_up_export_renders_and_scores_as_its_z_up_original(tmp_path):
     for key in ("map_accuracy", "plan_accuracy", "cells"):
         assert scores[0][key] == scores[1][key]
     # the depth targets of the Classical baseline too: the mesh loaded with its own up axis
-    from e2e import depth
+    from e2e.nav import depth
 
     for d in ("z", "y"):
         assert depth.main(["render", str(tmp_path / f"r{d}"), "--out", str(tmp_path / f"d{d}"),

@@ -167,7 +167,7 @@ def arm_name(planner: str, supervision: str, encoder: str) -> str:
 @pytest.fixture(scope="module")
 def fresh_arm_maps(tmp_path_factory):
     """200 arm maps drawn with a seed no split uses."""
-    from e2e.arm import ArmData
+    from e2e.arm.mapper import ArmData
     from planners.datasets import save_dataset
 
     path = tmp_path_factory.mktemp("arm") / "fresh.npz"
@@ -179,7 +179,7 @@ def fresh_arm_maps(tmp_path_factory):
 @pytest.fixture(scope="module")
 def arm_scores(fresh_arm_maps):
     """(mapper, all-free baseline, recorded validation) scores of each shipped arm mapper."""
-    from e2e.arm import evaluate_arm
+    from e2e.arm.mapper import evaluate_arm
     from e2e.model import load_e2e, recorded_planner
 
     scores, free = {}, {}  # free: the all-free map through each planner, scored once
@@ -255,9 +255,9 @@ def test_shipped_depth_network_against_rendered_depth():
     against the renderer's depth: the validation error it recorded, give or take."""
     import numpy as np
 
-    from e2e.dataset import resize_views
-    from e2e.depth import DEPTH_MAX, load_depthnet
-    from e2e.views import VIEW_DIRECTIONS
+    from e2e.nav.dataset import resize_views
+    from e2e.nav.depth import DEPTH_MAX, load_depthnet
+    from e2e.nav.views import VIEW_DIRECTIONS
     from renderers.offscreen import ViewRenderer
     from scenes.mesh import load_mesh
     from scenes.slice import slice_mesh

@@ -106,3 +106,10 @@ def read_views_entries(path: str | Path) -> dict:
 def load_views_file(path: str | Path, threads: int = 1) -> np.ndarray:
     """All views of one ``views_NNN.npz``."""
     return decode_views(read_views_entries(path), path, threads=threads)
+
+
+def finished_scenes(root: str | Path) -> list[Path]:
+    """The scene folders of a dataset folder, sorted: those with a ``scene.json``, except
+    hidden ones (``.NAME.tmp``: a scene still being written, renamed when complete)."""
+    return sorted(p.parent for p in Path(root).glob("*/scene.json")
+                  if not p.parent.name.startswith("."))

@@ -1,12 +1,12 @@
 """Monocular depth from the mapper's views, learnt from RGB-D renders (no maps).
 
 Two uses: the **Classical** baseline of the paper's Table 3 (predicted depth -> points ->
-map -> exact planner, ``e2e.classical``) and a **trunk initialisation** for the navigation
+map -> exact planner, ``e2e.nav.classical``) and a **trunk initialisation** for the navigation
 mapper (``e2e.train --init-trunk``): a ResNet18 trunk trained from scratch to tell how far
 every part of a view is has features that separate "obstacle in front" from "floor in front",
 which the planner's gradient alone did not teach a trunk from scratch.
 
-``python -m e2e.depth render DIR --out DEPTH_DIR --cells N`` renders, for N random navigable
+``python -m e2e.nav.depth render DIR --out DEPTH_DIR --cells N`` renders, for N random navigable
 cells of every scene of a rendered folder DIR (``e2e.render_dataset``), the depth of their
 four views at the scene's own camera (``scene.json``), directly at ``--size`` pixels (32:
 each pixel a pinhole ray, no pooling across depth edges). ``DEPTH_DIR/<scene>.npz`` holds
@@ -14,7 +14,7 @@ each pixel a pinhole ray, no pooling across depth edges). ``DEPTH_DIR/<scene>.np
 float16 (n, 4, D, D), metres along the camera axis, 0 where nothing was hit; a finished
 scene is skipped on a rerun, a scene is written whole (temp file, then rename).
 
-``python -m e2e.depth train --depth DEPTH_DIR --views DIR --val-depth ... --val-views ...
+``python -m e2e.nav.depth train --depth DEPTH_DIR --views DIR --val-depth ... --val-views ...
 --out checkpoints/depth_nav`` trains :class:`DepthNet`: the mapper's trunk (same
 construction, same input size and normalisation) and fully connected 512 -> 512 -> D^2
 giving log depth, L1 on log depth (no hit = ``DEPTH_MAX``), flips and jitter as in
@@ -36,10 +36,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from e2e.dataset import RenderedDataError, RenderedScenes, augment_views, scene_grid
-from e2e.mapper import MEAN, STD, make_trunk, normalise
-from e2e.render_dataset import map_jobs
-from e2e.views import VIEW_DIRECTIONS
+from e2e.nav.dataset import RenderedDataError, RenderedScenes, augment_views, scene_grid
+from e2e.nav.mapper import MEAN, STD, make_trunk, normalise
+from e2e.nav.pool import map_jobs
+from e2e.nav.views import VIEW_DIRECTIONS
 from fileio import atomic_write, save_npz
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
 from planners.precision import use_bf16
@@ -140,7 +140,7 @@ class DepthConfig:
 
 class DepthNet(nn.Module):
     """uint8 views (N, S, S, 3) -> depth (N, D, D) in metres (``forward`` gives log depth).
-    ``trunk`` is built exactly as the mapper's (``e2e.mapper.make_trunk``)."""
+    ``trunk`` is built exactly as the mapper's (``e2e.nav.mapper.make_trunk``)."""
 
     def __init__(self, image_size: int = 64, size: int = 32, norm: str = "batch",
                  hidden: int = 512) -> None:
@@ -190,11 +190,11 @@ def save_depthnet(path: str | Path, net: DepthNet, info: dict) -> None:
 
 
 def load_depthnet(path: str | Path) -> tuple[DepthNet, dict]:
-    """A depth checkpoint written by ``e2e.depth train`` (refused, naming the file, if not)."""
+    """A depth checkpoint written by ``e2e.nav.depth train`` (refused, naming the file, if not)."""
     tensors, info = read_pair(path)
     if info.get("model") != "DepthNet":
         raise CheckpointError(f"{stem(path)}.json: a {info.get('model')} checkpoint, not a "
-                              "DepthNet (e2e.depth train)")
+                              "DepthNet (e2e.nav.depth train)")
     net = DepthNet(**info["config"])
     net.load_state_dict(tensors)
     return net.eval(), info
@@ -211,7 +211,7 @@ class DepthViews:
                  limit: int = 0, seed: int = 0) -> None:
         depth_dir = Path(depth_dir)
         if not (depth_dir / "summary.json").exists():
-            raise RenderedDataError(f"{depth_dir}: no summary.json (run e2e.depth render)")
+            raise RenderedDataError(f"{depth_dir}: no summary.json (run e2e.nav.depth render)")
         self.summary = json.loads((depth_dir / "summary.json").read_text())
         scenes = RenderedScenes(views_dir, image_size=image_size, cache_gb=0.0)
         images, depths = [], []
@@ -396,7 +396,7 @@ def train_depth(cfg: DepthTrainConfig, progress: bool = True) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m e2e.depth", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m e2e.nav.depth", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="depth targets for a rendered folder")

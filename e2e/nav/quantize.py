@@ -1,6 +1,6 @@
 """int8 inference for the navigation mapper's trunk on a CPU (since 1.1).
 
-    python -m e2e.quantize checkpoints/e2e_spt_nav15 --data data/e2e/calib
+    python -m e2e.nav.quantize checkpoints/e2e_spt_nav15 --data data/e2e/calib
     python -m e2e.evaluate --checkpoint checkpoints/e2e_spt_nav15 --int8 --data data/e2e/val
 
 The folded ResNet18 trunk (``NavMapper.folded_trunk``) runs at the CPU's fp32 matrix-product
@@ -119,7 +119,7 @@ def _trunk(mapper) -> nn.Module:
 def calibrate(mapper, images: torch.Tensor, eng: str | None = None, chunk: int = 64) -> dict:
     """The activation ranges of ``mapper``'s folded trunk over uint8 ``images`` (N, S, S, 3):
     the record ``int8_trunk`` builds from (engine, image size, per observer [min, max])."""
-    from e2e.mapper import normalise
+    from e2e.nav.mapper import normalise
 
     eng = engine(eng)
     mapper.eval()
@@ -155,7 +155,7 @@ def load_int8(mapper, checkpoint: str | Path, path: str | Path | None = None) ->
     path = Path(path) if path else sidecar(checkpoint)
     if not path.exists():
         raise CheckpointError(f"{path}: no int8 calibration for {checkpoint} (make one: "
-                                f"python -m e2e.quantize {checkpoint} --data DIR)")
+                                f"python -m e2e.nav.quantize {checkpoint} --data DIR)")
     try:
         record = json.loads(path.read_text())
         sha = record["checkpoint_sha256"]
@@ -163,7 +163,7 @@ def load_int8(mapper, checkpoint: str | Path, path: str | Path | None = None) ->
         raise CheckpointError(f"{path}: not an int8 calibration record ({e})") from e
     if sha != weights_sha256(checkpoint):
         raise CheckpointError(f"{path}: measured with other weights than {checkpoint} "
-                              "(sha256 differs); calibrate again with e2e.quantize")
+                              "(sha256 differs); calibrate again with e2e.nav.quantize")
     mapper.int8 = int8_trunk(mapper, record)
     return record
 
@@ -171,7 +171,7 @@ def load_int8(mapper, checkpoint: str | Path, path: str | Path | None = None) ->
 def calibration_views(data, count: int, seed: int) -> torch.Tensor:
     """``count`` views drawn without replacement, the same for a seed, from every scene of a
     ``RenderedScenes`` in turn (as evenly as the scenes allow)."""
-    from e2e.model import used_cells
+    from e2e.nav.dataset import used_cells
 
     rng = np.random.default_rng(seed)
     per = -(-count // len(data))
@@ -187,11 +187,11 @@ def calibration_views(data, count: int, seed: int) -> torch.Tensor:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from e2e.dataset import RenderedDataError, RenderedScenes
     from e2e.model import load_e2e
+    from e2e.nav.dataset import RenderedDataError, RenderedScenes
 
     ap = argparse.ArgumentParser(
-        prog="python -m e2e.quantize", description="Measure a navigation checkpoint's int8 "
+        prog="python -m e2e.nav.quantize", description="Measure a navigation checkpoint's int8 "
         "activation ranges on views of training scenes; write NAME.int8.json beside it.")
     ap.add_argument("checkpoint")
     ap.add_argument("--data", nargs="+", required=True,

@@ -1,6 +1,6 @@
 """Do a trunk's features tell "obstacle in front" from "floor in front"? A linear probe.
 
-    python -m e2e.probe --trunk random depth:checkpoints/depth_nav64 mapper:runs/cand/X \\
+    python -m e2e.nav.probe --trunk random depth:checkpoints/depth_nav64 mapper:runs/cand/X \\
         --data data/e2e/val --fit val_generated_0000 val_generated_0001 ... --json OUT.json
 
 A diagnostic, not a model: for up to ``--cells`` cells of each scene of a rendered folder,
@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from e2e.dataset import RenderedScenes, scene_grid
-from e2e.depth import pick_cells
-from e2e.mapper import NavMapper, normalise
+from e2e.nav.dataset import RenderedScenes, scene_grid
+from e2e.nav.depth import pick_cells
+from e2e.nav.mapper import NavMapper, normalise
 from planners.grid import ACTIONS
 
 
@@ -41,13 +41,13 @@ def facing_labels(scene_dir: Path, cells: np.ndarray) -> np.ndarray:
 
 def load_model(spec: str, image_size: int) -> torch.nn.Module:
     """The model whose trunk is probed: ``random`` (an untrained mapper, seed 0),
-    ``depth:CHECKPOINT`` (e2e.depth train) or ``mapper:CHECKPOINT`` (e2e.train)."""
+    ``depth:CHECKPOINT`` (e2e.nav.depth train) or ``mapper:CHECKPOINT`` (e2e.train)."""
     if spec == "random":
         torch.manual_seed(0)
         return NavMapper(image_size).eval()
     kind, _, path = spec.partition(":")
     if kind == "depth":
-        from e2e.depth import load_depthnet
+        from e2e.nav.depth import load_depthnet
 
         return load_depthnet(path)[0].eval()
     if kind == "mapper":
@@ -127,7 +127,7 @@ def probe(specs: list[str], data_dir: str, fit: list[str], cells: int, image_siz
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m e2e.probe", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m e2e.nav.probe", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trunk", nargs="+", required=True)
     ap.add_argument("--data", required=True, help="a rendered folder (validation scenes)")

@@ -16,8 +16,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from e2e.render_dataset import finished_scenes
-from e2e.views import ViewsFileError, decode_views, load_views_file, read_views_entries
+from e2e.nav.views import (
+    ViewsFileError,
+    decode_views,
+    finished_scenes,
+    load_views_file,
+    read_views_entries,
+)
 from scenes.crops import rotated_view_order
 
 
@@ -214,3 +219,11 @@ class RenderedDataset(torch.utils.data.Dataset):
                 "maps": torch.from_numpy(crop["maps"][j]),
                 "goals": torch.from_numpy(crop["goals"][j]),
                 "dist": torch.from_numpy(crop["dist"][j])}
+
+
+def used_cells(cell_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The scene cells a set of crops uses, and the crops' index remapped into them."""
+    cells, inverse = np.unique(cell_index, return_inverse=True)
+    local = inverse.reshape(cell_index.shape) - (1 if cells[0] < 0 else 0)
+    local[cell_index < 0] = -1
+    return cells[cells >= 0], local

@@ -6,7 +6,7 @@ holding at least ``min_points`` points in the slicer's 0.1-1.5 m height band (wi
 ``max_range`` m of the camera) is an obstacle. Every other cell follows the same rule as the
 mapper's ``--unseen obstacle`` and the trivial map: free when a navigable cell of the crop
 faces it, else an obstacle. The map goes to the exact planner (breadth-first search, the
-goal cell taken as free). The depth is either a :class:`e2e.depth.DepthNet`'s, predicted from
+goal cell taken as free). The depth is either a :class:`e2e.nav.depth.DepthNet`'s, predicted from
 the RGB views (``--baseline classical --depth-checkpoint``), or the renderer's
 (``--baseline classical-rendered --depth-data``, an upper bound on what the pipeline can do).
 """
@@ -19,9 +19,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from e2e.dataset import RenderedDataError, RenderedScenes, scene_grid
-from e2e.model import used_cells
-from e2e.views import VIEW_DIRECTIONS
+from e2e.nav.dataset import RenderedDataError, RenderedScenes, scene_grid, used_cells
+from e2e.nav.views import VIEW_DIRECTIONS
 from planners.exact import action_distances
 
 

@@ -7,7 +7,7 @@ counts the views in which at least ``min_pixels`` pixels land inside the facing 
 footprint and the slicer's obstacle band. A level 90-degree camera at 1.25 m sees the floor
 only from 1.25 m ahead, so low obstacles right in front are out of view.
 
-    python -m e2e.visibility scenes/train/small_house/scene.glb --pitch 0 -20 -30 -40
+    python -m e2e.nav.visibility scenes/train/small_house/scene.glb --pitch 0 -20 -30 -40
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from e2e.views import VIEW_DIRECTIONS
+from e2e.nav.views import VIEW_DIRECTIONS
 from planners.grid import ACTIONS
 from renderers.settings import ViewSettings
 from scenes.mesh import load_mesh
@@ -75,7 +75,7 @@ def visible_fraction(mesh_path: str | Path, pitches: list[float], samples: int =
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m e2e.visibility", description=__doc__.split(
+    ap = argparse.ArgumentParser(prog="python -m e2e.nav.visibility", description=__doc__.split(
         "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("meshes", nargs="+", help="scene meshes (GLB/OBJ/PLY, Z up)")
     ap.add_argument("--pitch", type=float, nargs="+", default=[0.0, -20.0, -30.0, -40.0])

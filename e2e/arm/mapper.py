@@ -49,7 +49,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from e2e.mapper import planner_input
+from e2e.common import planner_input
 from planners.datasets import DatasetError, is_torus, load_dataset
 from planners.domains.manip import ARM_BASE, ARM_LINK, RASTER_RULES, arm_joints, workspace_image
 from planners.grid import ACTIONS
@@ -72,7 +72,7 @@ class ArmMapperConfig:
     heads: int = 8
     d_fc: int = 512
     # the planner sees the configuration space thresholded at 0.5 (straight-through in
-    # training; as ``e2e.mapper.MapperConfig.binary``)
+    # training; as ``e2e.nav.mapper.MapperConfig.binary``)
     binary: bool = False
     # grid: max-pool the image's own grid to M x M; polar: resample about the arm's base first
     encoder: str = "grid"

@@ -13,7 +13,7 @@ of its batch; ``norm="group"`` (GroupNorm, 32 groups) makes it depend on the vie
 (measured: 107 vs 77 training, 511 vs 295 inference images/s at 64 px, bf16, one thread).
 ``norm="frozen"`` is BatchNorm held on its running statistics in training too (its scale and
 shift still learn): exact like GroupNorm at BatchNorm's speed, and training sees the same
-function validation does; meant for a trunk started from a trained network (``e2e.depth``),
+function validation does; meant for a trunk started from a trained network (``e2e.nav.depth``),
 whose statistics it keeps.
 The all-zero image's prediction always goes through BatchNorm's running statistics (as in
 evaluation): alone in a batch, its batch statistics would be degenerate.
@@ -28,7 +28,9 @@ import numpy as np
 import torch
 from torch import nn
 
+from e2e.common import planner_input
 from planners.grid import ACTIONS
+from planners.precision import measured_bf16
 from scenes.crops import rotated_view_order
 
 UNSEEN = ("zero_view", "obstacle", "free")
@@ -79,14 +81,6 @@ def logit_shift(threshold: float) -> float:
     return float(np.log(threshold / (1 - threshold)))
 
 
-def planner_input(maps: torch.Tensor, binary: bool) -> torch.Tensor:
-    """The map the planner is given: ``maps`` itself, or thresholded at 0.5 with a
-    straight-through gradient (forward: 0 / 1; backward: d/dmaps = identity)."""
-    if not binary:
-        return maps
-    return maps + ((maps >= 0.5).to(maps.dtype) - maps).detach()
-
-
 NORMS = ("batch", "frozen", "group")
 
 
@@ -106,7 +100,7 @@ def _norm_layer(kind: str):
 
 def make_trunk(norm: str = "batch") -> nn.Module:
     """torchvision's ResNet18 convolutional trunk, no weights, 512-d output (the mapper's and
-    ``e2e.depth.DepthNet``'s, so one can start from the other's)."""
+    ``e2e.nav.depth.DepthNet``'s, so one can start from the other's)."""
     from torchvision.models import resnet18
 
     trunk = resnet18(weights=None, norm_layer=_norm_layer(norm))
@@ -141,7 +135,7 @@ class NavMapper(nn.Module):
                                 float(threshold), bool(mirror))
         self.config = asdict(self.cfg)
         self.fold = True  # encode() through folded_trunk() where it can (e2e.benchmark: off)
-        self.int8: nn.Module | None = None  # encode()'s int8 trunk where set (e2e.quantize)
+        self.int8: nn.Module | None = None  # encode()'s int8 trunk where set (e2e.nav.quantize)
         self.trunk = make_trunk(norm)
         layers: list[nn.Module] = []
         width = 512
@@ -204,7 +198,7 @@ class NavMapper(nn.Module):
                ) -> torch.Tensor:
         """``view_logits`` without gradient, ``chunk`` images at a time (bf16 autocast if
         asked), through ``folded_trunk`` where BatchNorm allows it, or through the int8 trunk
-        where ``e2e.quantize.load_int8`` gave one (bf16 then does not apply)."""
+        where ``e2e.nav.quantize.load_int8`` gave one (bf16 then does not apply)."""
         fold = self.fold and len(images) >= 128  # where the copy pays off
         if self.int8 is not None:
             trunk, bf16 = self.int8, False
@@ -285,3 +279,20 @@ def aggregate(view_probs: torch.Tensor) -> torch.Tensor:
     faced = [padded[:, v, 1 - dr: 1 - dr + m, 1 - dc: 1 - dc + w]
              for v, (dr, dc) in enumerate(ACTIONS)]
     return torch.stack(faced, 0).amax(0)
+
+
+def mapper_bf16(requested: bool, mapper: NavMapper, device: torch.device) -> bool:
+    """A ``--bf16`` request for the navigation mapper, kept only where a small forward pass of
+    this mapper (32 views) is measured faster under bf16 autocast than in fp32
+    (``planners.precision.measured_bf16``); the mapper's mode is left as it was."""
+    if not requested:
+        return False
+    size = mapper.cfg.image_size
+    images = torch.zeros(32, size, size, 3, dtype=torch.uint8, device=device)
+    was = mapper.training
+    mapper.eval()  # no BatchNorm statistics move
+    try:
+        return measured_bf16(True, lambda bf16: mapper.encode(images, 32, bf16),
+                             ("nav mapper", size), device.type, what=f"the {size} px mapper")
+    finally:
+        mapper.train(was)
