@@ -81,13 +81,13 @@ class Run:
 #: docs/large_maps.md has the measurements.
 RUNS = {r.name: r for r in (
     Run("spt", "nav30", 200_000, 4e-4, start="checkpoints/spt_nav15"),
-    Run("gppn", "nav30", 200_000, 5.7e-4, ("k=10",), start="checkpoints/gppn_nav15"),
+    Run("gppn", "nav30", 200_000, 5.7e-4, ("k=10", "hidden=64"), start="checkpoints/gppn_nav15"),
     Run("vin", "nav30", 200_000, 1.7e-3, ("k=60",), start="checkpoints/vin_nav15"),
     Run("spt", "manip36", 200_000, 4e-4, start="checkpoints/spt_manip18"),
-    Run("gppn", "manip36", 200_000, 5.7e-4, ("k=20",), start="checkpoints/gppn_manip18"),
+    Run("gppn", "manip36", 200_000, 5.7e-4, ("k=20", "hidden=64"), start="checkpoints/gppn_manip18"),
     Run("vin", "manip36", 200_000, 1.7e-3, ("k=70",), start="checkpoints/vin_manip18"),
     Run("spt", "nav50", 100_000, 2e-4, start="spt_nav30"),
-    Run("gppn", "nav50", 100_000, 3e-4, ("k=20",), start="gppn_nav30"),
+    Run("gppn", "nav50", 100_000, 3e-4, ("k=20", "hidden=64"), start="gppn_nav30"),
     Run("vin", "nav50", 100_000, 1e-3, ("k=100",), start="vin_nav30"),
 )}
 #: The lanes, each on one thread beside the other: the answer (SPT against GPPN at nav 30)
