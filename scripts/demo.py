@@ -76,9 +76,10 @@ STEPS = [
          "e2e.render_dataset {d}/generated --out {d}/rendered_generated --maps-per-scene 20 "
          "--image-size 64 --workers 2", ["rendered_generated/summary.json"]),
     Step("train", "e2e.train: a minute of the shipped recipe through the frozen SPT (two "
-         "scenes train, the third validates). The training loss (left) is logged at every "
-         "step and falls within the minute; the validation map starts near the trivial map "
-         "and a minute hardly moves it (the shipped mapper's run took 89 minutes)",
+         "scenes train, the third validates). Why the validation lines are flat: a minute is "
+         "about 16 steps on 2 cores, inside the recipe's 50 warm-up steps, too little to flip "
+         "a cell of the thresholded validation map; the training loss (left, every step) "
+         "varies with each step's scene and crops. The shipped mapper took 211 steps",
          "{py} -m e2e.train --planner spt --freeze --data {d}/rendered_generated "
          "--image-size 64 --epochs 8 --val-every 4 --log-every 1 --max-minutes 1 --out "
          "{d}/e2e_train/checkpoint --run-dir {d}/e2e_train && {py} -m e2e.report --curves "
