@@ -200,26 +200,32 @@ def leg_state(run: Run, k: int) -> dict:
 
 
 def status() -> int:
+    """Each leg's step, last and best validation, seconds a step and time left; a leg not
+    begun is estimated at its run's measured rate, and runs with none are counted apart."""
     print(f"queue run folder: {queue_runs()}")
     print(f"{'leg':<18} {'step':>11} {'last val':>9} {'best val':>9} {'s/step':>7} {'ETA':>9}")
     for lane, names in LANES.items():
         print(f"-- lane {lane}")
-        left = 0.0
+        left, unknown = 0.0, 0
         for name in names:
             run = RUNS[name]
-            for k in range(1, run.legs + 1):
-                s = leg_state(run, k)
-                rate = s["s_per_step"]
+            states = [leg_state(run, k) for k in range(1, run.legs + 1)]
+            rates = [s["s_per_step"] for s in states if s["s_per_step"]]
+            for s in states:
+                rate = s["s_per_step"] or (rates[-1] if rates else None)
                 todo = 0 if s["done"] else run.leg_steps() - s["step"]
-                eta = f"{todo * rate / 3600:.1f} h" if rate and todo else (
-                    "done" if s["done"] else "-")
-                left += todo * rate if rate else 0
+                if todo and rate:
+                    left += todo * rate
+                elif todo:
+                    unknown += 1
+                eta = ("done" if s["done"] else f"{todo * rate / 3600:.1f} h" if rate else "-")
                 val = f"{100 * s['val']:.2f}" if s["val"] is not None else "-"
                 best = f"{100 * s['best']:.2f}" if s.get("best") is not None else "-"
-                rs = f"{rate:.2f}" if rate else "-"
+                rs = f"{s['s_per_step']:.2f}" if s["s_per_step"] else "-"
                 print(f"{s['leg']:<18} {s['step']:>5}/{s['steps']:<5} {val:>9} {best:>9} "
                       f"{rs:>7} {eta:>9}")
-        print(f"   lane {lane}: {left / 3600:.1f} h left of the legs begun (at their rate)")
+        print(f"   lane {lane}: {left / 3600:.1f} h left at the measured rates"
+              + (f", and {unknown} legs of runs not begun" if unknown else ""))
     return 0
 
 
