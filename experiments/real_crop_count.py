@@ -42,7 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     sources = expand_sources([str(REPO / "planners" / "real_maps")])
     free = {s: resample(load_map(s), spec.cell) for s in sources}
     out = {}
-    print("| M | maps with a window | windows x 4 rotations | distinct crops in the 5,000-map set |")
+    print("| M | maps with a window | windows x 4 rotations | distinct maps in the 5,000-map "
+          "set |")
     print("|---|---|---|---|")
     for m in args.sizes:
         per = {Path(s).relative_to(REPO / "planners" / "real_maps").as_posix():
