@@ -1,6 +1,6 @@
 """The end-to-end model: a mapper (navigation ``NavMapper`` or the arm's ``ArmMapper``) in
-front of a (pretrained) planner, its checkpoints, and the scene-at-a-time navigation
-evaluation that ``e2e.train`` and ``e2e.evaluate`` share.
+front of a (pretrained) planner, and its checkpoints; the scene-at-a-time navigation
+evaluation that ``e2e.train`` and ``e2e.evaluate`` share is ``e2e.nav.scoring``.
 
 A checkpoint ``NAME.safetensors`` holds ``mapper.*`` and ``planner.*`` weights (the planner's
 too, so a fine-tuned one is kept and a frozen one needs no second file); ``NAME.json`` holds

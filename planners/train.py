@@ -103,10 +103,12 @@ def git_commit() -> str:
         return "unknown"
 
 
-def warmup_cosine(step: int, total: int, warmup_steps: int) -> float:
-    """Linear warm-up over ``warmup_steps``, times a cosine from 1 to 0 over ``total``."""
+def warmup_cosine(step: int, total: int, warmup_steps: int, offset: int = 0) -> float:
+    """Linear warm-up over ``warmup_steps``, times a cosine from 1 to 0 over ``total``, taken
+    ``offset`` steps further on (a run in legs: the warm-up is the leg's, the cosine the
+    whole schedule's)."""
     warm = min(1.0, (step + 1) / warmup_steps) if warmup_steps else 1.0
-    return warm * 0.5 * (1 + math.cos(math.pi * min(step, total) / total))
+    return warm * 0.5 * (1 + math.cos(math.pi * min(step + offset, total) / total))
 
 
 def total_steps(cfg: TrainConfig, steps_per_epoch: int) -> int:
@@ -121,7 +123,7 @@ def lr_factor(cfg: TrainConfig, step: int, steps_per_epoch: int) -> float:
     if cfg.schedule == "step":
         return warm * cfg.lr_decay ** (at // steps_per_epoch)
     if cfg.schedule == "cosine":
-        return warm * 0.5 * (1 + math.cos(math.pi * min(at, total) / total))
+        return warmup_cosine(step, total, cfg.warmup_steps, cfg.schedule_offset)
     if cfg.schedule == "constant":
         return warm
     raise ValueError(f"unknown schedule '{cfg.schedule}' (step, cosine or constant)")

@@ -165,8 +165,7 @@ def run_lane(lane: str, threads: int, only: str = "") -> int:
             if finished(run.leg(k)):
                 continue
             start = init_of(run, k)
-            if not Path(start).with_suffix(".json").exists() and not (
-                    REPO / start).with_suffix(".json").exists():
+            if not (REPO / start).with_suffix(".json").exists():  # REPO / absolute = absolute
                 print(f"{run.leg(k)}: waits for {start} (another lane's)", file=sys.stderr)
                 return 3
             print(f"== {run.leg(k)} (from {Path(start).name})", file=sys.stderr, flush=True)
@@ -183,8 +182,8 @@ def leg_state(run: Run, k: int) -> dict:
     log = RESULTS / f"{leg}_log.csv"
     if not log.exists():
         log = queue_runs() / leg / "log.csv"
-    state = {"leg": leg, "steps": run.leg_steps(), "step": 0, "val": None, "s_per_step": None,
-             "done": finished(leg)}
+    state = {"leg": leg, "steps": run.leg_steps(), "step": 0, "val": None, "best": None,
+             "s_per_step": None, "done": finished(leg)}
     if not log.exists():
         return state
     with log.open() as f:
@@ -220,7 +219,7 @@ def status() -> int:
                     unknown += 1
                 eta = ("done" if s["done"] else f"{todo * rate / 3600:.1f} h" if rate else "-")
                 val = f"{100 * s['val']:.2f}" if s["val"] is not None else "-"
-                best = f"{100 * s['best']:.2f}" if s.get("best") is not None else "-"
+                best = f"{100 * s['best']:.2f}" if s["best"] is not None else "-"
                 rs = f"{s['s_per_step']:.2f}" if s["s_per_step"] else "-"
                 print(f"{s['leg']:<18} {s['step']:>5}/{s['steps']:<5} {val:>9} {best:>9} "
                       f"{rs:>7} {eta:>9}")
