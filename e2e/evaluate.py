@@ -58,7 +58,7 @@ from e2e.arm.mapper import (
 from e2e.model import load_e2e, load_planner
 from e2e.nav.dataset import RenderedDataError, RenderedScenes
 from e2e.nav.mapper import UNSEEN, logit_shift, mapper_bf16
-from e2e.nav.scoring import evaluate_scenes
+from e2e.nav.scoring import EncodedViews, evaluate_scenes, recorded_unseen, share_kept
 from fileio import atomic_write
 from planners.allocator import keep_freed_memory
 from planners.checkpoints import CheckpointError, stem, weights_sha256
@@ -159,6 +159,12 @@ def run(args: argparse.Namespace) -> dict:
                 "mapper": info["mapper"]}
         what["test_time"] = {"threshold": mapper.cfg.threshold, "mirror": mapper.cfg.mirror}
         what["int8"] = int8
+        unseen, why = args.unseen, "--unseen"
+        if unseen is None:
+            unseen, why = recorded_unseen(info, args.keep_views)
+        what["unseen_rule"] = {"rule": unseen or mapper.cfg.unseen, "from": why}
+        if args.keep_views < 1:
+            print(f"cells no kept view faces: {unseen or mapper.cfg.unseen} ({why})")
     elif args.baseline.startswith("classical"):
         mapper, planner, data, what = classical(args)
     else:
@@ -167,9 +173,13 @@ def run(args: argparse.Namespace) -> dict:
         mapper = args.baseline
         data = RenderedScenes(args.data, scenes=args.scenes, cache_gb=args.cache_gb)
         what = {"baseline": args.baseline, "planner": pinfo}
+    if not args.checkpoint:
+        unseen = args.unseen
+        what["unseen_rule"] = {"rule": unseen or "obstacle",
+                               "from": "--unseen" if unseen else "the baselines' default"}
     t0 = time.perf_counter()
     out = evaluate_scenes(mapper, planner, data, args.max_maps, args.batch_size,
-                          bf16=args.bf16, progress=True, unseen=args.unseen,
+                          bf16=args.bf16, progress=True, unseen=unseen,
                           keep_views=args.keep_views, keep_seed=args.keep_seed)
     return {**out, **what, "data": data.summary(), "seconds": time.perf_counter() - t0,
             "keep_views": args.keep_views, "keep_seed": args.keep_seed,
@@ -275,6 +285,72 @@ def calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The shares of views kept that ``--choose-unseen`` decides for by default.
+CHOOSE_SHARES = (0.25, 0.5, 0.75)
+
+
+def unseen_choice(scores: dict, trained: str) -> str:
+    """The rule ``--choose-unseen`` keeps for one share: the highest plan accuracy, the
+    mapper's trained rule on a tie, then the order of ``UNSEEN``."""
+    order = [trained] + [r for r in UNSEEN if r != trained]
+    return max(order, key=lambda r: scores[r]["plan_accuracy"])
+
+
+def choose_unseen(args: argparse.Namespace) -> int:
+    """For each share P of views kept (``--choose-unseen P ...``), score a navigation
+    checkpoint on its own validation set, views kept by ``--keep-seed``, under each rule for
+    the cells no kept view faces (``UNSEEN``); record the best plan accuracy's rule per P
+    (``unseen_choice``) and every score in its JSON: ``e2e.evaluate --keep-views P`` follows
+    it from then on. Every view is encoded once for all shares and rules."""
+    path, info = own_validation(args, "--choose-unseen")
+    shares = args.choose_unseen or list(CHOOSE_SHARES)
+    for p in shares:
+        if not 0 < p < 1:
+            raise ValueError(f"--choose-unseen {p}: a share of views kept in (0, 1) (all "
+                             "views keep the mapper's trained rule)")
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    mapper, planner, _ = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
+    args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
+    data = RenderedScenes(args.data, scenes=args.scenes, expect=dict(info["view_settings"]),
+                          image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
+    probs = EncodedViews(mapper, data, args.max_maps, bf16=args.bf16)
+    scores, chosen = {}, {}
+    for p in shares:
+        key = share_kept(p)
+        scores[key] = {}
+        for rule in UNSEEN:
+            res = evaluate_scenes(mapper, planner, data, args.max_maps, args.batch_size,
+                                  progress=not probs.cache, unseen=rule, view_probs=probs,
+                                  keep_views=p, keep_seed=args.keep_seed)
+            scores[key][rule] = {k: res[k] for k in (
+                "map_accuracy", "plan_accuracy", "plan_accuracy_where_map_matters",
+                "cells_where_map_matters", "mse", "maps")}
+            print(f"P = {key}, unseen {rule}: map {res['map_accuracy']:.4f}, plan "
+                  f"{res['plan_accuracy']:.4f} (where the map matters "
+                  f"{res['plan_accuracy_where_map_matters']:.4f})", flush=True)
+        chosen[key] = unseen_choice(scores[key], mapper.cfg.unseen)
+        print(f"P = {key}: {chosen[key]}")
+    info["unseen_choice"] = {
+        "data": args.data, "max_maps": args.max_maps, "keep_seed": args.keep_seed,
+        "scores": scores, "chosen": chosen,
+        "rule": "per share, the highest plan accuracy; on a tie the trained rule"}
+    atomic_write(path, lambda t: Path(t).write_text(json.dumps(info, indent=2)))
+    print(f"{path}: " + ", ".join(f"P = {k}: {v}" for k, v in chosen.items()))
+    return 0
+
+
+def share(text: str) -> float:
+    """``--keep-views``'s type: a share in (0, 1]."""
+    try:
+        p = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not 0 < p <= 1:
+        raise argparse.ArgumentTypeError(f"{text}: the share of views kept must be in (0, 1]")
+    return p
+
+
 def override(mapper, args: argparse.Namespace) -> None:
     """The command line's --binary / --turns / --mirror over the checkpoint's settings."""
     for key in ("binary", "turns", "mirror"):
@@ -365,10 +441,11 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--data", required=True, nargs="+",
                     help="rendered folder(s), or one manipulation .npz")
     ap.add_argument("--scenes", nargs="*", default=None, help="only these scenes")
-    ap.add_argument("--keep-views", type=float, default=1.0, metavar="P",
-                    help="navigation: give every mapper the views of this fraction of the "
-                    "navigable cells only (1 = all, the paper's protocol, where the map can "
-                    "be read off where views exist: --baseline views)")
+    ap.add_argument("--keep-views", type=share, default=1.0, metavar="P",
+                    help="navigation: give every mapper the views of this share of the "
+                    "navigable cells only, in (0, 1] (1 = all, the paper's protocol, where the "
+                    "map can be read off where views exist: --baseline views); a checkpoint "
+                    "takes the unseen rule its record chose for P (--choose-unseen)")
     ap.add_argument("--keep-seed", type=int, default=0,
                     help="the seed of which cells keep their views (--keep-views < 1)")
     ap.add_argument("--json", default=None, help="write the results here")
@@ -403,6 +480,11 @@ def parser() -> argparse.ArgumentParser:
                     help="with a navigation --checkpoint and its own validation set as --data: "
                     "score thresholds 0.3-0.9, each with and without the mirror average, and "
                     "record the choice (calibration_choice) in the checkpoint's JSON")
+    ap.add_argument("--choose-unseen", nargs="*", type=share, default=None, metavar="P",
+                    help="with a navigation --checkpoint and its own validation set as --data: "
+                    "for each share P of views kept (default 0.25 0.5 0.75; cells drawn by "
+                    "--keep-seed) score every unseen rule and record the best plan accuracy's "
+                    "in the checkpoint's JSON")
     ap.add_argument("--choose-views", nargs="+", default=None, metavar="SPEC",
                     help="with a manipulation --checkpoint and its own validation set as "
                     "--data: score each setting (T turns, Tm mirrored too: 1 1m 3m 6m) soft "
@@ -437,8 +519,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.choose_binary and args.choose_views:
             raise ValueError("--choose-views also chooses soft or thresholded: give it alone")
-        if args.calibrate + args.choose_binary + bool(args.choose_views) > 1:
-            raise ValueError("give one of --calibrate, --choose-binary, --choose-views")
+        if (args.calibrate + args.choose_binary + bool(args.choose_views)
+                + (args.choose_unseen is not None)) > 1:
+            raise ValueError("give one of --calibrate, --choose-binary, --choose-views, "
+                             "--choose-unseen")
+        if args.choose_unseen is not None:
+            return choose_unseen(args)
         if args.calibrate:
             return calibrate(args)
         if args.choose_binary:

@@ -8,7 +8,9 @@ of the real-world datasets (:func:`planners.maps_io.resample`: a cell is free wh
 pixels is occupied and at least half are free). Exact planners (``bfs``, ``astar``: the
 shortest 4-connected path; ``fmm``: descent of the Fast Marching distance) plan on the whole
 map; learned ones (``spt``, ``gppn``, ``vin``) at their trained size through
-:mod:`planners.windowed`, walking greedily from the start until the goal or ``--max-steps``.
+:mod:`planners.windowed`, walking greedily from the start until the goal or ``--max-steps``;
+``--window M`` picks the shipped planner trained at M x M (``checkpoints/NAME_navM``: 15, and
+30 / 50 where shipped), 15 by default.
 """
 
 from __future__ import annotations
@@ -121,6 +123,33 @@ def check_point(umap: UserMap, point: tuple[float, float], what: str) -> tuple[i
     return cell
 
 
+#: The window sizes a navigation planner may be shipped at (``checkpoints/NAME_navM``).
+WINDOWS = (15, 30, 50)
+
+
+def shipped_windows(planner: str) -> list[int]:
+    """The window sizes of ``planner`` in the shipped checkpoints."""
+    from planners.checkpoints import shipped_dir
+
+    return [m for m in WINDOWS if (shipped_dir() / f"{planner}_nav{m}.json").exists()]
+
+
+def window_checkpoint(planner: str, window: int) -> str:
+    """The shipped checkpoint of ``planner`` at ``window``; refused, naming the sizes that are
+    shipped, where there is none."""
+    from planners.checkpoints import shipped_dir
+
+    if planner not in MODELS:
+        raise PlanError(f"--window is for the learned planners ({', '.join(MODELS)}); "
+                        f"{planner} plans on the whole map")
+    have = shipped_windows(planner)
+    if window not in have:
+        raise PlanError(f"--window {window}: no {planner} planner of that size is shipped "
+                        f"(in {shipped_dir()}: {', '.join(map(str, have)) or 'none'}); give "
+                        "one trained at that size as --checkpoint (docs/large_maps.md)")
+    return str(shipped_dir() / f"{planner}_nav{window}")
+
+
 def learned_distance(name: str, checkpoint: str | Path | None = None, threads: int = 0):
     """A learned planner's DistanceFn and its map size M, from a navigation checkpoint."""
     import torch
@@ -143,12 +172,14 @@ def learned_distance(name: str, checkpoint: str | Path | None = None, threads: i
 
 def run_plan(obstacle: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
              planner: str, exact: np.ndarray, checkpoint: str | None = None,
-             max_steps: int | None = None, subgoal: str = "geodesic") -> tuple[Walk, float]:
-    """Walk from start to goal with ``planner``; returns the walk and milliseconds spent.
+             max_steps: int | None = None, subgoal: str = "geodesic"
+             ) -> tuple[Walk, float, int | None]:
+    """Walk from start to goal with ``planner``; returns the walk, the milliseconds spent and
+    the learned planner's window size (None for the exact ones, which see the whole map).
     ``exact`` is the BFS distance to the goal over ``obstacle``; ``subgoal`` picks a learned
     planner's window subgoal (see :mod:`planners.windowed`): "geodesic" by that exact
     distance, "line" by the straight line."""
-    t0 = time.perf_counter()
+    t0, m = time.perf_counter(), None
     if planner == "astar":
         path = astar(obstacle, start, goal)
         cells = [] if path is None else [tuple(int(v) for v in p) for p in path]
@@ -162,7 +193,7 @@ def run_plan(obstacle: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
             wp = WindowedPlanner(distance, m, guide=None if subgoal == "line" else exact)
         budget = max_steps or 4 * int((obstacle == 0).sum()) + 10
         walk = wp.walk(obstacle, start, goal, budget)
-    return walk, (time.perf_counter() - t0) * 1e3
+    return walk, (time.perf_counter() - t0) * 1e3, m
 
 
 def draw(umap: UserMap, walk: Walk, start, goal, planner: str, out: str | Path) -> None:
@@ -203,11 +234,17 @@ def plan_command(args: argparse.Namespace) -> dict:
         raise PlanError(f"{umap.source}: start ({args.start[0]:g}, {args.start[1]:g}) cannot "
                         f"reach goal ({args.goal[0]:g}, {args.goal[1]:g}): no free path joins "
                         "them")
-    walk, ms = run_plan(obstacle, start, goal, args.planner, exact, args.checkpoint,
-                        args.max_steps, args.subgoal)
+    checkpoint = args.checkpoint
+    if getattr(args, "window", None) is not None:
+        if checkpoint:
+            raise PlanError("give --window (a shipped size) or --checkpoint, not both")
+        checkpoint = window_checkpoint(args.planner, args.window)
+    walk, ms, window = run_plan(obstacle, start, goal, args.planner, exact, checkpoint,
+                                args.max_steps, args.subgoal)
     result = {"reached": bool(walk.reached), "path": [umap.to_user(c) for c in walk.cells],
               "length": walk.length * umap.unit, "planner": args.planner, "ms": ms,
               "subgoal": args.subgoal if args.planner in MODELS else None,
+              "window": window, "checkpoint": checkpoint,
               "units": umap.kind, "cell": umap.cell if umap.kind != "cells" else None,
               "map": umap.source, "decisions": walk.decisions, "stopped": walk.reason,
               "start_cell": list(start), "goal_cell": list(goal)}
@@ -229,6 +266,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--planner", default="spt",
                     choices=[*MODELS, *EXACT_DISTANCES, "astar"])
     ap.add_argument("--checkpoint", help="learned planner checkpoint (checkpoints/NAME_nav15)")
+    ap.add_argument("--window", type=int, choices=WINDOWS, default=None,
+                    help="learned planners: the shipped planner trained at this size "
+                    "(checkpoints/NAME_navM; 15 unless a checkpoint is given)")
     ap.add_argument("--resolution", type=float, help="image maps: metres per pixel")
     ap.add_argument("--cell", type=float, default=DatasetSpec.cell,
                     help=f"planning cell, metres ({DatasetSpec.cell})")
@@ -249,6 +289,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(f"{args.planner}: {'reached' if r['reached'] else 'did not reach'} the goal, "
           f"length {r['length']:.2f} {r['units']}, {len(r['path'])} points, {r['ms']:.0f} ms"
+          + (f", {r['window']}x{r['window']} window" if r["window"] else "")
           + ("" if r["reached"] else f" ({r['stopped']})"))
     return 0
 

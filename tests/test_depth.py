@@ -96,8 +96,32 @@ def test_classical_refuses_missing_depth(room, tmp_path):
         evaluate.run(classical_args(room / "r", depth_data=str(tmp_path / "d")))
     with pytest.raises(ValueError, match="needs --depth-checkpoint"):
         evaluate.run(classical_args(room / "r", baseline="classical"))
-    with pytest.raises(ValueError, match="views taken away"):
-        evaluate.run(classical_args(room / "r", depth_data=str(room / "d"), keep_views=0.5))
+
+
+def test_classical_with_partial_views_reads_the_kept_views_only(room):
+    """--keep-views P: the Classical map is the trivial map of the kept cells plus the band
+    points of the kept cells' views: every kept, the same as all views; more kept, more seen."""
+    from e2e.nav.classical import ClassicalMapper
+    from e2e.nav.dataset import used_cells
+    from e2e.nav.scoring import kept_cells
+
+    data = RenderedScenes(room / "r")
+    mapper = ClassicalMapper(str(room / "d"), min_points=128, max_range=1.0)
+    n = len(data.crops[0]["goals"])
+    cells, _ = used_cells(data.crops[0]["cell_index"])
+    every = mapper.obstacles(data, 0, n)
+    np.testing.assert_array_equal(mapper.obstacles(data, 0, n, np.ones(len(cells), bool)), every)
+    assert not mapper.obstacles(data, 0, n, np.zeros(len(cells), bool)).any()
+    part = mapper.obstacles(data, 0, n, kept_cells("a", cells, 0.25, seed=2))
+    assert (part <= every).all() and 0 < part.sum() < every.sum()  # fewer views, fewer points
+    res = {p: evaluate.run(classical_args(room / "r", depth_data=str(room / "d"), keep_views=p,
+                                          keep_seed=2)) for p in (0.25, 0.5, 1.0)}
+    assert res[0.25]["counts"]["faced"] < res[0.5]["counts"]["faced"] < res[1.0]["counts"]["faced"]
+    planner, _ = load_planner("spt", None)
+    trivial = evaluate_scenes("trivial", planner, data, keep_views=0.5, keep_seed=2)
+    assert res[0.5]["counts"]["faced"] == trivial["counts"]["faced"]  # the same cells seen
+    assert res[0.5]["obstacle_recall_faced"] > trivial["obstacle_recall_faced"]
+    assert res[0.5]["unseen_rule"] == {"rule": "obstacle", "from": "the baselines' default"}
 
 
 def test_exact_planner_is_bfs_with_the_goal_free():

@@ -664,6 +664,92 @@ def test_the_true_map_is_where_views_exist_until_views_are_taken_away(rendered, 
     assert res["keep_views"] == 0.5 and res["map_accuracy"] < 1.0
 
 
+def test_a_share_of_views_outside_zero_to_one_is_an_error(rendered, capsys):
+    from e2e import evaluate
+
+    for bad in ("1.5", "0", "-0.5", "half"):
+        with pytest.raises(SystemExit):
+            evaluate.main(["--baseline", "trivial", "--keep-views", bad, "--data",
+                           str(rendered / "r16")])
+        assert "--keep-views" in capsys.readouterr().err
+    planner, _ = load_planner("spt", None)
+    with pytest.raises(ValueError, match=r"in \(0, 1\], got 1.5"):
+        evaluate_scenes("trivial", planner, RenderedScenes(rendered / "r16"), keep_views=1.5)
+
+
+def test_the_views_map_takes_the_unseen_rule_where_no_kept_view_faces(rendered):
+    """With views taken away, the views map calls a cell without views an obstacle where a
+    kept view faces it, and gives the unseen rule's value where none does."""
+    data = RenderedScenes(rendered / "r16")
+    planner, _ = load_planner("spt", None)
+    rows = {rule: evaluate_scenes("views", planner, data, keep_views=0.5, keep_seed=3,
+                                  unseen=rule) for rule in ("obstacle", "free")}
+    assert rows["obstacle"]["counts"] == evaluate_scenes(
+        "views", planner, data, keep_views=0.5, keep_seed=3)["counts"]  # the default
+    ob, fr = rows["obstacle"]["counts"], rows["free"]["counts"]
+    assert fr["faced"] == ob["faced"] and fr["faced_right"] == ob["faced_right"]  # faced alike
+    assert fr["map_right"] != ob["map_right"]  # the unfaced cells differ
+
+
+def test_partial_views_encode_every_view_once_and_score_as_the_direct_path(rendered):
+    """``EncodedViews`` (every used view encoded once per scene) gives the direct path's
+    numbers with all views kept, and evaluate_scenes goes through it with views taken away."""
+    from e2e.nav.scoring import EncodedViews
+
+    data = RenderedScenes(rendered / "r16", image_size=16)
+    mapper = NavMapper(16, unseen="obstacle").eval()
+    planner, _ = load_planner("spt", None)
+    direct = evaluate_scenes(mapper, planner, data)
+    probs = EncodedViews(mapper, data)
+    assert evaluate_scenes(mapper, planner, data, view_probs=probs)["counts"] == direct["counts"]
+    assert len(probs.cache) == len(data)
+    for p in (0.25, 0.5):
+        for rule in ("obstacle", "free"):
+            a = evaluate_scenes(mapper, planner, data, keep_views=p, keep_seed=1, unseen=rule)
+            b = evaluate_scenes(mapper, planner, data, keep_views=p, keep_seed=1, unseen=rule,
+                                view_probs=probs)
+            assert a["counts"] == b["counts"]
+    with pytest.raises(ValueError, match="cells its crops do not use"):
+        probs(0, np.array([10**6]))
+
+
+def test_the_unseen_rule_chosen_on_validation_is_recorded_and_followed(rendered, tmp_path,
+                                                                       capsys):
+    from e2e import evaluate
+
+    train(config(rendered, tmp_path, epochs=1), progress=False)
+    ck = str(tmp_path / "ck" / "e2e")
+    val = str(rendered / "r16")
+    assert evaluate.main(["--checkpoint", ck, "--data", val, "--choose-unseen", "1"]) == 2
+    assert "in (0, 1)" in capsys.readouterr().err
+    assert evaluate.main(["--checkpoint", ck, "--data", val, "--choose-unseen", "0.25", "0.5",
+                          "--keep-seed", "4"]) == 0
+    info = json.loads((tmp_path / "ck" / "e2e.json").read_text())
+    choice = info["unseen_choice"]
+    assert set(choice["chosen"]) == {"0.25", "0.5"} and choice["keep_seed"] == 4
+    for key, rule in choice["chosen"].items():
+        scores = choice["scores"][key]
+        assert set(scores) == {"zero_view", "obstacle", "free"}
+        assert scores[rule]["plan_accuracy"] == max(r["plan_accuracy"] for r in scores.values())
+        assert rule == evaluate.unseen_choice(scores, info["mapper"]["unseen"])
+        out = tmp_path / f"p{key}.json"  # no --unseen: the recorded rule, the recorded score
+        assert evaluate.main(["--checkpoint", ck, "--data", val, "--keep-views", key,
+                              "--keep-seed", "4", "--json", str(out)]) == 0
+        res = json.loads(out.read_text())
+        assert res["unseen_rule"]["rule"] == rule and "chosen on validation" in \
+            res["unseen_rule"]["from"]
+        assert res["plan_accuracy"] == pytest.approx(scores[rule]["plan_accuracy"], abs=1e-12)
+    out = tmp_path / "p075.json"  # a share with no choice: the trained rule, said so
+    assert evaluate.main(["--checkpoint", ck, "--data", val, "--keep-views", "0.75",
+                          "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["unseen_rule"]["rule"] == info["mapper"]["unseen"]
+    assert "no rule recorded for P = 0.75" in res["unseen_rule"]["from"]
+    # a tie keeps the trained rule, whatever the order
+    tie = {r: {"plan_accuracy": 0.5} for r in ("zero_view", "obstacle", "free")}
+    assert evaluate.unseen_choice(tie, "free") == "free"
+
+
 def test_bf16_is_measured_once_and_a_resumed_run_keeps_the_precision_it_started_with(
         rendered, tmp_path, monkeypatch):
     import e2e.train as train_module
@@ -689,3 +775,55 @@ def test_bf16_is_measured_once_and_a_resumed_run_keeps_the_precision_it_started_
     train(config(rendered, fresh, epochs=0.5, bf16=True, val_every=100), progress=False)
     assert asked == [True, False]  # a new run is measured and goes fp32
     assert json.loads((fresh / "run" / "config.json").read_text())["bf16"] is False
+
+
+def test_partial_view_benchmark_scores_every_row_once_and_as_evaluate_does(rendered, tmp_path,
+                                                                         capsys):
+    from e2e import evaluate, partial_views
+
+    train(config(rendered, tmp_path, epochs=1), progress=False)
+    ck = str(tmp_path / "ck" / "e2e")
+    val = str(rendered / "r16")
+    assert evaluate.main(["--checkpoint", ck, "--data", val, "--choose-unseen", "0.5"]) == 0
+    page = tmp_path / "page.md"
+    page.write_text("<!-- partial_r16_s2:start -->\n<!-- partial_r16_s2:end -->\n"
+                    "<!-- partial_r16_s2_scenes:start -->\n<!-- partial_r16_s2_scenes:end -->\n")
+    argv = ["--data", val, "--out", str(tmp_path / "res"), "--keep", "1", "0.5",
+            "--keep-seed", "2", "--mappers", ck, "--depth-checkpoint", "", "--no-bf16",
+            "--readme", str(page)]
+    assert partial_views.main(argv) == 0
+    out = tmp_path / "res" / "r16_s2"
+    names = sorted(f.name for f in out.glob("*.json"))
+    info = json.loads((tmp_path / "ck" / "e2e.json").read_text())
+    chosen = info["unseen_choice"]["chosen"]  # P = 1: the trained rule
+    rules = {"p1": {"obstacle", "free", info["mapper"]["unseen"]},
+             "p05": {"obstacle", "free", chosen["0.5"]}}
+    assert names == sorted([f"{r}_{p}_{u}.json" for r in ("trivial", "views")
+                            for p in ("p1", "p05") for u in ("obstacle", "free")]
+                           + ["oracle_p1.json", "oracle_p05.json"]
+                           + [f"e2e_{p}_{u}.json" for p, us in rules.items() for u in us])
+    stamps = {f: f.stat().st_mtime_ns for f in out.glob("*.json")}
+    capsys.readouterr()
+    assert partial_views.main(argv) == 0  # a rerun scores nothing again
+    assert {f: f.stat().st_mtime_ns for f in out.glob("*.json")} == stamps
+    text = capsys.readouterr().out
+    assert "P = 1 (the paper) | P = 0.5 |" in text and "E2E" not in text
+    # the mapper row is what e2e.evaluate gives with the same share, seed and recorded rule
+    res = json.loads((out / f"e2e_p05_{chosen['0.5']}.json").read_text())
+    direct = tmp_path / "direct.json"
+    assert evaluate.main(["--checkpoint", ck, "--data", val, "--keep-views", "0.5",
+                          "--keep-seed", "2", "--json", str(direct)]) == 0
+    d = json.loads(direct.read_text())
+    assert res["counts"] == d["counts"] and res["unseen_rule"]["rule"] == \
+        d["unseen_rule"]["rule"] == chosen["0.5"] and res["unseen_rule"]["chosen"]
+    other = [u for u in rules["p05"] if u != chosen["0.5"]]
+    assert not any(json.loads((out / f"e2e_p05_{u}.json").read_text())["unseen_rule"]["chosen"]
+                   for u in other)
+    # with all views the views map is the true map, and the tables went into the page
+    views = json.loads((out / "views_p1_obstacle.json").read_text())
+    assert views["map_accuracy"] == 1.0
+    written = page.read_text()
+    assert written.count("| True map + SPT |") == 1 and "| P = 0.5: map / plan (%) | a | b |" \
+        in written
+    assert partial_views.main(["--data", val, "--keep", "1.5"]) == 2
+    assert "(0, 1]" in capsys.readouterr().err

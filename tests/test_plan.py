@@ -186,3 +186,32 @@ def test_spt_on_a_bundled_building(tmp_path):
         assert r["reached"]
         lengths[planner] = r["length"]
     assert lengths["bfs"] > 5 and lengths["spt"] <= 1.5 * lengths["bfs"]
+
+
+def test_a_window_size_picks_the_shipped_planner_of_that_size(tmp_path, monkeypatch, capsys):
+    """--window M plans through checkpoints/NAME_navM; a size not shipped is refused with the
+    sizes that are. The M = 30 planner here is the queue's kept first leg, a stand-in that
+    does not plan well yet: a short step budget, and the window checked, not the walk."""
+    shipped = tmp_path / "shipped"
+    shipped.mkdir()
+    for ext in ("json", "safetensors"):
+        (shipped / f"spt_nav15.{ext}").symlink_to(REPO / "checkpoints" / f"spt_nav15.{ext}")
+        (shipped / f"spt_nav30.{ext}").symlink_to(
+            REPO / "checkpoints" / "archive" / "large" / f"spt_nav30_l1.{ext}")
+    monkeypatch.setenv("SPT_CHECKPOINTS", str(shipped))
+    ros = REPO / "planners" / "real_maps" / "s3dis_area_3" / "area_3.yaml"
+    out = tmp_path / "p.json"
+    for size in (None, 15, 30):
+        flag = [] if size is None else ["--window", str(size)]
+        assert plan_main([str(ros), "--start", "3.0", "7.7", "--goal", "20.0", "0.0",
+                          "--json", str(out), "--max-steps", "5", *flag]) == 0
+        r = json.loads(out.read_text())
+        assert r["window"] == (size or 15) and r["decisions"] <= 5
+    assert r["checkpoint"].endswith("spt_nav30") and "30x30 window" in capsys.readouterr().out
+    code = plan_main([str(ros), "--start", "3.0", "7.7", "--goal", "20.0", "0.0",
+                      "--window", "50"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--window 50: no spt planner of that size" in err and "15, 30" in err
+    assert plan_main([str(ros), "--start", "3.0", "7.7", "--goal", "20.0", "0.0", "--window",
+                      "30", "--planner", "bfs"]) == 2
+    assert "plans on the whole map" in capsys.readouterr().err

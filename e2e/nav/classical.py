@@ -1,13 +1,15 @@
 """The Classical baseline of the paper's Table 3: depth -> points -> map -> exact planner.
 
 For each crop, the depth of its own views (its navigable cells' four views: what a mapper
-is given) is back-projected with open3d into world points at the dataset's camera; a cell
-holding at least ``min_points`` points in the slicer's 0.1-1.5 m height band (within
-``max_range`` m of the camera) is an obstacle. Every other cell follows the same rule as the
-mapper's ``--unseen obstacle`` and the trivial map: free when a navigable cell of the crop
-faces it, else an obstacle. The map goes to the exact planner (breadth-first search, the
-goal cell taken as free). The depth is either a :class:`e2e.nav.depth.DepthNet`'s, predicted from
-the RGB views (``--baseline classical --depth-checkpoint``), or the renderer's
+is given; with ``--keep-views P`` the kept cells' views only) is back-projected with open3d
+into world points at the dataset's camera; a cell holding at least ``min_points`` points in
+the slicer's 0.1-1.5 m height band (within ``max_range`` m of the camera) is an obstacle.
+Every other cell follows the same rule as the mapper's ``--unseen`` and the trivial map:
+free when a navigable cell of the crop (a kept one) faces it, else the unseen rule (an
+obstacle unless ``--unseen free``). The map goes to the exact planner (breadth-first
+search, the goal cell taken as free). The depth is either a
+:class:`e2e.nav.depth.DepthNet`'s, predicted from the RGB views (``--baseline classical
+--depth-checkpoint``), or the renderer's
 (``--baseline classical-rendered --depth-data``, an upper bound on what the pipeline can do).
 """
 
@@ -104,8 +106,11 @@ class ClassicalMapper:
                                     "crops' (render it with --cells larger than the scene)")
         return depth[row[cells]].astype(np.float32)
 
-    def obstacles(self, data: RenderedScenes, s: int, n: int) -> np.ndarray:
-        """uint8 (n, M, M): 1 where the first n crops of scene s see band points."""
+    def obstacles(self, data: RenderedScenes, s: int, n: int, kept: np.ndarray | None = None
+                  ) -> np.ndarray:
+        """uint8 (n, M, M): 1 where the first n crops of scene s see band points; with
+        ``kept`` (bool over the cells those crops use, ``e2e.nav.scoring.kept_cells``), through
+        the views of the kept cells only."""
         crops = data.crops[s]
         cells, local = used_cells(crops["cell_index"][:n])
         key = (str(data.dirs[s]), n, self.max_range)
@@ -118,6 +123,8 @@ class ClassicalMapper:
         out = np.zeros((n, m, m), np.uint8)
         for i in range(n):
             views = np.unique(local[i][local[i] >= 0])
+            if kept is not None:
+                views = views[kept[views]]
             counts = evidence.crop_counts(views, tuple(crops["window"][i]),
                                           int(crops["rotation"][i]), m)
             out[i] = counts >= self.min_points

@@ -99,6 +99,56 @@ def drop_views(cells: np.ndarray, local: np.ndarray, kept: np.ndarray
     return cells[kept], renumber[local]
 
 
+def share_kept(p: float) -> str:
+    """The key of a share of views kept in records (``0.5``, ``0.25``, ``1``)."""
+    return f"{p:g}"
+
+
+def recorded_unseen(info: dict, keep_views: float) -> tuple[str | None, str]:
+    """The unseen rule a navigation checkpoint's record chose on validation for this share of
+    views kept (``e2e.evaluate --choose-unseen``), and where it came from; (None, why) where
+    the record has no choice for it (the mapper's trained rule then applies)."""
+    chosen = info.get("unseen_choice", {}).get("chosen", {})
+    key = share_kept(keep_views)
+    if key in chosen:
+        return chosen[key], f"chosen on validation for P = {key} (e2e.evaluate --choose-unseen)"
+    if keep_views == 1:
+        return None, "the mapper's trained rule (all views)"
+    return None, (f"no rule recorded for P = {key} (recorded: {', '.join(chosen) or 'none'}); "
+                  "the mapper's trained rule")
+
+
+class EncodedViews:
+    """``evaluate_scenes``'s ``view_probs`` for a NavMapper: per scene, the obstacle
+    probabilities of every view that the first ``max_maps`` crops use, encoded once and kept,
+    from which any share of views kept reads its cells' rows. Scoring many shares or rules
+    then encodes each view once, and a share's numbers do not depend on how many views were
+    encoded together (``e2e.evaluate --keep-views`` goes through it too)."""
+
+    def __init__(self, mapper: NavMapper, data: RenderedScenes, max_maps: int = 0,
+                 chunk: int = 256, bf16: bool = False) -> None:
+        self.mapper, self.data, self.max_maps = mapper, data, max_maps
+        self.chunk, self.bf16 = chunk, bf16
+        self.device = next(mapper.parameters()).device
+        self.cache: dict[int, tuple[np.ndarray, torch.Tensor]] = {}
+        with torch.no_grad():
+            self.zero = torch.sigmoid(mapper.zero_logit()).cpu()
+
+    def __call__(self, s: int, cells: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        if s not in self.cache:
+            crops = self.data.crops[s]
+            n = min(len(crops["goals"]), self.max_maps or len(crops["goals"]))
+            every, _ = used_cells(crops["cell_index"][:n])
+            images = torch.from_numpy(self.data.views(s, every, keep=False)).to(self.device)
+            logits = self.mapper.encode(images.flatten(0, 1), self.chunk, self.bf16)
+            self.cache[s] = (every, torch.sigmoid(logits).view(-1, 4).cpu())
+        every, probs = self.cache[s]
+        rows = np.searchsorted(every, cells)
+        if len(cells) and ((rows >= len(every)).any() or (every[rows] != cells).any()):
+            raise ValueError(f"scene {self.data.names[s]}: asked for cells its crops do not use")
+        return probs[torch.from_numpy(rows)], self.zero
+
+
 def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: RenderedScenes,
                     max_maps: int = 0, batch: int = 64, chunk: int = 256, bf16: bool = False,
                     progress: bool = False, unseen: str | None = None,
@@ -108,7 +158,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     ``mapper`` may also be ``"oracle"`` (the true map goes to the planner), ``"trivial"``
     (a cell is free when a navigable cell inside the crop faces it, else an obstacle) or an
     ``e2e.nav.classical.ClassicalMapper`` (the trivial map plus the cells its depth sees occupied).
-    ``unseen`` overrides the mapper's rule for cells no navigable neighbour faces.
+    ``unseen`` overrides the mapper's rule for cells no navigable neighbour faces (for the
+    "views" map: the cells without views that no kept view faces).
     ``view_probs(s, cells)``, where given, supplies a NavMapper's per-view probabilities
     (len(cells), 4) and the zero image's for scene ``s`` in place of encoding the views
     (``e2e.evaluate --calibrate`` scores many settings from one encoding).
@@ -118,7 +169,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
     views of that fraction of the navigable cells only (``kept_cells``, seeded by
     ``keep_seed``), the others looking like cells without views: then where views exist no
     longer tells the map, and a mapper must read the cells it is not given from the images
-    of their neighbours; the true map is the same.
+    of their neighbours; the true map is the same. The Classical mapper then reads the depth
+    of the kept cells' views only.
     Returns the ``e2e.evaluate`` fields: map_accuracy, plan_accuracy, mse, maps, cells,
     ms_per_map (all time, views decoded and encoded included, over all maps), by_scene, and
     map_accuracy_faced: over the cells that some navigable cell of the crop faces only (all
@@ -133,27 +185,29 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
 
     from e2e.nav.classical import ClassicalMapper
 
+    if not 0 < keep_views <= 1:
+        raise ValueError(f"the share of views kept must be in (0, 1], got {keep_views}")
     device = next(iter(planner.parameters()), torch.zeros(0)).device
     planner.eval()
     if isinstance(mapper, NavMapper):
         mapper.eval()
     rule = unseen or (mapper.cfg.unseen if isinstance(mapper, NavMapper) else "obstacle")
     unseen = unseen_value(rule)
+    if isinstance(mapper, NavMapper) and view_probs is None and keep_views < 1:
+        view_probs = EncodedViews(mapper, data, max_maps, chunk, bf16)
     scorer, t0 = Scorer(), time.perf_counter()
     m = 0
     for s in tqdm(range(len(data)), disable=not progress, desc="scenes", unit="scene"):
         crops = data.crops[s]
         n = min(len(crops["goals"]), max_maps or len(crops["goals"]))
         cells, local = used_cells(crops["cell_index"][:n])
+        kept = None
         if keep_views < 1:
-            if isinstance(mapper, ClassicalMapper):
-                raise ValueError("the classical baseline reads every crop's own views: it "
-                                 "cannot be scored with views taken away (keep_views < 1)")
-            cells, local = drop_views(cells, local, kept_cells(data.names[s], cells,
-                                                               keep_views, keep_seed))
+            kept = kept_cells(data.names[s], cells, keep_views, keep_seed)
+            cells, local = drop_views(cells, local, kept)
         evidence = None
         if isinstance(mapper, ClassicalMapper):  # the trivial map + band-point obstacles
-            evidence = torch.from_numpy(mapper.obstacles(data, s, n)).float()
+            evidence = torch.from_numpy(mapper.obstacles(data, s, n, kept)).float()
         if mapper in ("trivial", "views") or evidence is not None:  # every view says free
             probs, zero = torch.zeros(len(cells), 4), torch.zeros(())
         elif view_probs is not None:
@@ -171,7 +225,11 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
                 if mapper == "oracle":
                     pred_map = torch.from_numpy(true_map).float().to(device)
                 elif mapper == "views":  # free exactly where a cell has views
-                    pred_map = torch.from_numpy(local[sl] < 0).float().to(device)
+                    index = torch.from_numpy(local[sl]).to(device)
+                    pred_map = (index < 0).float()
+                    if unseen is not None:  # cells without views that no kept view faces
+                        known = (index >= 0) | faced_cells(index)
+                        pred_map = torch.where(known, pred_map, torch.full_like(pred_map, unseen))
                 else:
                     pred_map = crop_maps(probs.to(device), zero.to(device),
                                          torch.from_numpy(local[sl]).to(device),
