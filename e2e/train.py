@@ -81,7 +81,15 @@ from e2e.model import (
 )
 from e2e.nav.dataset import RenderedDataError, RenderedScenes, augment_views, used_cells
 from e2e.nav.flips import RULES, flip_surrogate, without_goals
-from e2e.nav.mapper import NavMapper, crop_maps, faced_cells, mapper_bf16, norm_layers, unseen_value
+from e2e.nav.mapper import (
+    UNSEEN,
+    NavMapper,
+    crop_maps,
+    faced_cells,
+    mapper_bf16,
+    norm_layers,
+    unseen_value,
+)
 from e2e.nav.scoring import evaluate_scenes
 from e2e.render_dataset import DEFAULT_OUT as DEFAULT_DATA
 from planners.allocator import keep_freed_memory
@@ -167,6 +175,14 @@ class E2EConfig:
     chunk: int = 128  # images per mapper forward
     cache_gb: float = 6.0  # decoded training views kept in memory
     select: str = "plan_accuracy"  # the validation metric the shipped checkpoint is best on
+    # partial views: each training crop keeps each of its cells' views with a share P drawn
+    # per crop uniformly in [keep_views_min, keep_views_max] (1, 1: every view, the paper's)
+    keep_views_min: float = 1.0
+    keep_views_max: float = 1.0
+    # validation with this share of the cells' views kept (keep seed 0, e2e.evaluate's), the
+    # cells no kept view faces by val_unseen ("": the mapper's rule)
+    val_keep_views: float = 1.0
+    val_unseen: str = ""
     val_every: int = 0  # steps; 0 = once per epoch
     val_maps: int = 0  # validation crops per scene; 0 = all
     save_every: int = 20
@@ -217,10 +233,24 @@ def group_batch(data: RenderedScenes, s: int, pick: np.ndarray, cfg: E2EConfig,
     images = torch.from_numpy(data.views(s, cells)).flatten(0, 1)  # (4 U, S, S, 3)
     if cfg.augment:
         images = augment_views(images, cfg.augment, rng)
+    if cfg.keep_views_min < 1:  # drawn after the augmentation: the same images either way
+        local = drop_crop_views(local, len(cells), cfg.keep_views_min, cfg.keep_views_max,
+                                rng)
     return {"images": images, "local": torch.from_numpy(local),
             "rotation": torch.from_numpy(crops["rotation"][pick]),
             "goals": torch.from_numpy(crops["goals"][pick]).long(),
             "dist": torch.from_numpy(crops["dist"][pick]).float()}
+
+
+def drop_crop_views(local: np.ndarray, n_cells: int, low: float, high: float,
+                    rng: np.random.Generator) -> np.ndarray:
+    """``local`` (crops, M, M; -1: no views) with each crop's cells kept by a share P drawn
+    for that crop uniformly in [low, high], each cell by a draw of its own (a cell two crops
+    use may be kept in one and not the other); the others lose their views (-1)."""
+    share = rng.uniform(low, high, size=len(local))
+    keep = rng.random((len(local), n_cells)) < share[:, None]
+    crop = np.arange(len(local))[:, None, None]
+    return np.where((local >= 0) & keep[crop, np.maximum(local, 0)], local, -1)
 
 
 def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EConfig,
@@ -353,7 +383,9 @@ class NavTask:
 
     def validate(self, mapper: NavMapper, planner: nn.Module) -> dict:
         return evaluate_scenes(mapper, planner, self.val, self.cfg.val_maps,
-                               chunk=self.cfg.chunk, bf16=self.cfg.bf16)
+                               chunk=self.cfg.chunk, bf16=self.cfg.bf16,
+                               keep_views=self.cfg.val_keep_views,
+                               unseen=self.cfg.val_unseen or None)
 
 
 class ArmTask:
@@ -476,6 +508,13 @@ def build(cfg: E2EConfig, device: torch.device):
         raise ValueError("--estimator flip plans without gradient: it needs --freeze")
     if cfg.flip_pos_weight <= 0:
         raise ValueError(f"--flip-pos-weight must be positive, not {cfg.flip_pos_weight}")
+    if not 0 < cfg.keep_views_min <= cfg.keep_views_max <= 1:
+        raise ValueError(f"--keep-views-min {cfg.keep_views_min} / --keep-views-max "
+                         f"{cfg.keep_views_max}: shares with 0 < min <= max <= 1")
+    if not 0 < cfg.val_keep_views <= 1:
+        raise ValueError(f"--val-keep-views {cfg.val_keep_views}: a share in (0, 1]")
+    if cfg.val_unseen not in ("", *UNSEEN):
+        raise ValueError(f"--val-unseen {cfg.val_unseen!r}: one of {', '.join(UNSEEN)} (or '')")
     if cfg.norm == "frozen" and not (cfg.init_trunk or cfg.init):
         raise ValueError("--norm frozen keeps BatchNorm on its running statistics: start the "
                          "trunk from a trained one (--init-trunk or --init)")
@@ -520,10 +559,11 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     the same planner checkpoint); what the new checkpoint records of it."""
     start, _, info = load_e2e(path, kind=kind_of(mapper))
     weights = stem(path).with_suffix(".safetensors")
-    # ``binary`` (soft or thresholded map to the planner) and the test-time views change no
-    # weight: a mapper shipped thresholded (``e2e.evaluate --choose-binary``) may go on
-    # training soft, and the reverse
-    free = dict.fromkeys(("binary", "turns", "mirror"))
+    # ``binary`` (soft or thresholded map to the planner), the rule for cells no view faces
+    # and the test-time views change no weight: a mapper shipped thresholded (``e2e.evaluate
+    # --choose-binary``) may go on training soft, one trained with every view may go on with
+    # partial views and the unseen cells free, and the reverse
+    free = dict.fromkeys(("binary", "unseen", "turns", "mirror"))
     # an arm mapper without the fine windows may start one with them (added at zero), not
     # the reverse (its windows' weights would be lost)
     added = not start.config.get("fine", False) and mapper.config.get("fine", False)

@@ -827,3 +827,37 @@ def test_partial_view_benchmark_scores_every_row_once_and_as_evaluate_does(rende
         in written
     assert partial_views.main(["--data", val, "--keep", "1.5"]) == 2
     assert "(0, 1]" in capsys.readouterr().err
+
+
+def test_training_with_partial_views_drops_views_per_crop_and_validates_partially(rendered,
+                                                                                  tmp_path):
+    from e2e.train import drop_crop_views, group_batch
+
+    local = np.array([[[0, 1], [2, -1]], [[1, 2], [-1, 0]]])
+    rng = np.random.default_rng(0)
+    out = drop_crop_views(np.repeat(local, 200, 0), 3, 0.5, 0.5, rng)
+    assert ((out == -1) | (out == np.repeat(local, 200, 0))).all()  # kept or dropped, never moved
+    kept = (out >= 0).sum() / (np.repeat(local, 200, 0) >= 0).sum()
+    assert 0.45 < kept < 0.55
+    assert (drop_crop_views(local, 3, 1.0, 1.0, rng) == local).all()
+    # a cell two crops use is kept or not in each of them apart
+    both = drop_crop_views(np.repeat(local[:1], 400, 0), 3, 0.5, 0.5, rng)
+    assert 0 < (both[:, 0, 0] >= 0).mean() < 1
+    # the images of a step do not depend on dropping; the index does
+    data = RenderedScenes(rendered / "r16")
+    pick = np.arange(4)
+    plain = group_batch(data, 0, pick, config(rendered, tmp_path), np.random.default_rng(3))
+    part = group_batch(data, 0, pick, config(rendered, tmp_path, keep_views_min=0.3,
+                                             keep_views_max=0.6), np.random.default_rng(3))
+    assert torch.equal(plain["images"], part["images"])
+    assert ((part["local"] == plain["local"]) | (part["local"] == -1)).all()
+    assert (part["local"] >= 0).sum() < (plain["local"] >= 0).sum()
+    train(config(rendered, tmp_path, epochs=1, keep_views_min=0.3, keep_views_max=0.6,
+                 val_keep_views=0.5, val_unseen="free"), progress=False)
+    info = json.loads((tmp_path / "ck" / "e2e.json").read_text())
+    assert info["training"]["keep_views_min"] == 0.3 and info["training"]["val_keep_views"] == 0.5
+    mapper, planner, _ = load_e2e(tmp_path / "ck" / "e2e")
+    again = evaluate_scenes(mapper, planner, data, keep_views=0.5, unseen="free")
+    assert again["plan_accuracy"] == pytest.approx(info["validation"]["plan_accuracy"], abs=1e-9)
+    with pytest.raises(ValueError, match="0 < min <= max <= 1"):
+        train(config(rendered, tmp_path, keep_views_min=0.8, keep_views_max=0.5), progress=False)
