@@ -37,6 +37,7 @@ from e2e.anytime.agent import (
     AnytimeScene,
     DepthObserver,
     Result,
+    RGBObserver,
     load_scene,
     run_episode,
     sample_episodes,
@@ -53,6 +54,9 @@ LEARNED = ("spt", "gppn", "vin")
 CHECKOUT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENES = ("scenes/test/bookstore", "scenes/test/cafe", "scenes/unseen/clearpath_office")
 WINDOW = 15  # M of the exact window planner (the shipped learned planners' size)
+#: ``--observe rgb``'s defaults (experiments/anytime_rgb_choice.sh, on scenes/val)
+RGB_MAX_RANGE = 2.0
+RGB_MIN_POINTS = 1
 
 
 def scene_meshes(paths: list[str]) -> list[Path]:
@@ -133,23 +137,52 @@ def summarise(results: list[Result], episodes: list[dict]) -> dict:
             "ms_per_decision": 1000 * sum(r.seconds for r in results) / max(decisions, 1)}
 
 
+def depth_network(path: str, threads: int = 0):
+    """``RGBObserver``'s ``depth_of`` from a depth checkpoint (``e2e.nav.depth``): the views
+    resized to the network's input as the datasets' loader does, then its predicted depth."""
+    import torch
+
+    from e2e.nav.dataset import resize_views
+    from e2e.nav.depth import load_depthnet
+
+    net, info = load_depthnet(path)
+    net.eval()
+
+    def depth_of(images: np.ndarray) -> np.ndarray:
+        views = resize_views(images, net.cfg.image_size)
+        with torch.no_grad():
+            return net.predict(torch.from_numpy(views), bf16=False).numpy()
+
+    return depth_of, {"depth_checkpoint": str(path), "depth_validation": info.get("validation")}
+
+
+def make_observer(observe: str, scene: AnytimeScene, rgb: dict | None = None):
+    """The observer of ``--observe`` for a scene (None: the oracle, run_episode's default)."""
+    if observe == "depth":
+        return DepthObserver(scene)
+    if observe == "rgb":
+        return RGBObserver(scene, rgb["depth_of"], max_range=rgb["max_range"],
+                           min_points=rgb["min_points"])
+    return None
+
+
 def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict],
-                pattern: str, budget: int, observe: str = "oracle", progress: bool = True
-                ) -> tuple[dict, list[Result]]:
+                pattern: str, budget: int, observe: str = "oracle", progress: bool = True,
+                rgb: dict | None = None) -> tuple[dict, list[Result]]:
     from tqdm import tqdm
 
     planner, full, info = make_planner(name, pattern)
-    results, observer = [], None  # depth: one renderer at a time, for the current scene
+    results, observer = [], None  # depth / rgb: one renderer at a time, the current scene's
     try:
         for e in tqdm(episodes, desc=name, unit="episode", disable=not progress):
             scene = scenes[e["scene"]]
-            if observe == "depth" and not full and (observer is None or
-                                                   observer.scene is not scene):
+            if observe != "oracle" and not full and (observer is None or
+                                                    observer.scene is not scene):
                 if observer is not None:
                     observer.close()
-                observer = DepthObserver(scene)
+                observer = make_observer(observe, scene, rgb)
             results.append(run_episode(scene, e, planner, full, budget,
-                                       observe=observer if observe == "depth" else None)[0])
+                                       observe=None if full else observer)[0])
     finally:
         if observer is not None:
             observer.close()
@@ -256,20 +289,38 @@ def planner_run(name: str, args: argparse.Namespace, scenes: dict, episodes: lis
     """One planner's result on the episodes: read back from OUT_DIR/results/NAME.json when
     that was written for the same episodes, budget, checkpoints and observation, else run."""
     cache = out_dir / "results" / f"{name}.json"
+    rgb = rgb_settings(args)
     if cache.exists():
         saved = json.loads(cache.read_text())
         if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
                 saved.get("checkpoint_pattern") == args.checkpoint_pattern and \
-                saved.get("observe", "oracle") == args.observe:
+                saved.get("observe", "oracle") == args.observe and \
+                saved.get("rgb") == (rgb and {k: rgb[k] for k in RGB_KEYS}):
             return saved["result"]
+    if rgb is not None:
+        rgb["depth_of"], record = depth_network(args.depth_checkpoint)
     res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget,
-                         args.observe)
+                         args.observe, rgb=rgb)
+    if rgb is not None:
+        res["rgb"] = {**{k: rgb[k] for k in RGB_KEYS}, **record}
     atomic_write(cache, lambda t: Path(t).write_text(json.dumps(
         {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
-         "checkpoint_pattern": args.checkpoint_pattern, "result": res})))
+         "checkpoint_pattern": args.checkpoint_pattern,
+         "rgb": rgb and {k: rgb[k] for k in RGB_KEYS}, "result": res})))
     print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
           f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
     return res
+
+
+#: The settings of ``--observe rgb`` a cached result must share.
+RGB_KEYS = ("depth_checkpoint", "max_range", "min_points")
+
+
+def rgb_settings(args: argparse.Namespace) -> dict | None:
+    if args.observe != "rgb":
+        return None
+    return {"depth_checkpoint": args.depth_checkpoint, "max_range": args.rgb_max_range,
+            "min_points": args.rgb_min_points}
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -282,9 +333,19 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--checkpoint-pattern", default="checkpoints/{name}_nav15_fmm",
                     help="learned planners' checkpoints ({name}: spt, gppn, vin)")
     ap.add_argument("--budget", type=int, default=BUDGET, help="decisions per episode")
-    ap.add_argument("--observe", choices=("oracle", "depth"), default="oracle",
+    ap.add_argument("--observe", choices=("oracle", "depth", "rgb"), default="oracle",
                     help="oracle: the true map in line of sight within 3 m; depth: four "
-                    "rendered depth images back-projected with open3d (e2e.anytime.agent)")
+                    "rendered depth images back-projected with open3d; rgb: four RGB views, "
+                    "their depth predicted by --depth-checkpoint, back-projected likewise "
+                    "(e2e.anytime.agent)")
+    ap.add_argument("--depth-checkpoint", default="checkpoints/depth_nav64",
+                    help="--observe rgb: the depth network (e2e.nav.depth)")
+    ap.add_argument("--rgb-max-range", type=float, default=RGB_MAX_RANGE,
+                    help="--observe rgb: predicted depth used up to this many metres along "
+                    f"the camera axis ({RGB_MAX_RANGE}, chosen on the validation scenes)")
+    ap.add_argument("--rgb-min-points", type=int, default=RGB_MIN_POINTS,
+                    help="--observe rgb: band points (2.5 cm voxels) that make a cell an "
+                    f"obstacle ({RGB_MIN_POINTS}, chosen on the validation scenes)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", default="runs/anytime",
                     help="episodes, per-planner results, slices, plots")
@@ -333,7 +394,8 @@ def main(argv: list[str] | None = None) -> int:
                   out_dir / f"{gif}_episode.gif", args.budget)
     report = {
         "episodes": episodes, "episodes_hash": key, "seed": args.seed, "budget": args.budget,
-        "observe": args.observe, "sense_radius_m": SENSE_RADIUS, "success_radius_m": SUCCESS_RADIUS,
+        "observe": args.observe, "rgb": rgb_settings(args), "sense_radius_m": SENSE_RADIUS,
+        "success_radius_m": SUCCESS_RADIUS,
         "reach": REACH, "moves": (2 * REACH + 1) ** 2 - 1, "geodesic_m": list(GEODESIC),
         "checkpoint_pattern": args.checkpoint_pattern,
         "planners": {n: {k: v for k, v in r.items() if k != "results"} for n, r in runs.items()},

@@ -212,3 +212,49 @@ def test_the_depth_map_of_simple_room_agrees_with_its_slice(tmp_path):
         assert walls >= 10  # some places see walls (one of the three is open floor within 3 m)
     finally:
         observer.close()
+
+
+@pytest.mark.skipif(not SIMPLE_ROOM.is_dir(), reason="bundled test meshes not found")
+def test_rgb_observation_with_a_perfect_depth_function_is_the_depth_observation(tmp_path):
+    """RGBObserver reads colour views only; given a depth function that returns the rendered
+    depth of the same camera, it marks what DepthObserver marks. The shipped depth network's
+    observation marks free and obstacle cells (how well it maps: the anytime table). One
+    renderer at a time, as the agent has."""
+    from e2e.anytime.agent import RGBObserver
+    from renderers.settings import COMPASS, ViewSettings
+
+    scene = load_scene(SIMPLE_ROOM / "simple_room.glb", tmp_path)
+    settings = ViewSettings(image_size=64)
+    cells = np.argwhere(scene.coarse.navigable)
+    places = [scene.centre(tuple(c)) for c in
+              cells[np.random.default_rng(1).choice(len(cells), 3, replace=False)]]
+
+    def observe(observer) -> list[np.ndarray]:
+        out = []
+        try:
+            for pos in places:
+                observer.at = pos
+                known = np.full(scene.true_map.shape, UNKNOWN, np.int8)
+                observer(known, pos)
+                out.append(known)
+        finally:
+            observer.close()
+        return out
+
+    seen: list[np.ndarray] = []
+
+    def rendered(images):  # the views' own depth, rendered at the poses they came from
+        seen.append(images)
+        pos = rgb.at
+        eye = np.array([pos[0], pos[1], scene.coarse.floor_z + settings.camera_height])
+        return np.stack([rgb.renderer.render(eye, d, depth=True, pitch=settings.pitch)[1]
+                         for d in COMPASS])
+
+    expected = observe(DepthObserver(scene, settings=settings))
+    rgb = RGBObserver(scene, rendered, max_range=SENSE_RADIUS / 0.5, settings=settings)
+    for a, b in zip(expected, observe(rgb), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert len(seen) == 3 and seen[0].shape == (4, 64, 64, 3) and seen[0].dtype == np.uint8
+    depth_of, _ = anytime_eval.depth_network("checkpoints/depth_nav64")
+    for known in observe(RGBObserver(scene, depth_of)):
+        assert (known == 0).any() and (known == OBSTACLE).any()

@@ -12,7 +12,12 @@ Each decision the agent
    1.25 m up, 30 degrees down), back-projects them with open3d into a point cloud and,
    within 3 m of the agent, marks cells holding points in the slicer's height band
    obstacles and cells holding floor points (within 5 cm of the floor) and no such point
-   free;
+   free; ``rgb`` (:class:`RGBObserver`) renders no depth: the four RGB views of the rendered
+   datasets' camera (128 px) go through a depth network (the shipped
+   ``checkpoints/depth_nav64``, given by ``e2e.anytime_eval``), whose predicted depth is
+   back-projected and marked the same way, up to ``max_range`` m along the camera axis and
+   with ``min_points`` band points to call a cell an obstacle (chosen on the validation
+   scenes);
 2. **plans** with a :class:`planners.windowed.WindowedPlanner` on the partial map (unknown
    cells planned as free; the agent's and the goal's cells always free): a learned planner
    of size M in the M x M window around the agent, the goal projected into the window by the
@@ -153,6 +158,7 @@ class DepthObserver:
     offscreen context."""
 
     FLOOR_TOLERANCE = 0.05  # m: points this close to the floor are floor
+    min_points = 1  # band points (2.5 cm voxels) that make a cell an obstacle
 
     def __init__(self, scene: AnytimeScene, radius: float = SENSE_RADIUS,
                  settings=None, gl: str = "auto") -> None:
@@ -193,8 +199,9 @@ class DepthObserver:
         ok = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
         band = ok & (height >= self.band[0]) & (height <= self.band[1])
         floor = ok & (np.abs(height) <= self.FLOOR_TOLERANCE)
-        obstacle = np.zeros(known.shape, bool)
-        obstacle[rows[band], cols[band]] = True
+        counts = np.zeros(known.shape, np.int64)
+        np.add.at(counts, (rows[band], cols[band]), 1)
+        obstacle = counts >= self.min_points
         free = np.zeros(known.shape, bool)
         free[rows[floor], cols[floor]] = True
         known[free & ~obstacle & (known == UNKNOWN)] = FREE
@@ -202,6 +209,42 @@ class DepthObserver:
 
     def close(self) -> None:
         self.renderer.close()
+
+
+class RGBObserver(DepthObserver):
+    """``--observe rgb``: the partial map from RGB alone (see the module docstring).
+    ``depth_of`` maps the four views, uint8 (4, S, S, 3) at the datasets' camera, to depth in
+    metres (4, D, D) (a depth network's prediction); nothing rendered but colour is used."""
+
+    def __init__(self, scene: AnytimeScene, depth_of, radius: float = SENSE_RADIUS,
+                 max_range: float = 2.0, min_points: int = 1, settings=None,
+                 gl: str = "auto") -> None:
+        from renderers.settings import ViewSettings
+
+        super().__init__(scene, radius, settings or ViewSettings(), gl)
+        self.depth_of, self.max_range, self.min_points = depth_of, max_range, min_points
+
+    def views(self, pos: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The four RGB views (4, S, S, 3) at ``pos`` and their camera poses."""
+        from renderers.offscreen import camera_pose
+        from renderers.settings import COMPASS
+
+        eye = np.array([pos[0], pos[1], self.scene.coarse.floor_z + self.settings.camera_height])
+        images = [self.renderer.render(eye, d, pitch=self.settings.pitch) for d in COMPASS]
+        return np.stack(images), [camera_pose(eye, d, self.settings.pitch) for d in COMPASS]
+
+    def points(self, pos: np.ndarray) -> np.ndarray:
+        import open3d as o3d
+
+        from renderers.offscreen import backproject_open3d
+
+        images, poses = self.views(pos)
+        depth = np.asarray(self.depth_of(images), np.float32)
+        parts = [backproject_open3d(d, pose, self.settings.hfov, self.max_range)
+                 for d, pose in zip(depth, poses, strict=True)]
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(parts)))
+        pts = np.asarray(cloud.voxel_down_sample(0.025).points)
+        return pts[np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.radius]
 
 
 def move_straight(scene: AnytimeScene, pos: np.ndarray, target: np.ndarray,
