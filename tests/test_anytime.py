@@ -160,7 +160,7 @@ def test_same_seed_same_episodes_and_results(tmp_path, monkeypatch):
     # unless a setting of the result changed (here the budget)
     ran = []
 
-    def refuse(name, *rest):
+    def refuse(name, *rest, **kw):
         ran.append(name)
         raise RuntimeError("ran again")
 
