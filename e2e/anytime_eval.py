@@ -239,12 +239,14 @@ def plot_trajectories(scenes: dict[str, AnytimeScene], episodes: list[dict],
 
 
 def write_gif(scene: AnytimeScene, episode: dict, planner: WindowedPlanner, out: Path,
-              budget: int) -> Result:
-    """An animated GIF of one episode: the partial map growing, the window, each target."""
+              budget: int, observe=None) -> Result:
+    """An animated GIF of one episode: the partial map growing, the window, each target;
+    ``observe``: the observer (default the oracle)."""
     import cv2
     from PIL import Image
 
-    result, frames = run_episode(scene, episode, planner, False, budget, keep_frames=True)
+    result, frames = run_episode(scene, episode, planner, False, budget, keep_frames=True,
+                                 observe=observe)
     c = scene.coarse
     scale = max(2, 360 // max(c.navigable.shape))
     goal = scene.cell(np.array(episode["goal"]))
@@ -353,8 +355,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--json", default=None, help="default OUT_DIR/anytime.json")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
-                    help="an animated GIF (oracle observation) of the first learned planner's "
-                    "longest success among the first 20 episodes")
+                    help="an animated GIF (the --observe observation) of the first learned "
+                    "planner's longest success among the first 20 episodes")
     return ap.parse_args(argv)
 
 
@@ -390,8 +392,18 @@ def main(argv: list[str] | None = None) -> int:
         planner, _, _ = make_planner(gif, args.checkpoint_pattern)
         res = runs[gif]["results"][:20]
         i = max(range(len(res)), key=lambda j: (res[j]["success"], res[j]["decisions"]))
-        write_gif(scenes[episodes[i]["scene"]], episodes[i], planner,
-                  out_dir / f"{gif}_episode.gif", args.budget)
+        scene = scenes[episodes[i]["scene"]]
+        rgb = rgb_settings(args)
+        if rgb is not None:
+            rgb["depth_of"], _ = depth_network(args.depth_checkpoint)
+        observer = make_observer(args.observe, scene, rgb)
+        name = f"{gif}_episode.gif" if args.observe == "oracle" else \
+            f"{gif}_{args.observe}_episode.gif"
+        try:
+            write_gif(scene, episodes[i], planner, out_dir / name, args.budget, observer)
+        finally:
+            if observer is not None:
+                observer.close()
     report = {
         "episodes": episodes, "episodes_hash": key, "seed": args.seed, "budget": args.budget,
         "observe": args.observe, "rgb": rgb_settings(args), "sense_radius_m": SENSE_RADIUS,
