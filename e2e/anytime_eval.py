@@ -163,7 +163,23 @@ def make_observer(observe: str, scene: AnytimeScene, rgb: dict | None = None):
     if observe == "rgb":
         return RGBObserver(scene, rgb["depth_of"], max_range=rgb["max_range"],
                            min_points=rgb["min_points"])
+    if observe == "none":
+        return Blind(scene)
     return None
+
+
+class Blind:
+    """``--observe none``: nothing sensed; the agent learns of an obstacle only by bumping
+    into it (the controller marks the cell): the row every sensor must beat."""
+
+    def __init__(self, scene: AnytimeScene) -> None:
+        self.scene = scene
+
+    def __call__(self, known: np.ndarray, pos: np.ndarray) -> None:
+        return None
+
+    def close(self) -> None:
+        return None
 
 
 def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict],
@@ -335,11 +351,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--checkpoint-pattern", default="checkpoints/{name}_nav15_fmm",
                     help="learned planners' checkpoints ({name}: spt, gppn, vin)")
     ap.add_argument("--budget", type=int, default=BUDGET, help="decisions per episode")
-    ap.add_argument("--observe", choices=("oracle", "depth", "rgb"), default="oracle",
+    ap.add_argument("--observe", choices=("oracle", "depth", "rgb", "none"), default="oracle",
                     help="oracle: the true map in line of sight within 3 m; depth: four "
                     "rendered depth images back-projected with open3d; rgb: four RGB views, "
                     "their depth predicted by --depth-checkpoint, back-projected likewise "
-                    "(e2e.anytime.agent)")
+                    "(e2e.anytime.agent); none: nothing sensed, only the bump sensor")
     ap.add_argument("--depth-checkpoint", default="checkpoints/depth_nav64",
                     help="--observe rgb: the depth network (e2e.nav.depth)")
     ap.add_argument("--rgb-max-range", type=float, default=RGB_MAX_RANGE,

@@ -16,14 +16,25 @@ $PY -m e2e.anytime_eval --threads $T --planner spt gppn vin --no-gif \
 $PY -m e2e.anytime_eval --threads $T --observe depth --planner spt gppn vin fmm-window fmm \
     --no-gif --out-dir runs/anytime_depth --episodes-file runs/anytime/episodes.json \
     --json results/anytime/anytime_depth.json "$@"
+# RGB alone (no rendered depth): depth predicted from the colour views by the shipped depth
+# network (settings chosen on the validation scenes: experiments/anytime_rgb_choice.sh)
+$PY -m e2e.anytime_eval --threads $T --observe rgb --planner spt gppn vin fmm-window fmm \
+    --out-dir runs/anytime_rgb --episodes-file runs/anytime/episodes.json \
+    --json results/anytime/anytime_rgb.json "$@"
 # generated buildings no planner was trained on
 [ -d data/anytime_generated ] || $PY -m scenes.generate --count 3 --seed 3000 \
     --out data/anytime_generated
 $PY -m e2e.anytime_eval --threads $T --scenes data/anytime_generated --no-gif \
     --out-dir runs/anytime_generated --json results/anytime/anytime_generated.json "$@"
+$PY -m e2e.anytime_eval --threads $T --scenes data/anytime_generated --observe rgb --no-gif \
+    --planner spt gppn vin fmm-window fmm --out-dir runs/anytime_rgb_generated \
+    --episodes-file runs/anytime_generated/episodes.json \
+    --json results/anytime/anytime_rgb_generated.json "$@"
 # the README tables
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime.json' \
     'FMM distances=results/anytime/anytime_depth.json' \
+    'FMM distances=results/anytime/anytime_rgb.json' \
     'action distances=results/anytime/anytime_action.json'
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime_generated.json' \
+    'FMM distances=results/anytime/anytime_rgb_generated.json' \
     --marker anytime_generated

@@ -258,3 +258,20 @@ def test_rgb_observation_with_a_perfect_depth_function_is_the_depth_observation(
     depth_of, _ = anytime_eval.depth_network("checkpoints/depth_nav64")
     for known in observe(RGBObserver(scene, depth_of)):
         assert (known == 0).any() and (known == OBSTACLE).any()
+
+
+def test_no_observation_senses_nothing_and_only_bumps_mark_obstacles():
+    """--observe none: the observer marks nothing; an episode still runs, and every obstacle
+    the agent knows at the end is one it bumped into."""
+    scene = make_scene(rooms(3))
+    observer = anytime_eval.make_observer("none", scene)
+    known = np.full(scene.true_map.shape, UNKNOWN, np.int8)
+    observer(known, scene.centre((5, 5)))
+    assert (known == UNKNOWN).all() and observer.scene is scene
+    episode = sample_episodes(scene, 1, np.random.default_rng(0))[0]
+    planner = WindowedPlanner(fmm_distance, 15)
+    result, frames = run_episode(scene, episode, planner, False, 60, keep_frames=True,
+                                 observe=observer)
+    last = frames[-1]["known"]
+    assert (last == OBSTACLE).sum() <= result.decisions  # at most one bump a decision
+    assert not (last == 0).any()  # nothing was ever seen free
