@@ -55,8 +55,8 @@ CHECKOUT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENES = ("scenes/test/bookstore", "scenes/test/cafe", "scenes/unseen/clearpath_office")
 WINDOW = 15  # M of the exact window planner (the shipped learned planners' size)
 #: ``--observe rgb``'s defaults (experiments/anytime_rgb_choice.sh, on scenes/val)
-RGB_MAX_RANGE = 2.0
-RGB_MIN_POINTS = 1
+RGB_MAX_RANGE = 0.5
+RGB_MIN_POINTS = 4
 
 
 def scene_meshes(paths: list[str]) -> list[Path]:

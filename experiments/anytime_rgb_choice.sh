@@ -11,8 +11,10 @@ cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 S=(scenes/val/husarion_office scenes/val/pal_home scenes/val/rmf_office scenes/val/val_generated_0000)
 O=runs/anytime_rgb_choice
-for r in 1.0 2.0 3.0; do
-    for p in 1 4 16; do
+# (a first pass also ran R = 1, 2 with P = 1: 56% and 28% success, so longer ranges, where the
+# predicted depth is worst, were dropped and shorter ones added)
+for r in 0.5 0.75 1.0 1.5; do
+    for p in 4 16; do
         OMP_NUM_THREADS=1 $PY -m e2e.anytime_eval --scenes "${S[@]}" --episodes 8 --seed 5 \
             --planner spt --observe rgb --rgb-max-range $r --rgb-min-points $p --no-gif \
             --threads 1 --out-dir $O/r${r}_p$p --episodes-file $O/episodes.json

@@ -21,6 +21,10 @@ $PY -m e2e.anytime_eval --threads $T --observe depth --planner spt gppn vin fmm-
 $PY -m e2e.anytime_eval --threads $T --observe rgb --planner spt gppn vin fmm-window fmm \
     --out-dir runs/anytime_rgb --episodes-file runs/anytime/episodes.json \
     --json results/anytime/anytime_rgb.json "$@"
+# nothing sensed, only the bump sensor: the row every observation must beat
+$PY -m e2e.anytime_eval --threads $T --observe none --planner spt fmm --no-gif \
+    --out-dir runs/anytime_none --episodes-file runs/anytime/episodes.json \
+    --json results/anytime/anytime_none.json "$@"
 # generated buildings no planner was trained on
 [ -d data/anytime_generated ] || $PY -m scenes.generate --count 3 --seed 3000 \
     --out data/anytime_generated
@@ -34,6 +38,7 @@ $PY -m e2e.anytime_eval --threads $T --scenes data/anytime_generated --observe r
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime.json' \
     'FMM distances=results/anytime/anytime_depth.json' \
     'FMM distances=results/anytime/anytime_rgb.json' \
+    'FMM distances=results/anytime/anytime_none.json' \
     'action distances=results/anytime/anytime_action.json'
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime_generated.json' \
     'FMM distances=results/anytime/anytime_rgb_generated.json' \
