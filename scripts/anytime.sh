@@ -34,6 +34,10 @@ $PY -m e2e.anytime_eval --threads $T --scenes data/anytime_generated --observe r
     --planner spt gppn vin fmm-window fmm --out-dir runs/anytime_rgb_generated \
     --episodes-file runs/anytime_generated/episodes.json \
     --json results/anytime/anytime_rgb_generated.json "$@"
+$PY -m e2e.anytime_eval --threads $T --scenes data/anytime_generated --observe none --no-gif \
+    --planner spt fmm --out-dir runs/anytime_none_generated \
+    --episodes-file runs/anytime_generated/episodes.json \
+    --json results/anytime/anytime_none_generated.json "$@"
 # the README tables
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime.json' \
     'FMM distances=results/anytime/anytime_depth.json' \
@@ -42,4 +46,5 @@ $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime.json' \
     'action distances=results/anytime/anytime_action.json'
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime_generated.json' \
     'FMM distances=results/anytime/anytime_rgb_generated.json' \
+    'FMM distances=results/anytime/anytime_none_generated.json' \
     --marker anytime_generated
