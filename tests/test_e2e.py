@@ -713,13 +713,17 @@ def test_partial_views_encode_every_view_once_and_score_as_the_direct_path(rende
         probs(0, np.array([10**6]))
 
 
+def tiny_mapper(rendered, tmp_path) -> tuple[str, str]:
+    """A one-epoch mapper checkpoint on the fixture, and its validation folder."""
+    train(config(rendered, tmp_path, epochs=1), progress=False)
+    return str(tmp_path / "ck" / "e2e"), str(rendered / "r16")
+
+
 def test_the_unseen_rule_chosen_on_validation_is_recorded_and_followed(rendered, tmp_path,
                                                                        capsys):
     from e2e import evaluate
 
-    train(config(rendered, tmp_path, epochs=1), progress=False)
-    ck = str(tmp_path / "ck" / "e2e")
-    val = str(rendered / "r16")
+    ck, val = tiny_mapper(rendered, tmp_path)
     assert evaluate.main(["--checkpoint", ck, "--data", val, "--choose-unseen", "1"]) == 2
     assert "in (0, 1)" in capsys.readouterr().err
     assert evaluate.main(["--checkpoint", ck, "--data", val, "--choose-unseen", "0.25", "0.5",
@@ -781,9 +785,7 @@ def test_partial_view_benchmark_scores_every_row_once_and_as_evaluate_does(rende
                                                                          capsys):
     from e2e import evaluate, partial_views
 
-    train(config(rendered, tmp_path, epochs=1), progress=False)
-    ck = str(tmp_path / "ck" / "e2e")
-    val = str(rendered / "r16")
+    ck, val = tiny_mapper(rendered, tmp_path)
     assert evaluate.main(["--checkpoint", ck, "--data", val, "--choose-unseen", "0.5"]) == 0
     page = tmp_path / "page.md"
     page.write_text("<!-- partial_r16_s2:start -->\n<!-- partial_r16_s2:end -->\n"
