@@ -20,6 +20,7 @@ ones; each planner's results are kept too, and a rerun skips planners already do
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import sys
@@ -137,9 +138,11 @@ def summarise(results: list[Result], episodes: list[dict]) -> dict:
             "ms_per_decision": 1000 * sum(r.seconds for r in results) / max(decisions, 1)}
 
 
-def depth_network(path: str, threads: int = 0):
+@functools.cache
+def depth_network(path: str):
     """``RGBObserver``'s ``depth_of`` from a depth checkpoint (``e2e.nav.depth``): the views
-    resized to the network's input as the datasets' loader does, then its predicted depth."""
+    resized to the network's input as the datasets' loader does, then its predicted depth;
+    and its record. Loaded once a process (every planner and the GIF share it)."""
     import torch
 
     from e2e.nav.dataset import resize_views
@@ -157,12 +160,13 @@ def depth_network(path: str, threads: int = 0):
 
 
 def make_observer(observe: str, scene: AnytimeScene, rgb: dict | None = None):
-    """The observer of ``--observe`` for a scene (None: the oracle, run_episode's default)."""
+    """The observer of ``--observe`` for a scene (None: the oracle, run_episode's default);
+    ``rgb``: ``rgb_settings``'s, for ``--observe rgb``."""
     if observe == "depth":
         return DepthObserver(scene)
     if observe == "rgb":
-        return RGBObserver(scene, rgb["depth_of"], max_range=rgb["max_range"],
-                           min_points=rgb["min_points"])
+        return RGBObserver(scene, depth_network(rgb["depth_checkpoint"])[0],
+                           max_range=rgb["max_range"], min_points=rgb["min_points"])
     if observe == "none":
         return Blind(scene)
     return None
@@ -312,29 +316,23 @@ def planner_run(name: str, args: argparse.Namespace, scenes: dict, episodes: lis
         saved = json.loads(cache.read_text())
         if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
                 saved.get("checkpoint_pattern") == args.checkpoint_pattern and \
-                saved.get("observe", "oracle") == args.observe and \
-                saved.get("rgb") == (rgb and {k: rgb[k] for k in RGB_KEYS}):
+                saved.get("observe", "oracle") == args.observe and saved.get("rgb") == rgb:
             return saved["result"]
-    if rgb is not None:
-        rgb["depth_of"], record = depth_network(args.depth_checkpoint)
     res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget,
                          args.observe, rgb=rgb)
     if rgb is not None:
-        res["rgb"] = {**{k: rgb[k] for k in RGB_KEYS}, **record}
+        res["rgb"] = {**rgb, **depth_network(rgb["depth_checkpoint"])[1]}
     atomic_write(cache, lambda t: Path(t).write_text(json.dumps(
         {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
-         "checkpoint_pattern": args.checkpoint_pattern,
-         "rgb": rgb and {k: rgb[k] for k in RGB_KEYS}, "result": res})))
+         "checkpoint_pattern": args.checkpoint_pattern, "rgb": rgb, "result": res})))
     print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
           f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
     return res
 
 
-#: The settings of ``--observe rgb`` a cached result must share.
-RGB_KEYS = ("depth_checkpoint", "max_range", "min_points")
-
-
 def rgb_settings(args: argparse.Namespace) -> dict | None:
+    """The settings of ``--observe rgb`` (None for another observation): what a cached
+    result must share."""
     if args.observe != "rgb":
         return None
     return {"depth_checkpoint": args.depth_checkpoint, "max_range": args.rgb_max_range,
@@ -409,10 +407,7 @@ def main(argv: list[str] | None = None) -> int:
         res = runs[gif]["results"][:20]
         i = max(range(len(res)), key=lambda j: (res[j]["success"], res[j]["decisions"]))
         scene = scenes[episodes[i]["scene"]]
-        rgb = rgb_settings(args)
-        if rgb is not None:
-            rgb["depth_of"], _ = depth_network(args.depth_checkpoint)
-        observer = make_observer(args.observe, scene, rgb)
+        observer = make_observer(args.observe, scene, rgb_settings(args))
         name = f"{gif}_episode.gif" if args.observe == "oracle" else \
             f"{gif}_{args.observe}_episode.gif"
         try:

@@ -67,24 +67,13 @@ from planners.precision import use_bf16
 
 def classical(args: argparse.Namespace) -> tuple:
     """The Classical baseline's mapper, planner, data and record (``e2e.nav.classical``)."""
-    from e2e.nav.classical import ClassicalMapper, ExactPlanner
-    from e2e.nav.depth import load_depthnet
+    from e2e.nav.classical import ExactPlanner, classical_mapper
 
-    if args.baseline == "classical":
-        if not args.depth_checkpoint:
-            raise ValueError("--baseline classical needs --depth-checkpoint (e2e.nav.depth train)")
-        net, dinfo = load_depthnet(args.depth_checkpoint)
-        source, size = net, net.cfg.image_size
-        record = {"depth_checkpoint": str(args.depth_checkpoint),
-                  "depth_validation": dinfo.get("validation")}
-    else:
-        if not args.depth_data:
-            raise ValueError("--baseline classical-rendered needs --depth-data "
-                             "(python -m e2e.nav.depth render)")
-        source, size, record = args.depth_data, None, {"depth_data": str(args.depth_data)}
-    mapper = ClassicalMapper(source, args.min_points, args.max_range, bf16=True)
+    mapper, size, record = classical_mapper(args.baseline == "classical",
+                                            args.depth_checkpoint, args.depth_data,
+                                            args.min_points, args.max_range)
     data = RenderedScenes(args.data, scenes=args.scenes, image_size=size, cache_gb=args.cache_gb)
-    what = {"baseline": args.baseline, "planner": "exact BFS", **mapper.record(), **record}
+    what = {"baseline": args.baseline, "planner": "exact BFS", **record}
     return mapper, ExactPlanner(), data, what
 
 
@@ -231,14 +220,9 @@ def calibrate(args: argparse.Namespace) -> int:
     validation set (``calibration_choice``): every view and its mirror image are encoded
     once, then each setting is scored from those logits; the choice and every score go
     into the checkpoint's JSON (``e2e.evaluate`` follows them from then on)."""
-    path, info = own_validation(args, "--calibrate")
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    mapper, planner, _ = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
-    mapper.cfg.threshold, mapper.cfg.mirror = 0.5, False  # raw logits, shifted below
-    args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
-    data = RenderedScenes(args.data, scenes=args.scenes, expect=dict(info["view_settings"]),
-                          image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
+    # raw logits, shifted below
+    path, info, mapper, planner, data = own_validation_mapper(args, "--calibrate",
+                                                              threshold=0.5, mirror=False)
     trivial = evaluate_scenes("trivial", planner, data, args.max_maps, args.batch_size)
     cache: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
 
@@ -302,18 +286,12 @@ def choose_unseen(args: argparse.Namespace) -> int:
     the cells no kept view faces (``UNSEEN``); record the best plan accuracy's rule per P
     (``unseen_choice``) and every score in its JSON: ``e2e.evaluate --keep-views P`` follows
     it from then on. Every view is encoded once for all shares and rules."""
-    path, info = own_validation(args, "--choose-unseen")
     shares = args.choose_unseen or list(CHOOSE_SHARES)
     for p in shares:
         if not 0 < p < 1:
             raise ValueError(f"--choose-unseen {p}: a share of views kept in (0, 1) (all "
                              "views keep the mapper's trained rule)")
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    mapper, planner, _ = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
-    args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
-    data = RenderedScenes(args.data, scenes=args.scenes, expect=dict(info["view_settings"]),
-                          image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
+    path, info, mapper, planner, data = own_validation_mapper(args, "--choose-unseen")
     probs = EncodedViews(mapper, data, args.max_maps, bf16=args.bf16)
     scores, chosen = {}, {}
     for p in shares:
@@ -381,6 +359,22 @@ def own_validation(args: argparse.Namespace, flag: str) -> tuple[Path, dict]:
         raise ValueError(f"{flag} decides on the run's validation set ({val}), not "
                          f"{' '.join(args.data)}")
     return path, info
+
+
+def own_validation_mapper(args: argparse.Namespace, flag: str, **settings) -> tuple:
+    """For a choice made on a navigation checkpoint's own validation set: its JSON path and
+    record (``own_validation``), its mapper (``settings`` set on its config first) and
+    planner, and the validation views at the mapper's size; bf16 kept where it is faster."""
+    path, info = own_validation(args, flag)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    mapper, planner, _ = load_e2e(args.checkpoint, args.device, kind="e2e_nav")
+    for key, value in settings.items():
+        setattr(mapper.cfg, key, value)
+    args.bf16 = mapper_bf16(args.bf16, mapper, torch.device(args.device))
+    data = RenderedScenes(args.data, scenes=args.scenes, expect=dict(info["view_settings"]),
+                          image_size=mapper.cfg.image_size, cache_gb=args.cache_gb)
+    return path, info, mapper, planner, data
 
 
 def choose_views(args: argparse.Namespace) -> int:

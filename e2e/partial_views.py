@@ -96,16 +96,8 @@ def run(args: argparse.Namespace) -> Path:
     planner, pinfo = load_planner("spt", through)
     planner = planner.to(args.device)
     plain = RenderedScenes(args.data, cache_gb=args.cache_gb)
-    classical = []
-    if args.depth_checkpoint:
-        from e2e.nav.depth import load_depthnet
-
-        net, dinfo = load_depthnet(args.depth_checkpoint)
-        classical.append(("classical", net, {"depth_checkpoint": str(args.depth_checkpoint),
-                                             "depth_validation": dinfo.get("validation")}))
-    if args.depth_data:
-        classical.append(("classical_rendered", args.depth_data,
-                          {"depth_data": str(args.depth_data)}))
+    classical = [stem for stem, given in (("classical", args.depth_checkpoint),
+                                          ("classical_rendered", args.depth_data)) if given]
     for p in args.keep:
         for rule in args.rules:
             for row in ("trivial", "views"):
@@ -117,21 +109,21 @@ def run(args: argparse.Namespace) -> Path:
         if not f.exists():
             write(f, {**score("oracle", planner, plain, p, args), "baseline": "oracle",
                       "planner": pinfo})
-    for stem, source, record in classical:
-        from e2e.nav.classical import ClassicalMapper, ExactPlanner
+    for stem in classical:
+        from e2e.nav.classical import ExactPlanner, classical_mapper
 
         todo = [(p, r) for p in args.keep for r in args.rules
                 if not result_path(out, stem, p, r).exists()]
         if not todo:
             continue
-        mapper = ClassicalMapper(source, args.min_points, args.max_range, bf16=True)
-        size = source.cfg.image_size if stem == "classical" else None
+        mapper, size, record = classical_mapper(stem == "classical", args.depth_checkpoint,
+                                                args.depth_data, args.min_points,
+                                                args.max_range)
         data = RenderedScenes(args.data, image_size=size, cache_gb=args.cache_gb)
         for p, rule in todo:  # the views' points are found once, then read per share
             write(result_path(out, stem, p, rule),
                   {**score(mapper, ExactPlanner(), data, p, args, unseen=rule),
-                   "baseline": stem, "planner": "exact BFS", **mapper.record(), **record,
-                   "unseen_rule": rule})
+                   "baseline": stem, "planner": "exact BFS", **record, "unseen_rule": rule})
     for mapper, mplanner, info, ck in mappers:
         row = Path(ck).name
         todo = []
@@ -193,10 +185,10 @@ def shares(found: dict) -> tuple[str, ...]:
     return tuple(sorted({k[1] for k in found}, key=float, reverse=True))
 
 
-def table(folder: Path) -> str:
+def table(found: dict) -> str:
     """Rows by shares kept: map / plan / plan where the map matters (%), pooled over the
-    folder's scenes; the best no-learning plan accuracy of each share in bold."""
-    found = load(folder)
+    folder's scenes (``found``: ``load``'s); the best no-learning plan accuracy of each
+    share in bold."""
     keeps = shares(found)
     rules = sorted({k[2] for k in found if k[2]}, key=lambda r: (r != "obstacle", r))
     planner = next((r["planner"] for k, r in found.items() if k[0] == "trivial"), {})
@@ -242,10 +234,9 @@ def chosen_row(found: dict, name: str, p: str) -> dict | None:
                  and r["unseen_rule"]["chosen"]), None)
 
 
-def scene_table(folder: Path, p: str = "0.5") -> str:
+def scene_table(found: dict, p: str = "0.5") -> str:
     """Per scene at share ``p``: map / plan accuracy (%) of the best no-learning row (by
     pooled plan accuracy), of each mapper and of the true map."""
-    found = load(folder)
     base = {k: r for k, r in found.items() if k[1] == p and k[2] and "checkpoint" not in r}
     rows = []
     if base:
@@ -321,7 +312,8 @@ def main(argv: list[str] | None = None) -> int:
     except (RenderedDataError, CheckpointError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    text, scenes = table(folder), scene_table(folder)
+    found = load(folder)
+    text, scenes = table(found), scene_table(found)
     print(text + "\n\n" + scenes)
     if args.readme:
         name = folder.name

@@ -171,21 +171,35 @@ class DepthObserver:
         self.settings = settings or ViewSettings(image_size=DEPTH_IMAGE_SIZE)
         self.renderer = ViewRenderer(load_mesh(scene.mesh).parts, gl=gl,
                                      **self.settings.renderer_options())
+        self.max_depth = radius / 0.5  # m along the camera axis
 
-    def points(self, pos: np.ndarray) -> np.ndarray:
-        """World points (K, 3) of the four depth images at ``pos``, voxel-downsampled to
-        2.5 cm, within ``radius`` m of the agent horizontally."""
-        import open3d as o3d
-
-        from renderers.offscreen import backproject_open3d, camera_pose
+    def poses(self, pos: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The camera position at ``pos`` and the four views' camera poses."""
+        from renderers.offscreen import camera_pose
         from renderers.settings import COMPASS
 
         eye = np.array([pos[0], pos[1], self.scene.coarse.floor_z + self.settings.camera_height])
-        parts = []
-        for direction in COMPASS:
-            _, depth = self.renderer.render(eye, direction, depth=True, pitch=self.settings.pitch)
-            parts.append(backproject_open3d(depth, camera_pose(eye, direction, self.settings.pitch),
-                                            self.settings.hfov, self.radius / 0.5))
+        return eye, [camera_pose(eye, d, self.settings.pitch) for d in COMPASS]
+
+    def depths(self, pos: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """The four depth images at ``pos`` (rendered) and their camera poses."""
+        from renderers.settings import COMPASS
+
+        eye, poses = self.poses(pos)
+        return [self.renderer.render(eye, d, depth=True, pitch=self.settings.pitch)[1]
+                for d in COMPASS], poses
+
+    def points(self, pos: np.ndarray) -> np.ndarray:
+        """World points (K, 3) of the four depth images at ``pos`` (``depths``), up to
+        ``max_depth`` m along each camera's axis, voxel-downsampled to 2.5 cm, within
+        ``radius`` m of the agent horizontally."""
+        import open3d as o3d
+
+        from renderers.offscreen import backproject_open3d
+
+        depths, poses = self.depths(pos)
+        parts = [backproject_open3d(d, pose, self.settings.hfov, self.max_depth)
+                 for d, pose in zip(depths, poses, strict=True)]
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(parts)))
         pts = np.asarray(cloud.voxel_down_sample(0.025).points)
         return pts[np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.radius]
@@ -222,29 +236,17 @@ class RGBObserver(DepthObserver):
         from renderers.settings import ViewSettings
 
         super().__init__(scene, radius, settings or ViewSettings(), gl)
-        self.depth_of, self.max_range, self.min_points = depth_of, max_range, min_points
+        self.depth_of, self.max_depth, self.min_points = depth_of, max_range, min_points
 
-    def views(self, pos: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
-        """The four RGB views (4, S, S, 3) at ``pos`` and their camera poses."""
-        from renderers.offscreen import camera_pose
+    def depths(self, pos: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """The depth ``depth_of`` predicts from the four RGB views at ``pos``, and their
+        camera poses."""
         from renderers.settings import COMPASS
 
-        eye = np.array([pos[0], pos[1], self.scene.coarse.floor_z + self.settings.camera_height])
-        images = [self.renderer.render(eye, d, pitch=self.settings.pitch) for d in COMPASS]
-        return np.stack(images), [camera_pose(eye, d, self.settings.pitch) for d in COMPASS]
-
-    def points(self, pos: np.ndarray) -> np.ndarray:
-        import open3d as o3d
-
-        from renderers.offscreen import backproject_open3d
-
-        images, poses = self.views(pos)
-        depth = np.asarray(self.depth_of(images), np.float32)
-        parts = [backproject_open3d(d, pose, self.settings.hfov, self.max_range)
-                 for d, pose in zip(depth, poses, strict=True)]
-        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(parts)))
-        pts = np.asarray(cloud.voxel_down_sample(0.025).points)
-        return pts[np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.radius]
+        eye, poses = self.poses(pos)
+        images = np.stack([self.renderer.render(eye, d, pitch=self.settings.pitch)
+                           for d in COMPASS])
+        return list(np.asarray(self.depth_of(images), np.float32)), poses
 
 
 def move_straight(scene: AnytimeScene, pos: np.ndarray, target: np.ndarray,

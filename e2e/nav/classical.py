@@ -134,6 +134,30 @@ class ClassicalMapper:
         return {"depth": self.kind, "min_points": self.min_points, "max_range": self.max_range}
 
 
+def classical_mapper(predicted: bool, depth_checkpoint: str | None, depth_data: str | None,
+                     min_points: int, max_range: float) -> tuple[ClassicalMapper, int | None,
+                                                                 dict]:
+    """The Classical baseline's mapper on the depth network's depth (``predicted``, from
+    ``depth_checkpoint``) or on rendered depth (``depth_data``); the image size its views
+    are read at (None: as rendered) and its record (settings and depth source)."""
+    if predicted:
+        from e2e.nav.depth import load_depthnet
+
+        if not depth_checkpoint:
+            raise ValueError("--baseline classical needs --depth-checkpoint (e2e.nav.depth train)")
+        net, dinfo = load_depthnet(depth_checkpoint)
+        source, size = net, net.cfg.image_size
+        record = {"depth_checkpoint": str(depth_checkpoint),
+                  "depth_validation": dinfo.get("validation")}
+    else:
+        if not depth_data:
+            raise ValueError("--baseline classical-rendered needs --depth-data "
+                             "(python -m e2e.nav.depth render)")
+        source, size, record = depth_data, None, {"depth_data": str(depth_data)}
+    mapper = ClassicalMapper(source, min_points, max_range, bf16=True)
+    return mapper, size, {**mapper.record(), **record}
+
+
 class ExactPlanner(nn.Module):
     """Breadth-first action distances on the map thresholded at 0.5, the goal cell free: the
     Classical pipeline's planner, with a learned planner's call signature."""
