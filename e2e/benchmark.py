@@ -30,6 +30,7 @@ from e2e.nav.dataset import RenderedDataset, RenderedScenes
 from e2e.nav.mapper import NORMS, NavMapper
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients
 from fileio import atomic_write
+from planners.machine import cpu_name
 from planners.precision import use_bf16
 
 
@@ -133,21 +134,6 @@ def bench_evaluate(args: argparse.Namespace) -> dict:
     return {"ms_per_crop": best, "scores": scores,
             "speedup": {k: base / v for k, v in best.items()}, "bf16": bf16,
             "cpu": cpu_name()}
-
-
-def cpu_name() -> str:
-    """The CPU's model name and its vector extensions that matter here (Linux)."""
-    try:
-        info = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return "unknown"
-    name = next((ln.split(":", 1)[1].strip() for ln in info.splitlines()
-                 if ln.startswith("model name")), "unknown")
-    flags = next((set(ln.split(":", 1)[1].split()) for ln in info.splitlines()
-                  if ln.startswith("flags")), set())
-    isa = [f for f in ("avx2", "avx512f", "avx512_bf16", "avx512_vnni", "avx_vnni", "amx_bf16",
-                       "amx_int8") if f in flags]
-    return f"{name} ({', '.join(isa) or 'no AVX2'})"
 
 
 def main(argv: list[str] | None = None) -> int:

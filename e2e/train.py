@@ -94,6 +94,7 @@ from e2e.nav.scoring import evaluate_scenes
 from e2e.render_dataset import DEFAULT_OUT as DEFAULT_DATA
 from planners.allocator import keep_freed_memory
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
+from planners.machine import machine_info
 from planners.precision import use_bf16
 from planners.train import (
     Logs,
@@ -104,7 +105,6 @@ from planners.train import (
     epoch_batch,
     git_commit,
     init_distributed,
-    machine_info,
     optimizer_state,
     pick_symmetry,
     restore_optimizer,

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 from collections.abc import Callable
@@ -21,6 +19,7 @@ from fileio import atomic_write
 from planners.allocator import keep_freed_memory
 from planners.datasets import DatasetError, is_torus, load_dataset
 from planners.exact import EXACT_DISTANCES, action_distances
+from planners.machine import machine_info
 from planners.metrics import action_accuracy, mse, mse_by_distance
 
 #: A planner maps (B,M,M) maps and (B,2) goals to (B,M,M) predicted action distances.
@@ -208,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     result.update(planner=name, **extra, data=str(args.data),
                   data_meta={k: meta.get(k) for k in ("domain", "size", "count", "obstacles",
                                                       "seed", "torus", "format_version")},
-                  machine={"platform": platform.platform(), "cpus": os.cpu_count()})
+                  machine=machine_info(args.device if args.checkpoint else "cpu"))
     print(f"{name} on {args.data}: accuracy {result['accuracy']:.4f} over "
           f"{result['cells']} cells of {result['maps']} maps, mse {result['mse']:.4f}, "
           f"{result['ms_per_map']:.4f} ms/map")

@@ -1,10 +1,14 @@
 """Results tables and figures from evaluation JSONs: ``python -m planners.report``.
 
-Reads ``RESULTS/<model>_<set>.json`` (written by ``planners.evaluate --json``), rewrites
-the README's results table between its ``<!-- results:start -->`` and
-``<!-- results:end -->`` markers with our accuracy beside the paper's Tables 1 and 2,
-and draws ``docs/fig5_examples.png`` (input, SPT / VIN / GPPN predictions, ground truth)
-and ``docs/fig6_mse_by_distance.png`` (MSE against action distance).
+Reads ``RESULTS/<planner>_<set>.json`` (written by ``planners.evaluate --json``) and rewrites,
+between their ``<!-- MARKER:start -->`` and ``<!-- MARKER:end -->`` markers, the paper's Table 1
+(in distribution, ``results``) and Table 2 (out of distribution, ``results_ood``) with our
+accuracy beside the paper's, every size (M = 15 / 30 / 50, manipulation 18 / 36; a cell not
+evaluated yet shows ``-``), and the runtime table (``runtime``: ms a map on the navigation test
+sets, BFS and Dijkstra beside the models). Draws Figure 6 (MSE against action distance, a
+panel per in-distribution set: ``docs/fig6_mse_by_distance.png``; the out-of-distribution sets:
+``docs/fig6_ood_mse_by_distance.png``) and Figure 5 at each size with shipped checkpoints
+(input, each model's prediction, ground truth: :data:`FIG5`).
 """
 
 from __future__ import annotations
@@ -23,14 +27,29 @@ from planners.models import MODELS as REGISTRY
 MODELS = tuple(REGISTRY)
 LABELS = {name: cls.label for name, cls in REGISTRY.items()}
 
-#: The evaluation sets of the README table: (file stem, column title, paper key).
-SETS = (
+#: The paper's Table 1 (in distribution) and Table 2 (out of distribution) as our evaluation
+#: sets: (file stem, column title, paper key). ``RESULTS/<model>_<stem>.json`` is a cell.
+TABLE1 = (
     ("nav15_test", "Nav M=15", "nav15"),
-    ("nav15_more", "Nav M=15 More Obstacles", "nav15_more"),
-    ("nav15_real", "Nav M=15 Real-World", "nav15_real"),
+    ("nav30_test", "Nav M=30", "nav30"),
+    ("nav50_test", "Nav M=50", "nav50"),
     ("manip18_test", "Manip M=18", "manip18"),
-    ("manip18_more", "Manip M=18 More Obstacles", "manip18_more"),
+    ("manip36_test", "Manip M=36", "manip36"),
 )
+TABLE2 = (
+    ("nav15_more", "Nav M=15 More Obstacles", "nav15_more"),
+    ("nav30_more", "Nav M=30 More Obstacles", "nav30_more"),
+    ("nav50_more", "Nav M=50 More Obstacles", "nav50_more"),
+    ("nav15_real", "Nav M=15 Real-World", "nav15_real"),
+    ("nav30_real", "Nav M=30 Real-World", "nav30_real"),
+    ("nav50_real", "Nav M=50 Real-World", "nav50_real"),
+    ("manip18_more", "Manip M=18 More Obstacles", "manip18_more"),
+    ("manip36_more", "Manip M=36 More Obstacles", "manip36_more"),
+)
+SETS = TABLE1 + TABLE2
+#: The exact planner whose ``planners.evaluate`` JSONs the runtime table reads: batched BFS,
+#: which on these unit-cost grids is Dijkstra (``planners.evaluate --planner dijkstra`` runs it).
+EXACT = ("bfs",)
 
 #: The paper's accuracy (%), Table 1 (in distribution) and Table 2 (out of distribution).
 PAPER = {
@@ -49,9 +68,16 @@ PAPER = {
 }
 
 
+#: The paper's runtime table (ms a map, 10,000 maps, their machine; SPT on a GPU): its
+#: Dijkstra row stands beside our BFS (the same distances on unit-cost grids). Its A* row
+#: (3.02 / 35.38 / 294.70) has no row of ours here (``docs/speed.md`` times A*).
+PAPER_MS = {"bfs": {15: 4.17, 30: 43.82, 50: 371.05}, "spt": {15: 2.44, 30: 4.72, 50: 18.35}}
+
+
 def load_results(results: Path) -> dict[tuple[str, str], dict]:
+    """``(planner, set stem) -> planners.evaluate JSON`` for every file of the tables found."""
     out = {}
-    for model in MODELS:
+    for model in MODELS + EXACT:
         for stem, _, _ in SETS:
             f = results / f"{model}_{stem}.json"
             if f.exists():
@@ -59,18 +85,58 @@ def load_results(results: Path) -> dict[tuple[str, str], dict]:
     return out
 
 
-def results_table(found: dict[tuple[str, str], dict]) -> str:
-    """Markdown: one row per model, each cell 'ours (paper)' in percent."""
-    head = "| Method | " + " | ".join(title for _, title, _ in SETS) + " |"
-    lines = [head, "|---" * (len(SETS) + 1) + "|"]
+def results_table(found: dict[tuple[str, str], dict], sets: tuple = TABLE1) -> str:
+    """Markdown: one row per model, a column per set, each cell 'ours (paper)' in percent;
+    a set not evaluated yet shows ``-`` beside the paper's figure."""
+    head = "| Method | " + " | ".join(title for _, title, _ in sets) + " |"
+    lines = [head, "|---" * (len(sets) + 1) + "|"]
     for model in MODELS:
         cells = []
-        for stem, _, key in SETS:
+        for stem, _, key in sets:
             r = found.get((model, stem))
             ours = f"**{100 * r['accuracy']:.2f}**" if r else "-"
             cells.append(f"{ours} ({PAPER[model][key]:.2f})")
         lines.append(f"| {LABELS[model]} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def runtime_table(found: dict[tuple[str, str], dict]) -> str:
+    """Markdown: the paper's runtime table with our planners: ms a map on the navigation test
+    set of each size (``planners.evaluate``'s batched wall time over the set), the paper's
+    figure in brackets where it has one, and the machines the times came from."""
+    sizes = [(stem, int(key[3:])) for stem, _, key in TABLE1 if key.startswith("nav")]
+    rows = [m for m in EXACT + MODELS if any((m, stem) in found for stem, _ in sizes)]
+    if not rows:
+        raise FileNotFoundError("no planners.evaluate JSONs of the navigation test sets")
+    lines = ["| Method | " + " | ".join(f"M={m}" for _, m in sizes) + " |",
+             "|---" * (len(sizes) + 1) + "|"]
+    machines: list[str] = []
+    for model in rows:
+        cells = []
+        for stem, m in sizes:
+            r = found.get((model, stem))
+            paper = PAPER_MS.get(model, {}).get(m)
+            cell = ms_text(r["ms_per_map"]) if r else "-"
+            cells.append(cell + (f" ({paper:.2f})" if paper is not None else ""))
+            if r:
+                mc = r.get("machine", {})
+                where = (f"{mc['cpu']}, {mc.get('threads', '?')} threads" if 'cpu' in mc
+                         else "an earlier run that did not record its CPU")
+                if r.get("device", "cpu") != "cpu":
+                    where = str(r["device"])
+                if where not in machines:
+                    machines.append(where)
+        label = "BFS (exact, batched; paper: Dijkstra)" if model == "bfs" else LABELS[model]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("Measured on: " + "; ".join(machines) + ". The paper's figures (in brackets): "
+                 "Dijkstra on their CPU, SPT on their GPU.")
+    return "\n".join(lines)
+
+
+def ms_text(ms: float) -> str:
+    """Milliseconds to two decimals, or to two significant digits below 0.1 (BFS's 0.0026)."""
+    return f"{ms:.2f}" if ms >= 0.1 else f"{ms:.2g}"
 
 
 def k_rule_table(folder: Path) -> str:
@@ -386,13 +452,17 @@ def rewrite_readme(readme: Path, table: str, marker: str = "results") -> bool:
     return False
 
 
-def plot_mse_by_distance(found: dict, out: Path) -> None:
+def plot_mse_by_distance(found: dict, out: Path, sets: tuple = TABLE1) -> bool:
+    """Figure 6: MSE against action distance, a panel per set of ``sets`` that has results
+    (the paper's: navigation at M = 15 / 30 / 50), a line per model; False when none has."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    sets = [s for s in SETS if any((m, s[0]) in found for m in MODELS)]
+    sets = [s for s in sets if any((m, s[0]) in found for m in MODELS)]
+    if not sets:
+        return False
     fig, axes = plt.subplots(1, len(sets), figsize=(4 * len(sets), 3.2), squeeze=False)
     for ax, (stem, title, _) in zip(axes[0], sets, strict=True):
         for model in MODELS:
@@ -407,8 +477,10 @@ def plot_mse_by_distance(found: dict, out: Path) -> None:
         ax.set_ylabel("MSE")
         ax.legend(fontsize=8)
     fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=90)
     plt.close(fig)
+    return True
 
 
 def plot_examples(checkpoints: dict[str, Path], datasets: list[Path], out: Path,
@@ -512,24 +584,39 @@ def main(argv: list[str] | None = None) -> int:
     if not found:
         print(f"error: no <model>_<set>.json files in {args.results}", file=sys.stderr)
         return 2
-    table = results_table(found)
-    print(table)
-    if not rewrite_readme(Path(args.readme), table):
-        print(f"note: {args.readme} has no results markers; table not written", file=sys.stderr)
+    for sets, marker in ((TABLE1, "results"), (TABLE2, "results_ood")):
+        table = results_table(found, sets)
+        print(table)
+        if not rewrite_readme(Path(args.readme), table, marker):
+            print(f"note: {args.readme} has no {marker} markers; table not written",
+                  file=sys.stderr)
+    try:
+        table = runtime_table(found)
+    except FileNotFoundError:
+        pass
+    else:
+        print(table)
+        rewrite_readme(Path(args.readme), table, "runtime")
     docs = Path(args.docs)
     docs.mkdir(parents=True, exist_ok=True)
-    plot_mse_by_distance(found, docs / "fig6_mse_by_distance.png")
-    for task, names, png in (("nav15", ("nav15_test", "nav15_more", "nav15_real"),
-                              "fig5_examples.png"),
-                             ("manip18", ("manip18_test", "manip18_more"),
-                              "fig5_manip_examples.png")):
+    plot_mse_by_distance(found, docs / "fig6_mse_by_distance.png", TABLE1)
+    plot_mse_by_distance(found, docs / "fig6_ood_mse_by_distance.png", TABLE2)
+    for task, png in FIG5.items():
         cks = {m: Path(args.checkpoints) / f"{m}_{task}" for m in MODELS
                if (Path(args.checkpoints) / f"{m}_{task}.json").exists()}
-        sets = [Path(args.data) / f"{s}.npz" for s in names]
+        sets = [Path(args.data) / f"{stem}.npz" for stem, _, _ in SETS
+                if stem.split("_")[0] == task]
         sets = [s for s in sets if s.exists()]
         if cks and sets:
             plot_examples(cks, sets, docs / png)
     return 0
+
+
+#: Figure 5 at each size: the shipped checkpoints ``<model>_<task>`` on that size's test sets
+#: (one example of each), drawn into ``docs/<png>``. The paper's is M = 30.
+FIG5 = {"nav15": "fig5_examples.png", "nav30": "fig5_examples_nav30.png",
+        "nav50": "fig5_examples_nav50.png", "manip18": "fig5_manip_examples.png",
+        "manip36": "fig5_manip36_examples.png"}
 
 
 if __name__ == "__main__":

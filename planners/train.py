@@ -21,7 +21,6 @@ import inspect
 import json
 import math
 import os
-import platform
 import signal
 import subprocess
 import sys
@@ -42,6 +41,7 @@ from planners.checkpoints import read_pair, save_model, write_pair
 from planners.datasets import DatasetError, is_torus, load_dataset
 from planners.domains.manip import shear_theta2
 from planners.exact import action_distances
+from planners.machine import machine_info
 from planners.metrics import action_accuracy
 from planners.models import MODELS, GridPlanner
 
@@ -363,12 +363,6 @@ def wrap_ddp(model: nn.Module, world: int, device: torch.device) -> nn.Module:
     ids = [device.index if device.index is not None else torch.cuda.current_device()] \
         if device.type == "cuda" else None
     return nn.parallel.DistributedDataParallel(model, device_ids=ids)
-
-
-def machine_info(device: torch.device | str) -> dict:
-    """Where a run ran, for its checkpoint JSON."""
-    return {"platform": platform.platform(), "cpus": os.cpu_count(), "device": str(device),
-            "threads": torch.get_num_threads()}
 
 
 def _as_tensors(data: dict, device: torch.device, limit: int = 0):

@@ -1,24 +1,42 @@
 #!/usr/bin/env bash
 # Make the held-out test sets (seeds no training or validation set uses), evaluate every
-# shipped checkpoint on them into results/, and redraw the README table and figures.
-# `bash scripts/eval_planners.sh NAME...` (e.g. gppn_nav15) evaluates only those.
+# shipped planner checkpoint (<model>_<task>: spt / gppn / vin at nav15, nav30, nav50,
+# manip18, manip36) on its task's sets into results/, time BFS (Dijkstra's distances) on the navigation
+# test set of each shipped size (the runtime table), and redraw the tables and figures
+# (planners.report). `bash scripts/eval_planners.sh NAME...` (e.g. gppn_nav15) evaluates only
+# those. Touch the test sets only for the final tables: every choice is made on validation.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PY=.venv/bin/python
+PY=${PY:-.venv/bin/python}
 source scripts/datasets.sh
-need nav15_test nav15_more nav15_real manip18_test manip18_more
 mkdir -p results
 names=("$@")
-[[ $# -gt 0 ]] || names=($(basename -s .json checkpoints/*.json))
-for name in "${names[@]}"; do                # e.g. spt_nav15
+if [[ $# -eq 0 ]]; then
+    for f in checkpoints/*.json; do
+        n=$(basename "$f" .json)
+        [[ $n =~ ^(spt|gppn|vin)_(nav15|nav30|nav50|manip18|manip36)$ ]] && names+=("$n")
+    done
+fi
+tasks=()
+for name in "${names[@]}"; do                # e.g. spt_nav30
+    if [[ ! $name =~ ^(spt|gppn|vin)_((nav|manip)[0-9]+)$ ]]; then
+        echo "$name: not a planner checkpoint name (<spt|gppn|vin>_<nav15|nav30|...>)" >&2
+        exit 2
+    fi
     [[ -f checkpoints/$name.json ]] || { echo "checkpoints/$name.json: no such checkpoint" >&2; exit 2; }
-    model=${name%%_*}; task=${name#*_}       # spt, nav15
-    for kind in test more real; do
-        set="data/${task}_${kind}.npz"
-        [ -f "$set" ] || continue
-        stem=$(basename "$set" .npz)
-        $PY -m planners.evaluate --checkpoint "checkpoints/$name" --data "$set" \
+    model=${BASH_REMATCH[1]} task=${BASH_REMATCH[2]}
+    sets=("${task}_test" "${task}_more")
+    [[ $task == nav* ]] && sets+=("${task}_real")
+    need "${sets[@]}"
+    for stem in "${sets[@]}"; do
+        $PY -m planners.evaluate --checkpoint "checkpoints/$name" --data "data/$stem.npz" \
             --threads "${THREADS:-2}" --json "results/${model}_${stem}.json"
     done
+    [[ " ${tasks[*]} " == *" $task "* ]] || tasks+=("$task")
+done
+for task in "${tasks[@]}"; do                # BFS's ms a map (= Dijkstra's distances), once a size
+    [[ $task == nav* ]] || continue
+    $PY -m planners.evaluate --planner bfs --data "data/${task}_test.npz" \
+        --json "results/bfs_${task}_test.json"
 done
 $PY -m planners.report

@@ -38,17 +38,49 @@ def test_evaluate_checkpoints_then_report(tmp_path, capsys):
                           "--data", str(data_dir / "manip18_test.npz")]) == 2
     assert "trained on bounded maps (nav), but the dataset is manip" in capsys.readouterr().err
 
+    assert evaluate.main(["--planner", "bfs", "--data", str(data_dir / "nav15_test.npz"),
+                          "--json", str(results / "bfs_nav15_test.json")]) == 0
+    assert json.loads((results / "bfs_nav15_test.json").read_text())["accuracy"] == 1.0
+
     readme = tmp_path / "README.md"
-    readme.write_text("# x\n<!-- results:start -->\nold\n<!-- results:end -->\ntail\n")
+    readme.write_text("# x\n<!-- results:start -->\nold\n<!-- results:end -->\ntail\n"
+                      "<!-- results_ood:start -->\n<!-- results_ood:end -->\n"
+                      "<!-- runtime:start -->\n<!-- runtime:end -->\n")
     assert report.main(["--results", str(results), "--readme", str(readme), "--docs",
                         str(tmp_path / "docs"), "--checkpoints", str(ck_dir),
                         "--data", str(data_dir)]) == 0
     text = readme.read_text()
-    assert "old" not in text and text.endswith("<!-- results:end -->\ntail\n")
-    spt_row = next(line for line in text.splitlines() if line.startswith("| SPT"))
-    assert f"**{100 * r['accuracy']:.2f}** (99.07)" in spt_row and "- (93.34)" in spt_row
+    assert "old" not in text and "<!-- results:end -->\ntail\n" in text
+    table1, table2, runtime = (text.split(f"<!-- {m}:start -->")[1].split(f"<!-- {m}:end")[0]
+                               for m in ("results", "results_ood", "runtime"))
+    assert table1.splitlines()[1] == ("| Method | Nav M=15 | Nav M=30 | Nav M=50 | Manip M=18 | "
+                                      "Manip M=36 |")
+    spt_row = next(line for line in table1.splitlines() if line.startswith("| SPT"))
+    # the one set evaluated, then the larger sizes not evaluated yet beside the paper's
+    assert spt_row == (f"| SPT | **{100 * r['accuracy']:.2f}** (99.07) | - (99.56) | "
+                       "- (99.42) | - (99.24) | - (99.78) |")
+    ood_spt = next(line for line in table2.splitlines() if line.startswith("| SPT"))
+    assert ood_spt.startswith("| SPT | - (93.34) | - (92.71) |") and ood_spt.count("| -") == 8
+    bfs_ms = json.loads((results / "bfs_nav15_test.json").read_text())["ms_per_map"]
+    rows = runtime.splitlines()
+    assert rows[3] == f"| BFS (exact, batched; paper: Dijkstra) | {report.ms_text(bfs_ms)} " \
+        "(4.17) | - (43.82) | - (371.05) |"
+    assert rows[-1].startswith("Measured on: ") and "threads" in rows[-1]
     assert (tmp_path / "docs" / "fig6_mse_by_distance.png").stat().st_size > 1000
+    assert not (tmp_path / "docs" / "fig6_ood_mse_by_distance.png").exists()  # no OOD results
     assert (tmp_path / "docs" / "fig5_examples.png").stat().st_size > 1000
+
+
+def test_machine_record_names_the_cpu_and_its_vector_extensions():
+    from planners.machine import cpu_name, machine_info
+
+    info = "processor: 0\nmodel name\t: AMD EPYC 9R14\nflags\t\t: fpu avx2 avx512f sse\n"
+    assert cpu_name(info) == "AMD EPYC 9R14 (avx2, avx512f)"
+    assert cpu_name("model name: Old\nflags: sse sse2\n") == "Old (no AVX2)"
+    assert cpu_name("") == "unknown (no AVX2)"
+    m = machine_info("cpu")
+    assert m["threads"] == torch.get_num_threads() and m["device"] == "cpu" and m["cpu"]
+    assert report.ms_text(0.00264) == "0.0026" and report.ms_text(12.604) == "12.60"
 
 
 def test_k_rule_table_from_benchmark_jsons(tmp_path, monkeypatch, capsys):

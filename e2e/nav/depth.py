@@ -42,12 +42,12 @@ from e2e.nav.pool import map_jobs
 from e2e.nav.views import VIEW_DIRECTIONS
 from fileio import atomic_write, save_npz
 from planners.checkpoints import CheckpointError, read_pair, stem, weights_sha256, write_pair
+from planners.machine import machine_info
 from planners.precision import use_bf16
 from planners.train import (
     Logs,
     add_config_flags,
     git_commit,
-    machine_info,
     optimizer_state,
     restore_optimizer,
     warmup_cosine,
