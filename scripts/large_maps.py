@@ -5,6 +5,8 @@ queue of training legs, for a 2-core CPU (docs/large_maps.md has the budget).
     python scripts/large_maps.py run spt             # lane "spt": its legs in order
     python scripts/large_maps.py run conv            # lane "conv": GPPN's and VIN's legs
     python scripts/large_maps.py plan                # the legs and what each trains on
+    python scripts/large_maps.py run spt --only spt_nav30 --device cuda --threads 16 --minutes 8
+                                                     # one run on a GPU, stopped resumably at 8 min
 
 A *run* (say ``spt_nav30``) is one cosine schedule over ``MAPS`` training maps, cut into
 legs of ``LEG_MAPS`` maps (``spt_nav30_l1`` ...). Leg 1 starts (``--init``) from the shipped
@@ -26,8 +28,10 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -119,7 +123,11 @@ def init_of(run: Run, k: int) -> str:
     return run.start
 
 
-def leg_command(run: Run, k: int, threads: int) -> list[str]:
+#: ``run``'s exit code when ``--minutes`` ran out: the running leg saved its step; rerun it.
+STOPPED = 4
+
+
+def leg_command(run: Run, k: int, threads: int, device: str = "cpu") -> list[str]:
     steps = run.leg_steps()
     return [PY, "-m", "planners.train", "--model", run.model,
             *[f"--model-arg={a}" for a in run.model_args],
@@ -130,7 +138,7 @@ def leg_command(run: Run, k: int, threads: int) -> list[str]:
             "--schedule", "cosine", "--warmup-steps", "100", "--grad-clip", "1.0",
             "--augment", augment(run.domain), "--seed", str(k),
             "--val-every", "250", "--val-maps", "1000", "--save-every", "50",
-            "--log-every", "50", "--threads", str(threads),
+            "--log-every", "50", "--threads", str(threads), "--device", device,
             "--out", str(queue_runs() / "best" / run.leg(k)),
             "--run-dir", str(queue_runs() / run.leg(k))]
 
@@ -155,7 +163,38 @@ def keep(run: Run, k: int) -> None:
     os.replace(RESULTS / f".{leg}_log.csv.tmp", RESULTS / f"{leg}_log.csv")
 
 
-def run_lane(lane: str, threads: int, only: str = "") -> int:
+def leg_complete(run: Run, k: int) -> bool:
+    """Whether leg k's trainer reached its last step (its resume state says so): only then is
+    its best checkpoint the leg's, to keep."""
+    resume = queue_runs() / run.leg(k) / "resume.json"
+    return resume.exists() and json.loads(resume.read_text())["step"] >= run.leg_steps()
+
+
+def run_leg(command: list[str], deadline: float | None) -> int:
+    """Run a leg's trainer; at ``deadline`` (``time.time()``) send it SIGTERM, on which it
+    finishes its step, saves its resume state and stops (:data:`STOPPED`)."""
+    proc = subprocess.Popen(command, cwd=REPO)
+    try:
+        rc = proc.wait(None if deadline is None else max(0.0, deadline - time.time()))
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait()
+        return STOPPED
+    except BaseException:  # Ctrl-C or SIGTERM of the lane: the trainer saves and stops too
+        proc.send_signal(signal.SIGTERM)
+        proc.wait()
+        raise
+    return rc
+
+
+def run_lane(lane: str, threads: int, only: str = "", device: str = "cpu",
+             minutes: float = 0.0) -> int:
+    """Train a lane's legs in order, skipping the kept ones; ``minutes`` (0: no limit): stop
+    resumably after that much wall time (:data:`STOPPED`)."""
+    if only and only not in LANES[lane]:
+        print(f"{only}: not a run of lane {lane} ({', '.join(LANES[lane])})", file=sys.stderr)
+        return 2
+    deadline = time.time() + 60 * minutes if minutes else None
     for name in LANES[lane]:
         run = RUNS[name]
         if only and name != only:
@@ -168,10 +207,19 @@ def run_lane(lane: str, threads: int, only: str = "") -> int:
             if not (REPO / start).with_suffix(".json").exists():  # REPO / absolute = absolute
                 print(f"{run.leg(k)}: waits for {start} (another lane's)", file=sys.stderr)
                 return 3
+            if deadline is not None and time.time() >= deadline:
+                return STOPPED
             print(f"== {run.leg(k)} (from {Path(start).name})", file=sys.stderr, flush=True)
-            rc = subprocess.run(leg_command(run, k, threads), cwd=REPO).returncode
+            rc = run_leg(leg_command(run, k, threads, device), deadline)
+            if rc == STOPPED:
+                print(f"{run.leg(k)}: stopped after {minutes:g} min, its step saved; rerun "
+                      "the same command to resume", file=sys.stderr)
             if rc:
                 return rc
+            if not leg_complete(run, k):
+                print(f"{run.leg(k)}: the trainer stopped before its last step; not kept",
+                      file=sys.stderr)
+                return STOPPED
             keep(run, k)
     return 0
 
@@ -247,12 +295,15 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("lane", choices=sorted(LANES))
     r.add_argument("--threads", type=int, default=1)
     r.add_argument("--only", default="", help="only this run of the lane (e.g. spt_nav30)")
+    r.add_argument("--device", default="cpu", help="the trainer's torch device (cuda on a GPU)")
+    r.add_argument("--minutes", type=float, default=0.0,
+                   help="stop resumably after this many minutes (exit 4); 0: no limit")
     sub.add_parser("status", help="each leg's step, validation and ETA")
     sub.add_parser("plan", help="the legs")
     args = ap.parse_args(argv)
     if args.what == "run":
         t = time.time()
-        rc = run_lane(args.lane, args.threads, args.only)
+        rc = run_lane(args.lane, args.threads, args.only, args.device, args.minutes)
         print(f"lane {args.lane}: exit {rc} after {(time.time() - t) / 3600:.2f} h",
               file=sys.stderr)
         return rc

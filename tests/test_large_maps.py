@@ -99,3 +99,55 @@ def test_a_lane_trains_keeps_and_skips_its_legs(tmp_path, monkeypatch, capsys):
     assert large_maps.status() == 0
     out = capsys.readouterr().out
     assert "spt_tiny_l1" in out and "done" in out
+
+
+def test_the_device_reaches_every_leg():
+    run = large_maps.RUNS["spt_nav30"]
+    assert parse_args(large_maps.leg_command(run, 2, 16, "cuda")[3:]).device == "cuda"
+    assert parse_args(large_maps.leg_command(run, 2, 1)[3:]).device == "cpu"
+
+
+def test_a_leg_past_the_deadline_gets_sigterm_and_reports_stopped(tmp_path):
+    """run_leg sends the trainer SIGTERM at the deadline (on which planners.train saves its
+    step and stops) and says STOPPED; before the deadline the trainer's own code comes back."""
+    import time
+
+    marker = tmp_path / "got_sigterm"
+    sleeper = [sys.executable, "-c", "import pathlib, signal, sys, time\n"
+               f"signal.signal(signal.SIGTERM, lambda *a: (pathlib.Path({str(marker)!r})"
+               ".write_text('x'), sys.exit(9)))\ntime.sleep(60)"]
+    t = time.time()
+    assert large_maps.run_leg(sleeper, time.time() + 1.0) == large_maps.STOPPED
+    assert marker.exists() and time.time() - t < 30
+    assert large_maps.run_leg([sys.executable, "-c", "raise SystemExit(5)"],
+                              time.time() + 60) == 5
+    assert large_maps.run_leg([sys.executable, "-c", "pass"], None) == 0
+
+
+def test_a_lane_keeps_only_legs_that_reached_their_last_step(tmp_path, monkeypatch, capsys):
+    """A leg whose trainer came back before its last step (stopped at the deadline, or exit 0
+    without finishing) is not kept, and the lane stops there, resumable."""
+    run = large_maps.Run("spt", "tiny", 32, 1e-3, start=str(tmp_path / "start"))
+    (tmp_path / "start.json").write_text("{}")
+    (tmp_path / "data").mkdir()
+    for split in ("train", "val"):
+        (tmp_path / "data" / f"tiny_{split}.npz").write_text("")
+    monkeypatch.setattr(large_maps, "REPO", tmp_path)
+    monkeypatch.setattr(large_maps, "KEPT", tmp_path / "kept")
+    monkeypatch.setattr(large_maps, "RESULTS", tmp_path / "results")
+    monkeypatch.setattr(large_maps, "BATCH", 8)
+    monkeypatch.setattr(large_maps, "LEG_MAPS", 16)
+    monkeypatch.setattr(large_maps, "RUNS", {run.name: run})
+    monkeypatch.setattr(large_maps, "LANES", {"spt": (run.name,)})
+    monkeypatch.setenv("SPT_QUEUE_RUNS", str(tmp_path / "queue"))
+    state = tmp_path / "queue" / "spt_tiny_l1"
+    state.mkdir(parents=True)
+    for rc, step in ((large_maps.STOPPED, 1), (0, 1)):
+        (state / "resume.json").write_text(json.dumps({"step": step}))
+        monkeypatch.setattr(large_maps, "run_leg", lambda cmd, deadline, rc=rc: rc)
+        assert large_maps.run_lane("spt", 1, minutes=5) == large_maps.STOPPED
+        assert not (tmp_path / "kept").exists()
+    err = capsys.readouterr().err
+    assert "stopped after 5 min, its step saved" in err and "not kept" in err
+    assert large_maps.run_lane("spt", 1, only="spt_other") == 2
+    assert "spt_other: not a run of lane spt" in capsys.readouterr().err

@@ -181,45 +181,100 @@ def test_the_final_table_scores_no_unfinished_run(root):
     assert not (root / "results/race/final").exists()
 
 
-def test_gpu_large_trains_resumably_across_calls_with_its_state_kept_in_the_tree(tmp_path):
-    """scripts/gpu_large.sh, here on the CPU with tiny sets and a tiny SPT: a call cut after
-    its first step (its minutes spent) hands back the resume state, --keep puts it in the
-    tracked tree, and the next call on a bare machine (no runs/) resumes and finishes it,
-    scoring the best checkpoint; the state travels in checkpoints/gpu/parked/."""
-    from planners.datasets import DatasetSpec, generate, save_dataset
+#: A stand-in for scripts/large_maps.py in the scratch checkout of the GPU script's test: its
+#: one run ``spt_nav30`` has two legs; each call trains one step of the leg it is on (a leg is
+#: two steps) into the queue folder, and a finished leg is kept as the real queue keeps it.
+FAKE_QUEUE = r"""
+import json, os, sys
+from pathlib import Path
+args = sys.argv[1:]
+if args[0] == "status":
+    print("spt_nav30_l1 status line")
+    sys.exit(0)
+assert args[:4] == ["run", "spt", "--only", "spt_nav30"], args
+assert args[args.index("--device") + 1] == "cuda" and args[args.index("--minutes") + 1] == "5"
+queue = Path(os.environ["SPT_QUEUE_RUNS"])
+for k in (1, 2):
+    leg = f"spt_nav30_l{k}"
+    if Path(f"checkpoints/archive/large/{leg}.json").exists():
+        continue
+    state = queue / leg
+    step = json.loads((state / "resume.json").read_text())["step"] if state.exists() else 0
+    state.mkdir(parents=True, exist_ok=True)
+    (state / "resume.json").write_text(json.dumps({"step": step + 1}))
+    (state / "resume.safetensors").write_text(f"state {step + 1}")
+    (state / "log.csv").write_text(f"step\n{step + 1}\n")
+    (queue / "best").mkdir(exist_ok=True)
+    (queue / "best" / f"{leg}.json").write_text(json.dumps({"best_step": 1}))
+    if step + 1 < 2:
+        sys.exit(4)  # stopped at the minutes
+    for d in ("checkpoints/archive/large", "results/large"):
+        Path(d).mkdir(parents=True, exist_ok=True)
+    Path(f"checkpoints/archive/large/{leg}.safetensors").write_text("weights")
+    Path(f"checkpoints/archive/large/{leg}.json").write_text("{}")
+    Path(f"results/large/{leg}_log.csv").write_text("step\n2\n")
+    sys.exit(4)
+"""
 
+
+def test_gpu_large_runs_the_queues_legs_and_carries_a_cut_leg_between_calls(tmp_path):
+    """scripts/gpu_large.sh runs the queue's own legs (large_maps.py, here a stand-in) on
+    cuda for its minutes; what comes back through $OUT is the legs finished (kept by --keep
+    where both CPU lanes see them) and the cut leg's state with its best so far (kept in
+    checkpoints/gpu/queue, which the next call, on a bare machine, carries and resumes)."""
     root = tmp_path / "repo"
-    place(root, "gpu_large.sh", "datasets.sh")
-    for split, seed, count in (("train", 1, 70), ("val", 2, 10)):
-        save_dataset(root / "data" / f"nav30_{split}.npz",
-                     generate(DatasetSpec("nav", 5, count, seed=seed), progress=False))
-    env = {**os.environ, "PY": sys.executable, "PYTHONPATH": str(REPO),
-           "DEVICE": "cpu", "EPOCHS": "2", "MODEL_ARGS": "d=8 layers=1 heads=2 d_fc=16"}
+    place(root, "gpu_large.sh")
+    (root / "scripts" / "large_maps.py").write_text(FAKE_QUEUE)
+    env = {**os.environ, "PY": sys.executable}
 
     def call(*args: str, out: Path) -> subprocess.CompletedProcess:
         proc = subprocess.run(["bash", str(root / "scripts" / "gpu_large.sh"), *args],
-                              capture_output=True, text=True, env={**env, "OUT": str(out)},
-                              timeout=300)
+                              capture_output=True, text=True, cwd=root,
+                              env={**env, "OUT": str(out)}, timeout=60)
         assert proc.returncode == 0, proc.stderr[-2000:]
         return proc
 
-    first = call("spt_nav30", "1e-9", out=tmp_path / "out1")
-    assert "at step 1\n" in first.stdout and not (tmp_path / "out1" / "spt_nav30.json").exists()
-    call("--keep", "spt_nav30", str(tmp_path / "out1"), out=tmp_path / "unused")
-    shutil.rmtree(root / "runs")  # the next call is on a bare machine
-    second = call("spt_nav30", "5", out=tmp_path / "out2")
-    assert "resuming spt_nav30 from checkpoints/gpu/parked/spt_nav30" in second.stdout
-    assert "| 1/4 [" in second.stderr  # the trainer started at step 1 of 4 (2 epochs of 2)
-    assert "at step 4\n" in second.stdout
-    score = json.loads((tmp_path / "out2" / "val.json").read_text())
-    assert score["maps"] == 10 and score["device"] == "cpu"
-    rows = (tmp_path / "out2" / "log.csv").read_text().splitlines()
-    assert rows[0].startswith("step,") and rows[-1].startswith("4,")
-    assert call("--keep", "spt_nav30", str(tmp_path / "out2"), out=tmp_path / "unused")
-    assert (root / "checkpoints/gpu/spt_nav30.safetensors").exists()
-    bad = subprocess.run(["bash", str(root / "scripts" / "gpu_large.sh"), "spt_nav99"],
-                         capture_output=True, text=True, env=env)
-    assert bad.returncode == 2 and "unknown run spt_nav99" in bad.stderr
+    def machine_after_call(out: Path) -> None:
+        """What the device machine leaves: only $OUT comes back."""
+        for d in ("checkpoints/gpu/queue", "checkpoints/archive", "results"):
+            shutil.rmtree(root / d, ignore_errors=True)
+        assert (out / "device.txt").exists() and (out / "status.txt").exists()
+
+    def carry_back() -> None:
+        """The device tool's carry: the tree's tracked files and checkpoints/gpu/queue."""
+        for d, kept in saved.items():
+            shutil.rmtree(root / d, ignore_errors=True)
+            if kept.exists():
+                shutil.copytree(kept, root / d)
+
+    saved = {}
+    out1 = tmp_path / "out1"
+    call("spt_nav30", "5", out=out1)  # step 1 of leg 1, then the minutes ran out
+    machine_after_call(out1)
+    assert json.loads((out1 / "queue/spt_nav30_l1/resume.json").read_text())["step"] == 1
+    assert (out1 / "queue/best/spt_nav30_l1.json").exists() and not list((out1 / "kept").iterdir())
+    call("--keep", "spt_nav30", str(out1), out=tmp_path / "unused")  # back here
+    assert (root / "checkpoints/gpu/queue/spt_nav30_l1/resume.safetensors").read_text() == \
+        "state 1" and (root / "checkpoints/gpu/queue/best/spt_nav30_l1.json").exists()
+    for d in ("checkpoints/gpu/queue", "checkpoints/archive", "results"):
+        saved[d] = tmp_path / "saved" / d
+        shutil.rmtree(saved[d], ignore_errors=True)
+        if (root / d).exists():
+            shutil.copytree(root / d, saved[d])
+    carry_back()
+    out2 = tmp_path / "out2"
+    call("spt_nav30", "5", out=out2)  # resumes leg 1 at its step and finishes it
+    machine_after_call(out2)
+    assert (out2 / "kept/spt_nav30_l1.safetensors").exists()
+    assert (out2 / "results/spt_nav30_l1_log.csv").exists()
+    assert not (out2 / "queue/spt_nav30_l1").exists()  # finished: its state is spent
+    assert "spt_nav30_l1 status line" in (out2 / "status.txt").read_text()
+    carry_back()
+    call("--keep", "spt_nav30", str(out2), out=tmp_path / "unused")
+    assert (root / "checkpoints/archive/large/spt_nav30_l1.json").exists()
+    assert (root / "results/large/spt_nav30_l1_log.csv").exists()
+    assert not (root / "checkpoints/gpu/queue/spt_nav30_l1").exists()
+    assert not list((root / "checkpoints/gpu/queue/best").glob("spt_nav30_l1.*"))
 
 
 FAKE_OLD_TRAINER = '''
