@@ -5,6 +5,7 @@ queue of training legs, for a 2-core CPU (docs/large_maps.md has the budget).
     python scripts/large_maps.py run spt             # lane "spt": its legs in order
     python scripts/large_maps.py run conv            # lane "conv": GPPN's and VIN's legs
     python scripts/large_maps.py plan                # the legs and what each trains on
+    python scripts/large_maps.py ship spt_nav30      # a finished run's best leg -> checkpoints/
     python scripts/large_maps.py run spt --only spt_nav30 --device cuda --threads 16 --minutes 8
                                                      # one run on a GPU, stopped resumably at 8 min
 
@@ -276,6 +277,44 @@ def status() -> int:
     return 0
 
 
+def ship(name: str, threads: int = 2) -> int:
+    """Ship a finished run: score each leg's kept checkpoint on the whole validation set
+    (``data/<domain>_val.npz``, 5,000 maps; the legs chose their best on 1,000 of them), copy
+    the best (a tie: the later leg) to ``checkpoints/NAME``, and record the scores and the
+    choice in ``results/large/NAME_ship.json``. No test set is read."""
+    if name not in RUNS:
+        print(f"unknown run {name} ({', '.join(RUNS)})", file=sys.stderr)
+        return 2
+    run = RUNS[name]
+    legs = [run.leg(k) for k in range(1, run.legs + 1)]
+    if not all(finished(leg) for leg in legs):
+        print(f"{name}: not finished (legs kept: "
+              f"{', '.join(leg for leg in legs if finished(leg)) or 'none'})", file=sys.stderr)
+        return 3
+    val = f"data/{run.domain}_val.npz"
+    need(f"{run.domain}_val")
+    scores = {}
+    for leg in legs:
+        out = RESULTS / f"{leg}_val.json"
+        if not out.exists():
+            subprocess.run([PY, "-m", "planners.evaluate", "--checkpoint", str(KEPT / leg),
+                            "--data", val, "--threads", str(threads), "--json", str(out)],
+                           cwd=REPO, check=True)
+        scores[leg] = json.loads(out.read_text())["accuracy"]
+    best = max(reversed(legs), key=lambda leg: scores[leg])
+    shipped = REPO / "checkpoints"
+    for suffix in (".safetensors", ".json"):  # the JSON last: it marks the pair complete
+        shutil.copyfile(KEPT / f"{best}{suffix}", shipped / f".{name}{suffix}.tmp")
+        os.replace(shipped / f".{name}{suffix}.tmp", shipped / f"{name}{suffix}")
+    record = {"run": name, "validation": val, "accuracy_by_leg": scores, "shipped": best,
+              "checkpoint": f"checkpoints/{name}"}
+    (RESULTS / f".{name}_ship.json.tmp").write_text(json.dumps(record, indent=2) + "\n")
+    os.replace(RESULTS / f".{name}_ship.json.tmp", RESULTS / f"{name}_ship.json")
+    print(f"{name}: shipped {best} ({100 * scores[best]:.2f}% on {val}) as checkpoints/{name}; "
+          + ", ".join(f"{leg} {100 * a:.2f}" for leg, a in scores.items()))
+    return 0
+
+
 def plan() -> int:
     for lane, names in LANES.items():
         print(f"lane {lane}:")
@@ -298,6 +337,9 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--device", default="cpu", help="the trainer's torch device (cuda on a GPU)")
     r.add_argument("--minutes", type=float, default=0.0,
                    help="stop resumably after this many minutes (exit 4); 0: no limit")
+    sh = sub.add_parser("ship", help="a finished run's best leg on validation -> checkpoints/")
+    sh.add_argument("name", help="a run, e.g. spt_nav30")
+    sh.add_argument("--threads", type=int, default=2)
     sub.add_parser("status", help="each leg's step, validation and ETA")
     sub.add_parser("plan", help="the legs")
     args = ap.parse_args(argv)
@@ -307,6 +349,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"lane {args.lane}: exit {rc} after {(time.time() - t) / 3600:.2f} h",
               file=sys.stderr)
         return rc
+    if args.what == "ship":
+        return ship(args.name, args.threads)
     return status() if args.what == "status" else plan()
 
 

@@ -86,6 +86,7 @@ def test_a_lane_trains_keeps_and_skips_its_legs(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(large_maps, "LANES", {"spt": (run.name,)})
     monkeypatch.setenv("SPT_QUEUE_RUNS", str(tmp_path / "queue"))
     monkeypatch.setenv("PYTHONPATH", str(REPO))
+    assert large_maps.ship("spt_tiny") == 3  # no leg kept yet: nothing to ship
     assert large_maps.run_lane("spt", 1) == 0
     for k in (1, 2):
         info = json.loads((tmp_path / "kept" / f"spt_tiny_l{k}.json").read_text())
@@ -99,6 +100,20 @@ def test_a_lane_trains_keeps_and_skips_its_legs(tmp_path, monkeypatch, capsys):
     assert large_maps.status() == 0
     out = capsys.readouterr().out
     assert "spt_tiny_l1" in out and "done" in out
+    # shipping: each leg scored on the whole validation set, the best copied to checkpoints/
+    (tmp_path / "checkpoints").mkdir()
+    assert large_maps.ship("spt_tiny", threads=1) == 0
+    record = json.loads((tmp_path / "results" / "spt_tiny_ship.json").read_text())
+    scores = record["accuracy_by_leg"]
+    assert set(scores) == {"spt_tiny_l1", "spt_tiny_l2"}
+    best = record["shipped"]
+    assert scores[best] == max(scores.values())
+    assert (tmp_path / "checkpoints" / "spt_tiny.safetensors").read_bytes() == \
+        (tmp_path / "kept" / f"{best}.safetensors").read_bytes()
+    for leg, acc in scores.items():  # the score is the leg's own on all 16 validation maps
+        r = json.loads((tmp_path / "results" / f"{leg}_val.json").read_text())
+        assert r["maps"] == 16 and r["accuracy"] == acc
+    assert large_maps.ship("spt_nope") == 2
 
 
 def test_the_device_reaches_every_leg():

@@ -32,7 +32,8 @@ def inference_threads():
 #: Issue targets for SPT; the baselines are held to their own recorded validation accuracy.
 TARGETS = {"spt_nav15": 0.98, "spt_manip18": 0.97}
 SETS = {"nav15": ("nav", 15, "action"), "manip18": ("manip", 18, "action"),
-        "nav15_fmm": ("nav", 15, "fmm")}
+        "nav15_fmm": ("nav", 15, "fmm"), "nav30": ("nav", 30, "action"),
+        "nav50": ("nav", 50, "action"), "manip36": ("manip", 36, "action")}
 
 
 def fresh_accuracy(path, task: str, seed: int) -> tuple[float, dict]:
