@@ -38,6 +38,11 @@ dataset_args() {  # DATASET_ARGS := the make_dataset flags of dataset $1
     nav30_more) DATASET_ARGS=(--domain nav --size 30 --count 5000 --seed 133 --obstacles 15 20) ;;
     nav30_real) DATASET_ARGS=(--domain real --size 30 --count 5000 --seed 134 --source "$REAL_MAPS") ;;
     nav30_more_val) DATASET_ARGS=(--domain nav --size 30 --count 2000 --seed 135 --obstacles 15 20) ;;
+    # Fast Marching distances at M = 30, for the anytime agent's 30 x 30 window (the queue's
+    # spt_nav30_fmm, fine-tuned from spt_nav30 as spt_nav15_fmm was from spt_nav15)
+    nav30_fmm_train) DATASET_ARGS=(--domain nav --size 30 --count 50000 --seed 140 --target fmm --workers "$WORKERS") ;;
+    nav30_fmm_val) DATASET_ARGS=(--domain nav --size 30 --count 5000 --seed 141 --target fmm) ;;
+    nav30_fmm_test) DATASET_ARGS=(--domain nav --size 30 --count 5000 --seed 142 --target fmm) ;;
     nav50_train) DATASET_ARGS=(--domain nav --size 50 --count 100000 --seed 150 --workers "$WORKERS") ;;
     nav50_val) DATASET_ARGS=(--domain nav --size 50 --count 5000 --seed 151) ;;
     nav50_test) DATASET_ARGS=(--domain nav --size 50 --count 5000 --seed 152) ;;

@@ -88,6 +88,9 @@ RUNS = {r.name: r for r in (
     Run("spt", "nav30", 200_000, 4e-4, start="checkpoints/spt_nav15"),
     Run("gppn", "nav30", 200_000, 5.7e-4, ("k=10", "hidden=64"), start="checkpoints/gppn_nav15"),
     Run("vin", "nav30", 200_000, 1.7e-3, ("k=60",), start="checkpoints/vin_nav15"),
+    # the anytime agent's 30 x 30 window: SPT fine-tuned on Fast Marching distances, one leg,
+    # from the finished nav 30 run (as spt_nav15_fmm was from spt_nav15, at its rate 3e-4)
+    Run("spt", "nav30_fmm", 50_000, 3e-4, start="spt_nav30"),
     Run("spt", "manip36", 200_000, 4e-4, start="checkpoints/spt_manip18"),
     Run("gppn", "manip36", 200_000, 5.7e-4, ("k=20", "hidden=64"),
         start="checkpoints/gppn_manip18"),
@@ -97,9 +100,10 @@ RUNS = {r.name: r for r in (
     Run("vin", "nav50", 100_000, 1e-3, ("k=100",), start="vin_nav30"),
 )}
 #: The lanes, each on one thread beside the other: the answer (SPT against GPPN at nav 30)
-#: first, then manipulation 36, then nav 50; VIN is cheap and rides in GPPN's lane.
+#: first (and its Fast Marching fine-tune for the anytime agent), then manipulation 36, then
+#: nav 50; VIN is cheap and rides in GPPN's lane.
 LANES = {
-    "spt": ("spt_nav30", "spt_manip36", "spt_nav50"),
+    "spt": ("spt_nav30", "spt_nav30_fmm", "spt_manip36", "spt_nav50"),
     "conv": ("gppn_nav30", "vin_nav30", "gppn_manip36", "vin_manip36", "gppn_nav50",
              "vin_nav50"),
 }
