@@ -84,22 +84,33 @@ def scene_meshes(paths: list[str]) -> list[Path]:
     return out
 
 
-#: The exact planners: (window size, None = the whole map; plans on the true map; kind).
+#: The exact planners: (plans in the study's window, else the whole map; plans on the true
+#: map; kind).
 EXACT_SETTINGS = {
-    "fmm-window": (WINDOW, False, f"exact, {WINDOW}x{WINDOW} window"),
-    "fmm": (None, False, "exact, whole partial map"),
-    "fmm-true": (None, True, "exact, whole true map"),
+    "fmm-window": (True, False, "exact, {m}x{m} window"),
+    "fmm": (False, False, "exact, whole partial map"),
+    "fmm-true": (False, True, "exact, whole true map"),
 }
+
+
+def default_pattern(window: int) -> str:
+    """The learned planners trained on Fast Marching distances at ``window``:
+    ``checkpoints/{name}_nav15_fmm`` and so on (``scripts/train_fmm.sh``; at 30 the queue's
+    ``spt_nav30_fmm``, ``scripts/large_maps.py``)."""
+    return f"checkpoints/{{name}}_nav{window}_fmm"
 
 
 PLANNERS = LEARNED + tuple(EXACT_SETTINGS)
 
 
-def make_planner(name: str, pattern: str) -> tuple[WindowedPlanner, bool, dict]:
-    """A planner of the study: (windowed planner, plans on the true map, provenance)."""
+def make_planner(name: str, pattern: str, window: int = WINDOW
+                 ) -> tuple[WindowedPlanner, bool, dict]:
+    """A planner of the study: (windowed planner, plans on the true map, provenance); the
+    window is ``window`` x ``window`` cells, and a learned planner must be of that size."""
     if name in EXACT_SETTINGS:
-        m, full, kind = EXACT_SETTINGS[name]
-        return WindowedPlanner(fmm_distance, m), full, {"kind": kind}
+        windowed, full, kind = EXACT_SETTINGS[name]
+        return (WindowedPlanner(fmm_distance, window if windowed else None), full,
+                {"kind": kind.format(m=window)})
     from planners.plan import learned_distance
 
     checkpoint = locate(pattern.format(name=name))  # checkpoints/... : the shipped folder's
@@ -108,6 +119,9 @@ def make_planner(name: str, pattern: str) -> tuple[WindowedPlanner, bool, dict]:
                          "README says, or pass --checkpoint-pattern, e.g. "
                          "'checkpoints/{name}_nav15' for the action-distance planners)")
     distance, m = learned_distance(name, checkpoint)
+    if m != window:
+        raise ValueError(f"{checkpoint}: a {m}x{m} planner, but the window is {window}x{window} "
+                         f"(--window {m}, or a checkpoint of size {window})")
     return WindowedPlanner(distance, m), False, {"kind": f"learned, {m}x{m} window",
                                                  "checkpoint": str(checkpoint)}
 
@@ -188,10 +202,10 @@ class Blind:
 
 def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict],
                 pattern: str, budget: int, observe: str = "oracle", progress: bool = True,
-                rgb: dict | None = None) -> tuple[dict, list[Result]]:
+                rgb: dict | None = None, window: int = WINDOW) -> tuple[dict, list[Result]]:
     from tqdm import tqdm
 
-    planner, full, info = make_planner(name, pattern)
+    planner, full, info = make_planner(name, pattern, window)
     results, observer = [], None  # depth / rgb: one renderer at a time, the current scene's
     try:
         for e in tqdm(episodes, desc=name, unit="episode", disable=not progress):
@@ -316,15 +330,17 @@ def planner_run(name: str, args: argparse.Namespace, scenes: dict, episodes: lis
         saved = json.loads(cache.read_text())
         if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
                 saved.get("checkpoint_pattern") == args.checkpoint_pattern and \
-                saved.get("observe", "oracle") == args.observe and saved.get("rgb") == rgb:
+                saved.get("observe", "oracle") == args.observe and saved.get("rgb") == rgb \
+                and saved.get("window", WINDOW) == args.window:
             return saved["result"]
     res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget,
-                         args.observe, rgb=rgb)
+                         args.observe, rgb=rgb, window=args.window)
     if rgb is not None:
         res["rgb"] = {**rgb, **depth_network(rgb["depth_checkpoint"])[1]}
     atomic_write(cache, lambda t: Path(t).write_text(json.dumps(
         {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
-         "checkpoint_pattern": args.checkpoint_pattern, "rgb": rgb, "result": res})))
+         "checkpoint_pattern": args.checkpoint_pattern, "rgb": rgb, "window": args.window,
+         "result": res})))
     print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
           f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
     return res
@@ -346,8 +362,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="scene folders (with scene.glb), folders of them, or meshes")
     ap.add_argument("--episodes", type=int, default=34, help="episodes per scene")
     ap.add_argument("--planner", nargs="+", choices=PLANNERS, default=list(PLANNERS))
-    ap.add_argument("--checkpoint-pattern", default="checkpoints/{name}_nav15_fmm",
-                    help="learned planners' checkpoints ({name}: spt, gppn, vin)")
+    ap.add_argument("--window", type=int, default=WINDOW,
+                    help="the window's side in cells, for fmm-window and the learned planners "
+                    f"(their size; default {WINDOW}, the shipped planners'; 30: the queue's "
+                    "spt_nav30_fmm)")
+    ap.add_argument("--checkpoint-pattern", default=None,
+                    help="learned planners' checkpoints ({name}: spt, gppn, vin; default "
+                    "checkpoints/{name}_nav<WINDOW>_fmm)")
     ap.add_argument("--budget", type=int, default=BUDGET, help="decisions per episode")
     ap.add_argument("--observe", choices=("oracle", "depth", "rgb", "none"), default="oracle",
                     help="oracle: the true map in line of sight within 3 m; depth: four "
@@ -371,7 +392,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
                     help="an animated GIF (the --observe observation) of the first learned "
                     "planner's longest success among the first 20 episodes")
-    return ap.parse_args(argv)
+    args = ap.parse_args(argv)
+    if args.window < 3:
+        ap.error(f"--window {args.window}: a window has at least 3 cells a side")
+    if args.checkpoint_pattern is None:
+        args.checkpoint_pattern = default_pattern(args.window)
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -386,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
         meshes = scene_meshes(args.scenes)
         for name in args.planner:  # refuse a missing checkpoint before any work
             if name in LEARNED:
-                make_planner(name, args.checkpoint_pattern)
+                make_planner(name, args.checkpoint_pattern, args.window)
         t0 = time.perf_counter()
         scenes = {}
         for mesh in meshes:
@@ -403,7 +429,7 @@ def main(argv: list[str] | None = None) -> int:
     plot_trajectories(scenes, episodes, runs, out_dir / "trajectories.png")
     gif = next((n for n in args.planner if n in LEARNED), None)
     if args.gif and gif:  # the planner's longest success among the first 20 episodes
-        planner, _, _ = make_planner(gif, args.checkpoint_pattern)
+        planner, _, _ = make_planner(gif, args.checkpoint_pattern, args.window)
         res = runs[gif]["results"][:20]
         i = max(range(len(res)), key=lambda j: (res[j]["success"], res[j]["decisions"]))
         scene = scenes[episodes[i]["scene"]]
@@ -420,7 +446,7 @@ def main(argv: list[str] | None = None) -> int:
         "observe": args.observe, "rgb": rgb_settings(args), "sense_radius_m": SENSE_RADIUS,
         "success_radius_m": SUCCESS_RADIUS,
         "reach": REACH, "moves": (2 * REACH + 1) ** 2 - 1, "geodesic_m": list(GEODESIC),
-        "checkpoint_pattern": args.checkpoint_pattern,
+        "checkpoint_pattern": args.checkpoint_pattern, "window": args.window,
         "planners": {n: {k: v for k, v in r.items() if k != "results"} for n, r in runs.items()},
         "by_scene": {s: {n: r["by_scene"][s] for n, r in runs.items()} for s in scenes},
         "seconds": time.perf_counter() - t0,

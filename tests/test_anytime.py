@@ -173,6 +173,11 @@ def test_same_seed_same_episodes_and_results(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="ran again"):
         anytime_eval.main(args + ["--budget", "7"])
     assert ran == ["fmm"]
+    window = args[:5] + ["fmm-window"] + args[7:]
+    assert anytime_eval.main(window) == 0 and ran == ["fmm"]  # its 15 x 15 result, read back
+    with pytest.raises(RuntimeError, match="ran again"):  # another window: run again
+        anytime_eval.main(window + ["--window", "9"])
+    assert ran == ["fmm", "fmm-window"]
 
 
 def test_a_missing_checkpoint_is_refused_before_any_work(tmp_path, capsys):
@@ -180,6 +185,22 @@ def test_a_missing_checkpoint_is_refused_before_any_work(tmp_path, capsys):
                             "--checkpoint-pattern", str(tmp_path / "{name}_none"),
                             "--out-dir", str(tmp_path / "out")])
     assert rc == 2 and "spt_none.safetensors: no such checkpoint" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_window_sets_the_exact_window_and_must_match_the_learned_planners_size(tmp_path,
+                                                                                    capsys):
+    planner, full, info = anytime_eval.make_planner("fmm-window", "", 30)
+    assert planner.m == 30 and not full and info["kind"] == "exact, 30x30 window"
+    assert anytime_eval.make_planner("fmm", "", 30)[0].m is None
+    assert anytime_eval.parse_args(["--window", "30"]).checkpoint_pattern == \
+        "checkpoints/{name}_nav30_fmm"
+    assert anytime_eval.parse_args([]).checkpoint_pattern == "checkpoints/{name}_nav15_fmm"
+    # the shipped 15 x 15 planner in a 30 x 30 window is refused before any work
+    rc = anytime_eval.main(["--scenes", "scenes/test/cafe", "--planner", "spt", "--window",
+                            "30", "--checkpoint-pattern", "checkpoints/{name}_nav15_fmm",
+                            "--out-dir", str(tmp_path / "out")])
+    assert rc == 2 and "a 15x15 planner, but the window is 30x30" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 
