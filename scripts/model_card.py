@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -96,7 +97,12 @@ def describe(name: str, info: dict, results: Path) -> dict:
         tests = [result(results / f"{name}_{s}.json", "accuracy")[0]
                  for s in ("test", "more", "real")]
         test = " / ".join(pct(x) for x in tests if x is not None) or "-"
-        if "race/" in str(t.get("out", "")):
+        leg = re.fullmatch(r"(?P<run>.+)_l(?P<k>\d+)", run)
+        if leg:  # a leg of the larger maps' queue, shipped by its ship command
+            lane = "spt" if name.startswith("spt_") else "conv"
+            command = (f"python scripts/large_maps.py run {lane} (leg {leg['k']} of "
+                       f"{leg['run']}), then ship {leg['run']}")
+        elif "race/" in str(t.get("out", "")):
             command = f"bash experiments/race.sh {run} (stages: race_queue.sh), race_ship.sh"
         elif name.endswith("_fmm"):
             command = f"bash scripts/train_fmm.sh {name}"
