@@ -47,12 +47,21 @@ def epochs(info: dict) -> str:
     """The epochs of a checkpoint's stages, summed along its ``init`` records."""
     stages, rec = [], info
     while isinstance(rec, dict) and "training" in rec:
-        stages.append(rec["training"].get("epochs"))
+        stages.append(stage_epochs(rec))
         rec = rec.get("init")
     stages = [s for s in stages if s is not None][::-1]
     total = sum(stages)
     return f"{total:g}" + (f" ({' + '.join(f'{s:g}' for s in stages)})" if len(stages) > 1
                           else "")
+
+
+def stage_epochs(record: dict) -> float | None:
+    """The epochs one training stage ran: ``--epochs``, or for a run of ``--steps`` (the
+    queue's legs) its steps at the epochs a step of its kept validation says."""
+    t, v = record["training"], record.get("validation", {})
+    if t.get("steps") and v.get("step"):
+        return round(t["steps"] * v["epoch"] / v["step"], 2)
+    return t.get("epochs")
 
 
 def result(path: Path, *keys: str) -> list[float | None]:

@@ -21,8 +21,9 @@ def test_a_queue_leg_shipped_gets_its_queue_command_and_test_figures(tmp_path):
     start = {"training": {"epochs": 4, "out": "checkpoints/spt_nav15"}}
     record = {"model": "spt", "train_meta": {"domain": "nav", "size": 30, "count": 100000,
                                              "seed": 130},
-              "training": {"epochs": 0.5, "out": "/home/x/.cache/queue/best/spt_nav30_l3"},
-              "init": start, "validation": {"val_accuracy": 0.9711}}
+              "training": {"epochs": 40, "steps": 1562, "out": "/home/x/.cache/queue/best/"
+                           "spt_nav30_l3"},  # --steps: the leg ran 1,562 steps, not 40 epochs
+              "init": start, "validation": {"val_accuracy": 0.9711, "step": 1500, "epoch": 0.48}}
     (folder / "spt_nav30.json").write_text(json.dumps(record))
     (folder / "spt_nav30.safetensors").write_bytes(b"x" * 1024)
     (folder / "orphan.json").write_text("{}")  # no weights: not a row
