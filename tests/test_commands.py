@@ -153,9 +153,13 @@ def test_installed_outside_the_checkout_plans_with_the_shipped_planners(tmp_path
                     "--no-build-isolation", "--disable-pip-version-check", "--target",
                     str(site), str(src)], check=True, capture_output=True, timeout=300)
     packaged = sorted(p.name for p in (site / "planners" / "shipped").iterdir())
-    assert packaged == sorted(f"{m}_{s}{x}" for m in ("spt", "gppn", "vin")
-                              for s in ("nav15", "manip18", "nav15_fmm")
-                              for x in (".json", ".safetensors"))
+    # every shipped planner (spt_* / gppn_* / vin_* at the top of checkpoints/: M = 15 / 18,
+    # Fast Marching, and the larger sizes as they ship), and nothing else
+    assert packaged == sorted(p.name for m in ("spt", "gppn", "vin")
+                              for p in (REPO / "checkpoints").glob(f"{m}_*")
+                              if p.suffix in (".json", ".safetensors"))
+    assert {f"{m}_{s}{x}" for m in ("spt", "gppn", "vin") for s in ("nav15", "manip18",
+            "nav15_fmm") for x in (".json", ".safetensors")} <= set(packaged)
     assert not (site / "checkpoints").exists()
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
