@@ -2,11 +2,16 @@
 
     .venv/bin/python scripts/plan_bench.py --planners spt gppn vin --pairs 5 \
         --json results/plan_geodesic.json
-    .venv/bin/python scripts/plan_bench.py --readme README.md   # the table from results/plan_*
+    .venv/bin/python scripts/plan_bench.py --planners spt --windows 15 30 --subgoal line \
+        --json results/plan_window.json                     # the shipped sizes, one run
+    .venv/bin/python scripts/plan_bench.py --readme docs        # the table from results/plan_*
 
 For each map, ``--pairs`` random (start, goal) pairs at least 30 moves apart (the seed fixes
 them); prints, per planner, the share of walks that reach the goal and the median and mean
-path length over the BFS length, and writes them to ``--json``.
+path length over the BFS length and the seconds a walk takes (decisions at the window's
+size, on ``--threads``), and writes them to ``--json``. ``--windows`` plans each planner at
+each shipped size (``checkpoints/NAME_navM``, as ``planners.plan --window M``) on the same
+pairs: a result is keyed ``NAME`` at 15 and ``NAME_wM`` otherwise.
 """
 
 from __future__ import annotations
@@ -19,8 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from planners.exact import bfs_distance
+from planners.machine import machine_info
 from planners.models import MODELS
-from planners.plan import learned_distance, load_user_map
+from planners.plan import learned_distance, load_user_map, window_checkpoint
 from planners.windowed import WindowedPlanner
 
 #: The three building maps the table was made on (planners/real_maps holds more since 1.1)
@@ -30,19 +36,22 @@ MAPS = sorted(str(Path(__file__).resolve().parents[1] / "planners" / "real_maps"
 
 
 def readme_table(results: Path) -> str:
-    rows = ["| planner | subgoal | walks | reached | path / BFS, median | mean (reached) |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| planner | window | subgoal | walks | reached | path / BFS, median | "
+            "mean (reached) | s a walk |", "|---|---|---|---|---|---|---|---|"]
     for f in sorted(results.glob("plan_*.json")):
         r = json.loads(f.read_text())
         walks = r["pairs"] * len(r["maps"])
         for name, cls in MODELS.items():
-            if name in r:
-                x = r[name]
+            for key in sorted((k for k in r if k == name or k.startswith(f"{name}_w")),
+                              key=lambda k: int(k.split("_w")[1]) if "_w" in k else 15):
+                x = r[key]
+                window = int(key.split("_w")[1]) if "_w" in key else 15
                 median = f"{x['median_ratio']:.2f}" if np.isfinite(x["median_ratio"]) else \
                     "- (most not reached)"
-                rows.append(f"| {cls.label} | {r['subgoal']} | {walks} | "
+                per_walk = f"{x['seconds_per_walk']:.2f}" if "seconds_per_walk" in x else "-"
+                rows.append(f"| {cls.label} | {window} | {r['subgoal']} | {walks} | "
                             f"{100 * x['reached']:.0f}% | {median} | "
-                            f"{x['mean_ratio_reached']:.2f} |")
+                            f"{x['mean_ratio_reached']:.2f} | {per_walk} |")
     return "\n".join(rows)
 
 
@@ -53,6 +62,8 @@ def main() -> None:
     ap.add_argument("--subgoal", choices=("geodesic", "line"), default="geodesic")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1, help="torch threads (1)")
+    ap.add_argument("--windows", type=int, nargs="+", default=[15],
+                    help="the window sizes (shipped checkpoints NAME_navM) to plan with")
     ap.add_argument("--json")
     ap.add_argument("--readme", help="only rewrite this README's plan table from results/")
     args = ap.parse_args()
@@ -62,9 +73,12 @@ def main() -> None:
         root = Path(__file__).resolve().parents[1]
         rewrite_readme(Path(args.readme), readme_table(root / "results"), marker="plan")
         return
-    result = {"maps": MAPS, "pairs": args.pairs, "seed": args.seed, "subgoal": args.subgoal}
-    for name in args.planners:
-        distance, m = learned_distance(name, threads=args.threads)
+    result = {"maps": MAPS, "pairs": args.pairs, "seed": args.seed, "subgoal": args.subgoal,
+              "threads": args.threads, "machine": machine_info()}
+    for name, window in ((n, w) for n in args.planners for w in args.windows):
+        key = name if window == 15 else f"{name}_w{window}"
+        distance, m = learned_distance(name, window_checkpoint(name, window),
+                                       threads=args.threads)
         rng = np.random.default_rng(args.seed)
         ratios, t0 = [], time.perf_counter()
         for path in MAPS:
@@ -81,11 +95,13 @@ def main() -> None:
                 w = wp.walk(obstacle, s, g, 20 * int(guide[s]))
                 ratios.append(w.length / guide[s] if w.reached else np.inf)
         r = np.array(ratios)
-        result[name] = {"reached": float(np.isfinite(r).mean()),
-                        "median_ratio": float(np.median(r)),
-                        "mean_ratio_reached": float(r[np.isfinite(r)].mean()),
-                        "seconds": time.perf_counter() - t0}
-        print(name, result[name], flush=True)
+        seconds = time.perf_counter() - t0
+        result[key] = {"reached": float(np.isfinite(r).mean()),
+                       "median_ratio": float(np.median(r)),
+                       "mean_ratio_reached": float(r[np.isfinite(r)].mean()),
+                       "seconds": seconds, "seconds_per_walk": seconds / len(r),
+                       "window": m}
+        print(key, result[key], flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
 
