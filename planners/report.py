@@ -474,7 +474,8 @@ def plot_mse_by_distance(found: dict, out: Path, sets: tuple = TABLE1) -> bool:
             ax.plot(ks, [by[k][0] for k in ks], label=LABELS[model])
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("action distance")
-        ax.set_ylabel("MSE")
+        ax.set_ylabel("MSE (log scale)")
+        ax.set_yscale("log")  # the short distances, where the models part, and the long tail
         ax.legend(fontsize=8)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
