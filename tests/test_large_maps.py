@@ -61,6 +61,20 @@ def test_the_legs_tile_one_schedule_and_parse():
         assert cfgs[0].data == f"data/{run.domain}_train.npz"
 
 
+def tiny_queue(monkeypatch, root, run) -> None:
+    """The queue in the scratch checkout ``root``: ``run`` alone in lane spt, legs of two
+    steps of 8 maps, kept legs, results and run states under ``root``."""
+    monkeypatch.setattr(large_maps, "REPO", root)
+    monkeypatch.setattr(large_maps, "PY", sys.executable)
+    monkeypatch.setattr(large_maps, "KEPT", root / "kept")
+    monkeypatch.setattr(large_maps, "RESULTS", root / "results")
+    monkeypatch.setattr(large_maps, "BATCH", 8)
+    monkeypatch.setattr(large_maps, "LEG_MAPS", 16)
+    monkeypatch.setattr(large_maps, "RUNS", {run.name: run})
+    monkeypatch.setattr(large_maps, "LANES", {"spt": (run.name,)})
+    monkeypatch.setenv("SPT_QUEUE_RUNS", str(root / "queue"))
+
+
 def test_a_lane_trains_keeps_and_skips_its_legs(tmp_path, monkeypatch, capsys):
     """A tiny run of two legs from a tiny start: both legs train, chain and are kept; a second
     call trains nothing; status reads them."""
@@ -76,15 +90,7 @@ def test_a_lane_trains_keeps_and_skips_its_legs(tmp_path, monkeypatch, capsys):
                       batch_size=8, optimizer="adamw", lr=1e-3, threads=1), progress=False)
     run = large_maps.Run("spt", "tiny", 32, 1e-3, tuple(f"{k}={v}" for k, v in tiny.items()),
                          start=str(tmp_path / "start"))
-    monkeypatch.setattr(large_maps, "REPO", tmp_path)
-    monkeypatch.setattr(large_maps, "PY", sys.executable)
-    monkeypatch.setattr(large_maps, "KEPT", tmp_path / "kept")
-    monkeypatch.setattr(large_maps, "RESULTS", tmp_path / "results")
-    monkeypatch.setattr(large_maps, "BATCH", 8)
-    monkeypatch.setattr(large_maps, "LEG_MAPS", 16)
-    monkeypatch.setattr(large_maps, "RUNS", {run.name: run})
-    monkeypatch.setattr(large_maps, "LANES", {"spt": (run.name,)})
-    monkeypatch.setenv("SPT_QUEUE_RUNS", str(tmp_path / "queue"))
+    tiny_queue(monkeypatch, tmp_path, run)
     monkeypatch.setenv("PYTHONPATH", str(REPO))
     assert large_maps.ship("spt_tiny") == 3  # no leg kept yet: nothing to ship
     assert large_maps.run_lane("spt", 1) == 0
@@ -147,14 +153,7 @@ def test_a_lane_keeps_only_legs_that_reached_their_last_step(tmp_path, monkeypat
     (tmp_path / "data").mkdir()
     for split in ("train", "val"):
         (tmp_path / "data" / f"tiny_{split}.npz").write_text("")
-    monkeypatch.setattr(large_maps, "REPO", tmp_path)
-    monkeypatch.setattr(large_maps, "KEPT", tmp_path / "kept")
-    monkeypatch.setattr(large_maps, "RESULTS", tmp_path / "results")
-    monkeypatch.setattr(large_maps, "BATCH", 8)
-    monkeypatch.setattr(large_maps, "LEG_MAPS", 16)
-    monkeypatch.setattr(large_maps, "RUNS", {run.name: run})
-    monkeypatch.setattr(large_maps, "LANES", {"spt": (run.name,)})
-    monkeypatch.setenv("SPT_QUEUE_RUNS", str(tmp_path / "queue"))
+    tiny_queue(monkeypatch, tmp_path, run)
     state = tmp_path / "queue" / "spt_tiny_l1"
     state.mkdir(parents=True)
     for rc, step in ((large_maps.STOPPED, 1), (0, 1)):
