@@ -5,7 +5,7 @@ between their ``<!-- MARKER:start -->`` and ``<!-- MARKER:end -->`` markers, the
 (in distribution, ``results``) and Table 2 (out of distribution, ``results_ood``) with our
 accuracy beside the paper's, every size (M = 15 / 30 / 50, manipulation 18 / 36; a cell not
 evaluated yet shows ``-``), and the runtime table (``runtime``: ms a map on the navigation test
-sets, BFS and Dijkstra beside the models). Draws Figure 6 (MSE against action distance, a
+sets, BFS beside the models). Draws Figure 6 (MSE against action distance, a
 panel per in-distribution set: ``docs/fig6_mse_by_distance.png``; the out-of-distribution sets:
 ``docs/fig6_ood_mse_by_distance.png``) and Figure 5 at each size with shipped checkpoints
 (input, each model's prediction, ground truth: :data:`FIG5`).
@@ -273,7 +273,7 @@ def init_offset(record: Path) -> tuple[float, float] | None:
     earlier = record_stages(json.loads(record.read_text()))[:-1]
     if not earlier:
         return None
-    return (sum(float(st["training"]["epochs"]) for st in earlier),
+    return (sum(float(stage_epochs(st)) for st in earlier),
             sum(st["validation"]["seconds"] for st in earlier) / 3600)
 
 
@@ -326,9 +326,18 @@ def record_stages(info: dict) -> list[dict]:
     return stages[::-1]
 
 
+def stage_epochs(record: dict) -> float | None:
+    """The epochs one training stage ran: ``--epochs``, or for a run of ``--steps`` (the
+    larger maps' queue legs) its steps at the epochs a step of its kept validation says."""
+    t, v = record["training"], record.get("validation", {})
+    if t.get("steps") and v.get("step"):
+        return round(t["steps"] * v["epoch"] / v["step"], 2)
+    return t.get("epochs")
+
+
 def chain_epochs(info: dict) -> list[float]:
     """The epochs of each training stage of a checkpoint record, first stage first."""
-    return [float(st["training"]["epochs"]) for st in record_stages(info)]
+    return [float(stage_epochs(st)) for st in record_stages(info)]
 
 
 def validated_on(info: dict) -> tuple[str, int]:

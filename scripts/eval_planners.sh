@@ -10,16 +10,17 @@ cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 source scripts/datasets.sh
 mkdir -p results
+planner='^(spt|gppn|vin)_((nav|manip)[0-9]+)$'   # a shipped planner: spt_nav30, vin_manip18
 names=("$@")
 if [[ $# -eq 0 ]]; then
     for f in checkpoints/*.json; do
         n=$(basename "$f" .json)
-        [[ $n =~ ^(spt|gppn|vin)_(nav15|nav30|nav50|manip18|manip36)$ ]] && names+=("$n")
+        [[ $n =~ $planner ]] && names+=("$n")
     done
 fi
 tasks=()
 for name in "${names[@]}"; do                # e.g. spt_nav30
-    if [[ ! $name =~ ^(spt|gppn|vin)_((nav|manip)[0-9]+)$ ]]; then
+    if [[ ! $name =~ $planner ]]; then
         echo "$name: not a planner checkpoint name (<spt|gppn|vin>_<nav15|nav30|...>)" >&2
         exit 2
     fi

@@ -156,16 +156,28 @@ def need(*sets: str) -> None:
                         *missing], cwd=REPO, check=True, env={**os.environ, "PY": PY})
 
 
+def copy_atomic(src: Path, dst: Path) -> None:
+    """Copy ``src`` to ``dst`` through a temp file beside it, then rename: never a partial
+    ``dst``."""
+    tmp = dst.with_name(f".{dst.name}.tmp")
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
+
+
+def copy_pair(src: Path, dst: Path) -> None:
+    """A checkpoint pair ``src.{safetensors,json}`` to ``dst.*``, the JSON last: it marks the
+    pair complete."""
+    for suffix in (".safetensors", ".json"):
+        copy_atomic(src.with_name(src.name + suffix), dst.with_name(dst.name + suffix))
+
+
 def keep(run: Run, k: int) -> None:
     """A finished leg's best weights and log into the tracked folders (temp, then rename)."""
-    leg, best = run.leg(k), queue_runs() / "best" / run.leg(k)
+    leg = run.leg(k)
     KEPT.mkdir(parents=True, exist_ok=True)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    for suffix in (".safetensors", ".json"):  # the JSON last: it marks the pair complete
-        shutil.copyfile(best.with_suffix(suffix), KEPT / f".{leg}{suffix}.tmp")
-        os.replace(KEPT / f".{leg}{suffix}.tmp", KEPT / f"{leg}{suffix}")
-    shutil.copyfile(queue_runs() / leg / "log.csv", RESULTS / f".{leg}_log.csv.tmp")
-    os.replace(RESULTS / f".{leg}_log.csv.tmp", RESULTS / f"{leg}_log.csv")
+    copy_pair(queue_runs() / "best" / leg, KEPT / leg)
+    copy_atomic(queue_runs() / leg / "log.csv", RESULTS / f"{leg}_log.csv")
 
 
 def leg_complete(run: Run, k: int) -> bool:
@@ -306,14 +318,12 @@ def ship(name: str, threads: int = 2) -> int:
                            cwd=REPO, check=True)
         scores[leg] = json.loads(out.read_text())["accuracy"]
     best = max(reversed(legs), key=lambda leg: scores[leg])
-    shipped = REPO / "checkpoints"
-    for suffix in (".safetensors", ".json"):  # the JSON last: it marks the pair complete
-        shutil.copyfile(KEPT / f"{best}{suffix}", shipped / f".{name}{suffix}.tmp")
-        os.replace(shipped / f".{name}{suffix}.tmp", shipped / f"{name}{suffix}")
+    copy_pair(KEPT / best, REPO / "checkpoints" / name)
     record = {"run": name, "validation": val, "accuracy_by_leg": scores, "shipped": best,
               "checkpoint": f"checkpoints/{name}"}
-    (RESULTS / f".{name}_ship.json.tmp").write_text(json.dumps(record, indent=2) + "\n")
-    os.replace(RESULTS / f".{name}_ship.json.tmp", RESULTS / f"{name}_ship.json")
+    tmp = RESULTS / f".{name}_ship.json.tmp"
+    tmp.write_text(json.dumps(record, indent=2) + "\n")
+    os.replace(tmp, RESULTS / f"{name}_ship.json")
     print(f"{name}: shipped {best} ({100 * scores[best]:.2f}% on {val}) as checkpoints/{name}; "
           + ", ".join(f"{leg} {100 * a:.2f}" for leg, a in scores.items()))
     return 0

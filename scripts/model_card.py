@@ -20,6 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from fileio import sha256  # noqa: E402
+from planners.report import stage_epochs  # noqa: E402
 
 HEADER = """# Shipped checkpoints
 
@@ -53,15 +54,6 @@ def epochs(info: dict) -> str:
     total = sum(stages)
     return f"{total:g}" + (f" ({' + '.join(f'{s:g}' for s in stages)})" if len(stages) > 1
                           else "")
-
-
-def stage_epochs(record: dict) -> float | None:
-    """The epochs one training stage ran: ``--epochs``, or for a run of ``--steps`` (the
-    queue's legs) its steps at the epochs a step of its kept validation says."""
-    t, v = record["training"], record.get("validation", {})
-    if t.get("steps") and v.get("step"):
-        return round(t["steps"] * v["epoch"] / v["step"], 2)
-    return t.get("epochs")
 
 
 def result(path: Path, *keys: str) -> list[float | None]:
