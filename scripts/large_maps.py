@@ -204,6 +204,19 @@ def run_leg(command: list[str], deadline: float | None) -> int:
     return rc
 
 
+class LaneStopped(Exception):
+    """The lane itself got SIGTERM (``kill PID``, the end of a session)."""
+
+
+def stop_on_sigterm() -> None:
+    """Make SIGTERM of the lane an exception, so that :func:`run_leg` passes it on to its
+    trainer, which saves its step, instead of the lane dying and leaving the trainer running
+    on its own (Python's default for SIGTERM)."""
+    def handler(signum, frame):
+        raise LaneStopped
+    signal.signal(signal.SIGTERM, handler)
+
+
 def run_lane(lane: str, threads: int, only: str = "", device: str = "cpu",
              minutes: float = 0.0) -> int:
     """Train a lane's legs in order, skipping the kept ones; ``minutes`` (0: no limit): stop
@@ -359,7 +372,13 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.what == "run":
         t = time.time()
-        rc = run_lane(args.lane, args.threads, args.only, args.device, args.minutes)
+        stop_on_sigterm()
+        try:
+            rc = run_lane(args.lane, args.threads, args.only, args.device, args.minutes)
+        except LaneStopped:
+            print(f"lane {args.lane}: stopped by SIGTERM, its trainer's step saved; rerun the "
+                  "same command to resume", file=sys.stderr)
+            rc = STOPPED
         print(f"lane {args.lane}: exit {rc} after {(time.time() - t) / 3600:.2f} h",
               file=sys.stderr)
         return rc

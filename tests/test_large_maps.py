@@ -165,3 +165,32 @@ def test_a_lane_keeps_only_legs_that_reached_their_last_step(tmp_path, monkeypat
     assert "stopped after 5 min, its step saved" in err and "not kept" in err
     assert large_maps.run_lane("spt", 1, only="spt_other") == 2
     assert "spt_other: not a run of lane spt" in capsys.readouterr().err
+
+
+def test_sigterm_of_the_lane_reaches_its_trainer(tmp_path):
+    """``kill LANE_PID`` stops the trainer too (which then saves its step), and the lane exits
+    STOPPED: by Python's default the lane would die at once and leave its trainer running."""
+    import signal
+    import subprocess
+    import time
+
+    marker, ready = tmp_path / "got_sigterm", tmp_path / "ready"
+    trainer = ("import pathlib, signal, sys, time\n"
+               f"signal.signal(signal.SIGTERM, lambda *a: (pathlib.Path({str(marker)!r})"
+               ".write_text('x'), sys.exit(9)))\n"
+               f"pathlib.Path({str(ready)!r}).write_text('x')\ntime.sleep(60)")
+    script = str(REPO / "scripts" / "large_maps.py")
+    lane = ("import importlib.util, sys\n"
+            f"spec = importlib.util.spec_from_file_location('lm', {script!r})\n"
+            "lm = sys.modules['lm'] = importlib.util.module_from_spec(spec)\n"
+            "spec.loader.exec_module(lm)\n"
+            "lm.stop_on_sigterm()\n"
+            f"try:\n    lm.run_leg([sys.executable, '-c', {trainer!r}], None)\n"
+            "except lm.LaneStopped:\n    sys.exit(lm.STOPPED)\n")
+    proc = subprocess.Popen([sys.executable, "-c", lane], cwd=REPO)
+    t = time.time()
+    while not ready.exists() and time.time() - t < 30:
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(30) == large_maps.STOPPED
+    assert marker.exists()
