@@ -229,8 +229,8 @@ def calibrate(args: argparse.Namespace) -> int:
     def logits(s: int, cells) -> tuple[torch.Tensor, torch.Tensor]:
         if s not in cache:  # the views' logits and their mirror images'
             images = torch.from_numpy(data.views(s, cells)).to(args.device).flatten(0, 1)
-            cache[s] = (mapper.encode(images, 256, args.bf16).view(-1, 4),
-                        mapper.encode(images.flip(-2), 256, args.bf16).view(-1, 4))
+            cache[s] = (mapper.by_cell(mapper.encode(images, 256, args.bf16)),
+                        mapper.by_cell(mapper.encode(images.flip(-2), 256, args.bf16)))
         return cache[s]
 
     with torch.no_grad():

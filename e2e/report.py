@@ -180,7 +180,7 @@ def gain_figure(results: Path, split: str, out: Path,
 #: The anytime study's rows: (planner, label, paper's success rate %).
 ANYTIME_ROWS = (
     ("spt", "SPT", 78.0), ("gppn", "GPPN", 47.2), ("vin", "VIN", 43.5),
-    ("fmm-window", "FMM in the same 15x15 window (exact)", None),
+    ("fmm-window", "FMM in the same {m}x{m} window (exact)", None),
     ("fmm", "FMM on the whole partial map (classical)", None),
     ("fmm-true", "FMM on the whole true map (upper bound)", None),
 )
@@ -198,13 +198,17 @@ def anytime_table(files: list[tuple[str, Path]]) -> str:
              + " | paper success |", "|---" * (len(scenes) + 7) + "|"]
     done = set()
     for what, r in found:
+        m = r.get("window", 15)  # results before --window: the 15x15 window
         for name, label, paper in ANYTIME_ROWS:
             p = r["planners"].get(name)
             learned = name in ("spt", "gppn", "vin")
-            key = (name, r["observe"], what if learned else "")
+            key = (name, r["observe"], what if learned else "", m)
             if p is None or key in done:
                 continue
             done.add(key)
+            label = label.format(m=m)
+            if learned and m != 15:
+                label = f"{label}, {m}x{m} window"
             cells = [label, what if learned else "-", r["observe"],
                      f"{100 * p['success']:.1f} / {100 * p['spl']:.1f}",
                      f"{p['decisions']:.1f}", f"{p['ms_per_decision']:.1f}"]

@@ -138,6 +138,9 @@ class E2EConfig:
     # gradient, training = validation) | group (exact too, slower on CPU)
     norm: str = "batch"
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle | free
+    # cells along a view's line of sight the mapper predicts (1: the one in front, the
+    # paper's; e2e.nav.mapper); --init from a mapper of reach 1 starts each with its head
+    reach: int = 1
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
     # soft: back-propagate the loss through the soft map; flip: plan the thresholded map with
     # single cells flipped and follow the loss changes (e2e.nav.flips; needs --freeze)
@@ -260,7 +263,7 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     images = batch["images"].to(device)
     amp = dict(device_type=device.type, dtype=torch.bfloat16, enabled=cfg.bf16)
     logits = mapper.encode(images, cfg.chunk, cfg.bf16)  # pass 1: every view once, no graph
-    probs = torch.sigmoid(logits).view(-1, 4).requires_grad_(True)
+    probs = mapper.by_cell(torch.sigmoid(logits)).requires_grad_(True)
     with torch.autocast(**amp):
         zero = torch.sigmoid(mapper.zero_logit())
     local, goals = batch["local"].to(device), batch["goals"].to(device)
@@ -268,7 +271,7 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
                      unseen_value(mapper.cfg.unseen))
     dist_t = batch["dist"].to(device)
     if cfg.estimator == "flip":  # candidates: the faced cells, goal excepted
-        candidates = without_goals(faced_cells(local), goals)
+        candidates = without_goals(faced_cells(local, mapper.cfg.reach), goals)
         weight = torch.full_like(dist_t, 1.0 / dist_t.numel())
         loss, surrogate = flip_surrogate(maps, planner, goals, dist_t, weight, candidates,
                                          cfg.flips, batch["flip_gen"], cfg.flip_rule,
@@ -280,13 +283,14 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
         loss.backward()  # into probs, the zero image's path and a trainable planner
     # d(loss)/d(logit): through the sigmoid, plus the logit bound (a label-free penalty on
     # logits beyond +-margin, which would otherwise saturate and stop learning)
-    p1 = probs.detach().reshape(-1)
-    grad = probs.grad.reshape(-1) * p1 * (1 - p1)
+    p1 = probs.detach().reshape(logits.shape)  # (views,), or (views, reach)
+    grad = probs.grad.reshape(logits.shape) * p1 * (1 - p1)
     if cfg.logit_penalty:
         over = (logits.abs() - cfg.logit_margin).clamp(min=0) * logits.sign()
         loss = loss + cfg.logit_penalty * float((over ** 2).sum()) / batch["dist"].numel()
         grad = grad + 2 * cfg.logit_penalty * over / batch["dist"].numel()
-    used = torch.nonzero(grad).view(-1)  # views the objective depends on
+    # views the objective depends on
+    used = torch.nonzero(grad.reshape(len(grad), -1).ne(0).any(1)).view(-1)
     norms = [m for m in mapper.modules() if isinstance(m, nn.BatchNorm2d)]
     momenta = [m.momentum for m in norms]
     for m in norms:  # running statistics come from pass 1, which saw every view
@@ -353,7 +357,7 @@ class NavTask:
     def mapper(self) -> tuple[NavMapper, dict]:
         cfg = self.cfg
         mapper = NavMapper(cfg.image_size, cfg.norm, unseen=cfg.unseen,
-                           binary=cfg.binary or cfg.eval_binary)
+                           binary=cfg.binary or cfg.eval_binary, reach=cfg.reach)
         with torch.no_grad():
             mapper.head[-1].bias.fill_(cfg.init_logit)
         trunk_info = init_trunk(mapper, cfg.init_trunk) if cfg.init_trunk else None
@@ -569,13 +573,24 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     added = not start.config.get("fine", False) and mapper.config.get("fine", False)
     if added:
         free["fine"] = None
+    # a navigation mapper of reach 1 may start one of a longer reach: each distance's output
+    # starts as the one in front (the head's last layer repeated), not the reverse
+    reach = mapper.config.get("reach", 1)
+    widened = start.config.get("reach", 1) == 1 and reach > 1
+    if widened:
+        free["reach"] = None
     if {**start.config, **free} != {**mapper.config, **free}:
         raise CheckpointError(f"{weights}: mapper settings {start.config} differ from this "
                               f"run's {mapper.config}")
     if info["planner"]["sha256"] != planner_info["sha256"]:
         raise CheckpointError(f"{weights}: trained through {info['planner']['checkpoint']}, "
                               f"not this run's {planner_info['checkpoint']}")
-    missing, unexpected = mapper.load_state_dict(start.state_dict(), strict=not added)
+    state = start.state_dict()
+    if widened:
+        last = f"head.{len(mapper.head) - 1}"
+        state[f"{last}.weight"] = state[f"{last}.weight"].repeat(reach, 1)
+        state[f"{last}.bias"] = state[f"{last}.bias"].repeat(reach)
+    missing, unexpected = mapper.load_state_dict(state, strict=not added)
     if unexpected or any(not k.startswith("fine.") for k in missing):
         raise CheckpointError(f"{weights}: weights {missing + unexpected} do not match")
     return {"path": str(path), "sha256": weights_sha256(path), "binary": start.config["binary"],

@@ -204,6 +204,28 @@ def test_the_window_sets_the_exact_window_and_must_match_the_learned_planners_si
     assert not (tmp_path / "out").exists()
 
 
+def test_the_anytime_table_names_each_window_and_keeps_both_rows(tmp_path):
+    """A 30 x 30 run beside a 15 x 15 one (no ``window`` recorded: before --window) gives rows
+    of its own, labelled with its window, instead of being taken for the same planner."""
+    from e2e.report import anytime_table
+
+    def result(window, success):
+        p = {"success": success, "spl": success / 2, "decisions": 10.0, "ms_per_decision": 1.0}
+        r = {"observe": "oracle", "planners": {"spt": p, "fmm-window": p},
+             "by_scene": {"cafe": {"spt": p, "fmm-window": p}}}
+        return r if window is None else {**r, "window": window}
+
+    files = []
+    for name, window, success in (("w15", None, 0.5), ("w30", 30, 0.75)):
+        (tmp_path / name).write_text(json.dumps(result(window, success)))
+        files.append(("FMM distances", tmp_path / name))
+    rows = anytime_table(files).splitlines()[2:]
+    assert [r.split(" | ")[0] for r in rows] == [
+        "| SPT", "| FMM in the same 15x15 window (exact)", "| SPT, 30x30 window",
+        "| FMM in the same 30x30 window (exact)"]
+    assert "50.0 / 25.0" in rows[0] and "75.0 / 37.5" in rows[2]
+
+
 SIMPLE_ROOM = MESHES / "simple_room"
 
 

@@ -141,17 +141,19 @@ def test_binary_planner_input_is_a_threshold_with_a_straight_through_gradient():
     np.testing.assert_array_equal(maps.grad.numpy(), [[1, 2], [3, 4]])
 
 
-@pytest.mark.parametrize("norm,binary", [("group", False), ("group", True), ("frozen", False)])
-def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered, norm, binary):
+@pytest.mark.parametrize("norm,binary,reach", [("group", False, 1), ("group", True, 1),
+                                               ("frozen", False, 1), ("group", False, 3)])
+def test_encode_once_gradient_equals_plain_per_crop_autograd(rendered, norm, binary, reach):
     """With GroupNorm or frozen BatchNorm, in fp32, the two-pass step computes exactly the
-    per-crop gradient (with the binary planner input too)."""
+    per-crop gradient (with the binary planner input too, and a head of longer reach)."""
     cfg = config(rendered, rendered, norm=norm, augment=[], logit_penalty=0.0,
                  binary=binary)
     data = RenderedScenes(rendered / "r16")
     planner, _ = load_planner("spt", None)
     planner.eval().requires_grad_(False)
     torch.manual_seed(1)
-    mapper = NavMapper(16, norm, binary=binary).train()
+    mapper = NavMapper(16, norm, binary=binary, reach=reach,
+                       unseen="zero_view" if reach == 1 else "free").train()
     s, pick = sample_group(data, np.random.default_rng(3), 4, 3)
     batch = group_batch(data, s, pick, cfg, np.random.default_rng(3))
     loss, images = step_gradients(mapper, planner, batch, cfg, torch.device("cpu"))
@@ -863,3 +865,67 @@ def test_training_with_partial_views_drops_views_per_crop_and_validates_partiall
     assert again["plan_accuracy"] == pytest.approx(info["validation"]["plan_accuracy"], abs=1e-9)
     with pytest.raises(ValueError, match="0 < min <= max <= 1"):
         train(config(rendered, tmp_path, keep_views_min=0.8, keep_views_max=0.5), progress=False)
+
+
+def test_a_view_of_longer_reach_tells_the_cells_ahead_the_nearest_view_winning():
+    """reach R: the view's d-th output lands on the cell d ahead of it (every rotation); a
+    cell takes it only where no nearer kept view faces it, and the unseen rule beyond R."""
+    m, down = 6, ACTIONS.index((1, 0))
+    index = np.full((m, m), -1)
+    index[0, 2] = 0  # one cell with views, looking down column 2 (and left, right, up)
+    probs = torch.full((1, 4, 3), 0.3)
+    probs[0, down] = torch.tensor([0.2, 0.9, 0.6])
+    expected = np.zeros((m, m))
+    expected[1:4, 2] = (0.2, 0.9, 0.6)
+    expected[0, [1, 0]] = 0.3  # to the left: 1 and 2 ahead (the view to the right likewise)
+    expected[0, [3, 4, 5]] = 0.3
+    for rot in range(4):
+        out = crop_maps(probs, torch.tensor(0.5), torch.from_numpy(
+            np.rot90(index, rot).copy())[None], torch.tensor([rot]), unseen=0.0)[0].numpy()
+        np.testing.assert_allclose(out, np.rot90(expected, rot), rtol=1e-6)
+    # a second cell with views right below the first: its own views win where they face
+    index[2, 2] = 1
+    probs = torch.cat([probs, torch.full((1, 4, 3), 0.05)])
+    out = crop_maps(probs, torch.tensor(0.5), torch.from_numpy(index)[None], torch.tensor([0]),
+                    unseen=1.0)[0].numpy()
+    assert out[1, 2] == pytest.approx(0.2)  # both face it from one cell away: the max
+    assert out[3, 2] == pytest.approx(0.05)  # the near view (1 away) beats the far one (3)
+    assert out[5, 2] == pytest.approx(0.05) and out[5, 0] == 1.0  # (5, 0): nobody looks
+    # reach 1 is the paper's head: the same maps as before, and its record has no reach
+    one = torch.rand(2, 4)
+    torch.testing.assert_close(
+        crop_maps(one[..., None].expand(2, 4, 1).reshape(2, 4), torch.tensor(0.5),
+                  torch.from_numpy(index)[None], torch.tensor([0]), unseen=0.0),
+        crop_maps(one, torch.tensor(0.5), torch.from_numpy(index)[None], torch.tensor([0]),
+                  unseen=0.0))
+    assert "reach" not in NavMapper(16).config and NavMapper(16, unseen="free", reach=3
+                                                             ).config["reach"] == 3
+    with pytest.raises(ValueError, match="a rule for the cells no view faces"):
+        crop_maps(probs, torch.tensor(0.5), torch.from_numpy(index)[None], torch.tensor([0]))
+    with pytest.raises(ValueError, match="unseen 'obstacle' or 'free'"):
+        NavMapper(16, reach=2)
+
+
+def test_a_mapper_of_longer_reach_trains_from_one_of_reach_one(rendered, tmp_path):
+    """--init from a reach-1 mapper: every distance starts as the view's one output; the run
+    trains with the encode-once gradient, and its checkpoint loads with its reach."""
+    # GroupNorm: no running statistics, so lr 0 leaves every tensor as it started
+    train(config(rendered, tmp_path / "a", epochs=1, unseen="free", norm="group"),
+          progress=False)
+    start, _, _ = load_e2e(tmp_path / "a" / "ck" / "e2e")
+    cfg = config(rendered, tmp_path / "b", epochs=1, unseen="free", norm="group", reach=3,
+                 lr=0.0,
+                 logit_penalty=0.0, keep_views_min=0.5, keep_views_max=0.5,
+                 init=str(tmp_path / "a" / "ck" / "e2e"))
+    train(cfg, progress=False)
+    wide, _, info = load_e2e(tmp_path / "b" / "ck" / "e2e")
+    assert wide.cfg.reach == 3 and info["init"]["path"] == cfg.init
+    images = torch.randint(0, 256, (5, 16, 16, 3), dtype=torch.uint8)
+    with torch.no_grad():
+        a, b = start.eval().view_logits(images), wide.eval().view_logits(images)
+    assert b.shape == (5, 3)
+    torch.testing.assert_close(b, a[:, None].expand(5, 3))  # lr 0: the weights it started from
+    # the reverse (a longer reach into reach 1) would lose outputs: refused
+    with pytest.raises(CheckpointError, match="mapper settings"):
+        train(config(rendered, tmp_path / "c", epochs=1, unseen="free", norm="group",
+                     init=str(tmp_path / "b" / "ck" / "e2e")), progress=False)

@@ -6,6 +6,13 @@ sigmoid: the probability that the cell *in front of it* is an obstacle. A cell's
 the max over the views of its in-crop neighbours that face it (up to 4). Cells that are not
 navigable have all-zero images; that image always gives the same prediction, computed once.
 
+With ``reach`` R > 1 (not the paper's) the head has R outputs: the probabilities that the
+cells 1, 2, ..., R ahead along the view's line of sight are obstacles, so that with partial
+views a kept view can tell about cells whose own neighbours' views were dropped. A cell then
+takes the max over the views that face it from the *nearest* distance at which any kept view
+does (distance 1 where some neighbour's view faces it, as with R = 1), and the unseen rule
+only where no kept view within R cells looks at it. R = 1 is the paper's head exactly.
+
 The trunk is torchvision's ``resnet18(weights=None)``. With ``norm="batch"`` (the default,
 torchvision's BatchNorm) a view's training-mode prediction depends a little on the other views
 of its batch; ``norm="group"`` (GroupNorm, 32 groups) makes it depend on the view alone, so
@@ -72,6 +79,8 @@ class MapperConfig:
     # its mirror image (the same cell in front)
     threshold: float = 0.5
     mirror: bool = False
+    # cells along a view's line of sight the head predicts (1: the one in front, the paper's)
+    reach: int = 1
 
 
 def logit_shift(threshold: float) -> float:
@@ -126,14 +135,21 @@ class NavMapper(nn.Module):
     def __init__(self, image_size: int = 128, norm: str = "batch",
                  hidden: tuple[int, ...] | list[int] = (256, 128),
                  unseen: str = "zero_view", binary: bool = False, threshold: float = 0.5,
-                 mirror: bool = False) -> None:
+                 mirror: bool = False, reach: int = 1) -> None:
         super().__init__()
         if unseen not in UNSEEN:
             raise ValueError(f"unknown unseen rule '{unseen}' (expected one of {UNSEEN})")
+        if reach < 1:
+            raise ValueError(f"a view's reach is at least one cell, got {reach}")
+        if reach > 1 and unseen == "zero_view":
+            raise ValueError("reach > 1 leaves the zero image out of the map: give the cells "
+                             "no view faces a rule (unseen 'obstacle' or 'free')")
         logit_shift(threshold)  # refuses a threshold outside (0, 1)
         self.cfg = MapperConfig(image_size, norm, tuple(hidden), unseen, binary,
-                                float(threshold), bool(mirror))
+                                float(threshold), bool(mirror), int(reach))
         self.config = asdict(self.cfg)
+        if reach == 1:  # records before reach existed read the same
+            del self.config["reach"]
         self.fold = True  # encode() through folded_trunk() where it can (e2e.benchmark: off)
         self.int8: nn.Module | None = None  # encode()'s int8 trunk where set (e2e.nav.quantize)
         self.trunk = make_trunk(norm)
@@ -142,7 +158,7 @@ class NavMapper(nn.Module):
         for h in self.cfg.hidden:
             layers += [nn.Linear(width, h), nn.ReLU()]
             width = h
-        self.head = nn.Sequential(*layers, nn.Linear(width, 1))
+        self.head = nn.Sequential(*layers, nn.Linear(width, self.cfg.reach))
         self.register_buffer("mean", torch.tensor(MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(STD).view(1, 3, 1, 1), persistent=False)
 
@@ -158,16 +174,18 @@ class NavMapper(nn.Module):
 
     def view_logits(self, images: torch.Tensor, trunk: nn.Module | None = None
                     ) -> torch.Tensor:
-        """(N,) logits for uint8 images (N, S, S, 3), S = ``image_size`` (through ``trunk``
-        in place of the mapper's own, where given: ``folded_trunk``)."""
+        """(N,) logits for uint8 images (N, S, S, 3), S = ``image_size``, or (N, R) with
+        ``reach`` R > 1 (through ``trunk`` in place of the mapper's own, where given:
+        ``folded_trunk``)."""
         if images.shape[-3:] != (self.cfg.image_size, self.cfg.image_size, 3):
             raise ValueError(f"views are {tuple(images.shape[-3:])}, the mapper takes "
                              f"{self.cfg.image_size}x{self.cfg.image_size}x3")
         trunk = self.trunk if trunk is None else trunk
         x = normalise(images, self.mean, self.std, self.cfg.norm)
-        logits = self.head(trunk(x)).view(-1).float()
+        shape = (-1,) if self.cfg.reach == 1 else (-1, self.cfg.reach)
+        logits = self.head(trunk(x)).view(shape).float()
         if self.cfg.mirror:  # the mirror image looks at the same cell
-            logits = (logits + self.head(trunk(x.flip(-1))).view(-1).float()) / 2
+            logits = (logits + self.head(trunk(x.flip(-1))).view(shape).float()) / 2
         if self.cfg.threshold != 0.5:
             logits = logits - logit_shift(self.cfg.threshold)
         return logits
@@ -210,9 +228,16 @@ class NavMapper(nn.Module):
                 out.append(self.view_logits(images[i: i + chunk], trunk))
         return torch.cat(out)
 
+    def by_cell(self, values: torch.Tensor) -> torch.Tensor:
+        """Per-view values of cells' four views in order (4 N,) or (4 N, R) -> (N, 4), or
+        (N, 4, R) with ``reach`` R > 1: what :func:`crop_maps` takes."""
+        return values.reshape(-1, 4) if self.cfg.reach == 1 else values.reshape(
+            -1, 4, self.cfg.reach)
+
     def zero_logit(self) -> torch.Tensor:
-        """The logit of the all-zero image (cells that are not navigable), a scalar, with
-        BatchNorm on its running statistics in training too."""
+        """The logit of the all-zero image (cells that are not navigable), a scalar (the
+        nearest cell's with ``reach`` > 1), with BatchNorm on its running statistics in
+        training too."""
         s = self.cfg.image_size
         norms = [m for m in self.trunk.modules() if isinstance(m, nn.BatchNorm2d)]
         modes = [m.training for m in norms]
@@ -220,7 +245,7 @@ class NavMapper(nn.Module):
             m.eval()
         try:
             return self.view_logits(torch.zeros(1, s, s, 3, dtype=torch.uint8,
-                                                device=self.mean.device))[0]
+                                                device=self.mean.device)).reshape(-1)[0]
         finally:
             for m, mode in zip(norms, modes, strict=True):
                 m.train(mode)
@@ -230,7 +255,7 @@ class NavMapper(nn.Module):
         (view k faces the crop's action k) and ``observed`` (B, M, M) bool, the cells that
         have views (the others are all-zero images and get the zero image's prediction)."""
         b, m = views.shape[:2]
-        probs = torch.sigmoid(self.view_logits(views[observed].flatten(0, 1))).view(-1, 4)
+        probs = self.by_cell(torch.sigmoid(self.view_logits(views[observed].flatten(0, 1))))
         zero = torch.sigmoid(self.zero_logit())
         index = torch.full((b, m, m), -1, dtype=torch.long, device=views.device)
         index[observed] = torch.arange(len(probs), device=views.device)
@@ -250,33 +275,56 @@ def crop_maps(probs: torch.Tensor, zero: torch.Tensor, cell_index: torch.Tensor,
     is the max over the neighbours n = (r, c) - a_v inside the crop of n's view v, the one
     that faces (r, c). With ``unseen`` given, the zero images are left out of the max and
     cells with no navigable neighbour in the crop get ``unseen``.
+
+    ``probs`` (N, 4, R), a mapper of ``reach`` R > 1 (``unseen`` must be given): entry d - 1
+    is the view's probability for the cell d ahead; a cell takes the max over the views that
+    face it from the nearest distance d at which some in-crop cell with views does, and
+    ``unseen`` where none does within R.
     """
+    reach = 1 if probs.dim() == 2 else probs.shape[-1]
+    if reach > 1 and unseen is None:
+        raise ValueError("a mapper of reach > 1 needs a rule for the cells no view faces")
     n = len(probs)
     if unseen is not None:
         zero = torch.zeros_like(zero)  # probabilities are > 0: a 0 never wins the max
-    table = torch.cat([probs.reshape(-1), zero.reshape(1)])  # last entry: the zero image
     order = torch.as_tensor(ROTATED_ORDERS, device=probs.device)[rotation.long()]  # (B, 4)
     flat = cell_index[..., None] * 4 + order[:, None, None, :]  # (B, M, M, 4)
     flat = torch.where(cell_index[..., None] >= 0, flat, torch.full_like(flat, 4 * n))
-    crop_probs = table[flat]  # (B, M, M, 4), view v in crop order
-    out = aggregate(crop_probs)
-    if unseen is None:
-        return out
-    return torch.where(faced_cells(cell_index), out, torch.full_like(out, unseen))
+    out = None
+    for d in range(reach, 0, -1):  # the nearest distance last: it wins where it sees
+        p = probs if reach == 1 else probs[..., d - 1]
+        table = torch.cat([p.reshape(-1), zero.reshape(1)])  # last entry: the zero image
+        out_d = aggregate(table[flat], d)  # (B, M, M, 4) -> (B, M, M), view v in crop order
+        if unseen is None:
+            return out_d
+        seen = faced_at(cell_index, d)
+        out = torch.where(seen, out_d, torch.full_like(out_d, unseen) if out is None else out)
+    return out
 
 
-def faced_cells(cell_index: torch.Tensor) -> torch.Tensor:
-    """(B, M, M) bool: the cells that some in-crop neighbour with views faces."""
+def faced_at(cell_index: torch.Tensor, d: int) -> torch.Tensor:
+    """(B, M, M) bool: the cells that some in-crop cell with views faces from ``d`` cells
+    away (d = 1: a neighbour)."""
     seen = (cell_index >= 0)[..., None].expand(*cell_index.shape, 4).float()
-    return aggregate(seen) > 0
+    return aggregate(seen, d) > 0
 
 
-def aggregate(view_probs: torch.Tensor) -> torch.Tensor:
-    """(B, M, M) from (B, M, M, 4): out[r, c] = max_v view_probs[(r, c) - a_v, v] over the
-    neighbours inside the map (values are >= 0, so the zero padding never wins)."""
+def faced_cells(cell_index: torch.Tensor, reach: int = 1) -> torch.Tensor:
+    """(B, M, M) bool: the cells that some in-crop cell with views faces from at most
+    ``reach`` cells away (1: the neighbours, the paper's)."""
+    out = faced_at(cell_index, 1)
+    for d in range(2, reach + 1):
+        out = out | faced_at(cell_index, d)
+    return out
+
+
+def aggregate(view_probs: torch.Tensor, d: int = 1) -> torch.Tensor:
+    """(B, M, M) from (B, M, M, 4): out[r, c] = max_v view_probs[(r, c) - d a_v, v] over the
+    cells ``d`` steps back inside the map (values are >= 0, so the zero padding never
+    wins)."""
     b, m, w, _ = view_probs.shape
-    padded = torch.nn.functional.pad(view_probs.permute(0, 3, 1, 2), (1, 1, 1, 1))
-    faced = [padded[:, v, 1 - dr: 1 - dr + m, 1 - dc: 1 - dc + w]
+    padded = torch.nn.functional.pad(view_probs.permute(0, 3, 1, 2), (d, d, d, d))
+    faced = [padded[:, v, d - d * dr: d - d * dr + m, d - d * dc: d - d * dc + w]
              for v, (dr, dc) in enumerate(ACTIONS)]
     return torch.stack(faced, 0).amax(0)
 

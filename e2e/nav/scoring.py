@@ -141,7 +141,7 @@ class EncodedViews:
             every, _ = used_cells(crops["cell_index"][:n])
             images = torch.from_numpy(self.data.views(s, every, keep=False)).to(self.device)
             logits = self.mapper.encode(images.flatten(0, 1), self.chunk, self.bf16)
-            self.cache[s] = (every, torch.sigmoid(logits).view(-1, 4).cpu())
+            self.cache[s] = (every, self.mapper.by_cell(torch.sigmoid(logits)).cpu())
         every, probs = self.cache[s]
         rows = np.searchsorted(every, cells)
         if len(cells) and ((rows >= len(every)).any() or (every[rows] != cells).any()):
@@ -214,7 +214,8 @@ def evaluate_scenes(mapper: NavMapper | str, planner: GridPlanner, data: Rendere
             probs, zero = view_probs(s, cells)
         elif isinstance(mapper, NavMapper):
             images = torch.from_numpy(data.views(s, cells, keep=False)).to(device)
-            probs = torch.sigmoid(mapper.encode(images.flatten(0, 1), chunk, bf16)).view(-1, 4)
+            probs = mapper.by_cell(torch.sigmoid(mapper.encode(images.flatten(0, 1), chunk,
+                                                               bf16)))
             with torch.no_grad():
                 zero = torch.sigmoid(mapper.zero_logit())
         for i in range(0, n, batch):
