@@ -139,7 +139,8 @@ class E2EConfig:
     norm: str = "batch"
     unseen: str = "zero_view"  # cells no navigable neighbour faces: zero_view | obstacle | free
     # cells along a view's line of sight the mapper predicts (1: the one in front, the
-    # paper's; e2e.nav.mapper); --init from a mapper of reach 1 starts each with its head
+    # paper's; e2e.nav.mapper); --init from a mapper of reach 1 keeps its output for the cell
+    # in front and starts the farther ones at --init-logit
     reach: int = 1
     binary: bool = False  # the planner sees the map thresholded at 0.5 (straight-through)
     # soft: back-propagate the loss through the soft map; flip: plan the thresholded map with
@@ -528,7 +529,7 @@ def build(cfg: E2EConfig, device: torch.device):
     torch.manual_seed(cfg.seed)
     mapper, mapper_info = task.mapper()
     if cfg.init:
-        mapper_info["init"] = init_mapper(mapper, cfg.init, planner_info)
+        mapper_info["init"] = init_mapper(mapper, cfg.init, planner_info, cfg.init_logit)
     mapper = mapper.to(device)
     groups = task.param_groups(mapper)
     if cfg.freeze:
@@ -558,9 +559,13 @@ def init_trunk(mapper: NavMapper, path: str) -> dict:
             "validation": info.get("validation"), "scenes": info.get("data", {}).get("scenes")}
 
 
-def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
+def init_mapper(mapper: Mapper, path: str, planner_info: dict, far_logit: float = 0.0
+                ) -> dict:
     """Copy an e2e checkpoint's mapper into ``mapper`` (same kind and settings, trained through
-    the same planner checkpoint); what the new checkpoint records of it."""
+    the same planner checkpoint); what the new checkpoint records of it. A navigation mapper
+    of reach 1 may start one of longer reach: the cell in front keeps its output, the farther
+    cells start at ``far_logit`` whatever the view (--init-logit; the recipe's -3 is "free"),
+    so that with the cells no view faces free the new mapper starts with the old one's maps."""
     start, _, info = load_e2e(path, kind=kind_of(mapper))
     weights = stem(path).with_suffix(".safetensors")
     # ``binary`` (soft or thresholded map to the planner), the rule for cells no view faces
@@ -573,8 +578,7 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     added = not start.config.get("fine", False) and mapper.config.get("fine", False)
     if added:
         free["fine"] = None
-    # a navigation mapper of reach 1 may start one of a longer reach: each distance's output
-    # starts as the one in front (the head's last layer repeated), not the reverse
+    # a navigation mapper of reach 1 may start one of a longer reach, not the reverse
     reach = mapper.config.get("reach", 1)
     widened = start.config.get("reach", 1) == 1 and reach > 1
     if widened:
@@ -588,8 +592,9 @@ def init_mapper(mapper: Mapper, path: str, planner_info: dict) -> dict:
     state = start.state_dict()
     if widened:
         last = f"head.{len(mapper.head) - 1}"
-        state[f"{last}.weight"] = state[f"{last}.weight"].repeat(reach, 1)
-        state[f"{last}.bias"] = state[f"{last}.bias"].repeat(reach)
+        weight, bias = state[f"{last}.weight"], state[f"{last}.bias"]
+        state[f"{last}.weight"] = torch.cat([weight, weight.new_zeros(reach - 1, len(weight[0]))])
+        state[f"{last}.bias"] = torch.cat([bias, bias.new_full((reach - 1,), far_logit)])
     missing, unexpected = mapper.load_state_dict(state, strict=not added)
     if unexpected or any(not k.startswith("fine.") for k in missing):
         raise CheckpointError(f"{weights}: weights {missing + unexpected} do not match")

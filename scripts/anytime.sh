@@ -38,13 +38,26 @@ $PY -m e2e.anytime_eval --threads $T --scenes data/anytime_generated --observe n
     --planner spt fmm --out-dir runs/anytime_none_generated \
     --episodes-file runs/anytime_generated/episodes.json \
     --json results/anytime/anytime_none_generated.json "$@"
+# the 30x30 window (issue 61): the M = 30 SPT fine-tuned on Fast Marching distances
+# (scripts/large_maps.py run spt --only spt_nav30_fmm; ship spt_nav30_fmm), on the same episodes
+if [ -f checkpoints/spt_nav30_fmm.json ]; then
+    $PY -m e2e.anytime_eval --threads $T --window 30 --planner spt fmm-window --no-gif \
+        --out-dir runs/anytime_w30 --episodes-file runs/anytime/episodes.json \
+        --json results/anytime/anytime_w30.json "$@"
+    $PY -m e2e.anytime_eval --threads $T --window 30 --planner spt fmm-window --no-gif \
+        --scenes data/anytime_generated --out-dir runs/anytime_w30_generated \
+        --episodes-file runs/anytime_generated/episodes.json \
+        --json results/anytime/anytime_w30_generated.json "$@"
+fi
 # the README tables
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime.json' \
+    'FMM distances=results/anytime/anytime_w30.json' \
     'FMM distances=results/anytime/anytime_depth.json' \
     'FMM distances=results/anytime/anytime_rgb.json' \
     'FMM distances=results/anytime/anytime_none.json' \
     'action distances=results/anytime/anytime_action.json'
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime_generated.json' \
+    'FMM distances=results/anytime/anytime_w30_generated.json' \
     'FMM distances=results/anytime/anytime_rgb_generated.json' \
     'FMM distances=results/anytime/anytime_none_generated.json' \
     --marker anytime_generated

@@ -907,24 +907,30 @@ def test_a_view_of_longer_reach_tells_the_cells_ahead_the_nearest_view_winning()
 
 
 def test_a_mapper_of_longer_reach_trains_from_one_of_reach_one(rendered, tmp_path):
-    """--init from a reach-1 mapper: every distance starts as the view's one output; the run
-    trains with the encode-once gradient, and its checkpoint loads with its reach."""
+    """--init from a reach-1 mapper: the cell in front keeps the view's output and the farther
+    ones start at --init-logit, so that with the unseen cells free the maps start as the old
+    mapper's; the run trains, and its checkpoint loads with its reach."""
     # GroupNorm: no running statistics, so lr 0 leaves every tensor as it started
-    train(config(rendered, tmp_path / "a", epochs=1, unseen="free", norm="group"),
-          progress=False)
+    train(config(rendered, tmp_path / "a", epochs=1, unseen="free", norm="group",
+                 eval_binary=True), progress=False)
     start, _, _ = load_e2e(tmp_path / "a" / "ck" / "e2e")
     cfg = config(rendered, tmp_path / "b", epochs=1, unseen="free", norm="group", reach=3,
-                 lr=0.0,
+                 lr=0.0, init_logit=-3.0, eval_binary=True,
                  logit_penalty=0.0, keep_views_min=0.5, keep_views_max=0.5,
                  init=str(tmp_path / "a" / "ck" / "e2e"))
     train(cfg, progress=False)
-    wide, _, info = load_e2e(tmp_path / "b" / "ck" / "e2e")
+    wide, planner, info = load_e2e(tmp_path / "b" / "ck" / "e2e")
     assert wide.cfg.reach == 3 and info["init"]["path"] == cfg.init
     images = torch.randint(0, 256, (5, 16, 16, 3), dtype=torch.uint8)
     with torch.no_grad():
         a, b = start.eval().view_logits(images), wide.eval().view_logits(images)
     assert b.shape == (5, 3)
-    torch.testing.assert_close(b, a[:, None].expand(5, 3))  # lr 0: the weights it started from
+    torch.testing.assert_close(b[:, 0], a)  # lr 0: the weights it started from
+    torch.testing.assert_close(b[:, 1:], torch.full((5, 2), -3.0))
+    data = RenderedScenes(rendered / "r16")
+    old, new = (evaluate_scenes(m, planner, data, keep_views=0.5, unseen="free")  # binary maps
+                for m in (start, wide))
+    assert new["plan_accuracy"] == old["plan_accuracy"] and new["maps"] == old["maps"]
     # the reverse (a longer reach into reach 1) would lose outputs: refused
     with pytest.raises(CheckpointError, match="mapper settings"):
         train(config(rendered, tmp_path / "c", epochs=1, unseen="free", norm="group",
