@@ -2,14 +2,15 @@
 
     .venv/bin/python scripts/plan_bench.py --planners spt gppn vin --pairs 5 \
         --json results/plan_geodesic.json
-    .venv/bin/python scripts/plan_bench.py --planners spt --windows 15 30 --subgoal line \
-        --json results/plan_window.json                     # the shipped sizes, one run
+    .venv/bin/python scripts/plan_bench.py --planners spt --windows 15 30 --pairs 1 \
+        --threads 2 --json results/plan_window.json         # the shipped sizes, one run
     .venv/bin/python scripts/plan_bench.py --readme docs        # the table from results/plan_*
 
 For each map, ``--pairs`` random (start, goal) pairs at least 30 moves apart (the seed fixes
 them); prints, per planner, the share of walks that reach the goal and the median and mean
 path length over the BFS length and the seconds a walk takes (decisions at the window's
-size, on ``--threads``), and writes them to ``--json``. ``--windows`` plans each planner at
+size, on ``--threads``), and writes them to ``--json`` with every walk (map, start, goal,
+BFS length, reached, length, seconds). ``--windows`` plans each planner at
 each shipped size (``checkpoints/NAME_navM``, as ``planners.plan --window M``) on the same
 pairs: a result is keyed ``NAME`` at 15 and ``NAME_wM`` otherwise.
 """
@@ -80,7 +81,7 @@ def main() -> None:
         distance, m = learned_distance(name, window_checkpoint(name, window),
                                        threads=args.threads)
         rng = np.random.default_rng(args.seed)
-        ratios, t0 = [], time.perf_counter()
+        ratios, walks, t0 = [], [], time.perf_counter()
         for path in MAPS:
             obstacle = (~load_user_map(path).free).astype(np.uint8)
             free = np.argwhere(obstacle == 0)
@@ -92,16 +93,25 @@ def main() -> None:
                         break
                 wp = WindowedPlanner(distance, m, guide=guide if args.subgoal == "geodesic"
                                      else None)
+                t = time.perf_counter()
                 w = wp.walk(obstacle, s, g, 20 * int(guide[s]))
                 ratios.append(w.length / guide[s] if w.reached else np.inf)
+                walks.append({"map": Path(path).name, "start": s, "goal": g,
+                              "bfs": int(guide[s]), "reached": bool(w.reached),
+                              "length": float(w.length),
+                              "seconds": time.perf_counter() - t})
         r = np.array(ratios)
         seconds = time.perf_counter() - t0
         result[key] = {"reached": float(np.isfinite(r).mean()),
                        "median_ratio": float(np.median(r)),
                        "mean_ratio_reached": float(r[np.isfinite(r)].mean()),
                        "seconds": seconds, "seconds_per_walk": seconds / len(r),
-                       "window": m}
-        print(key, result[key], flush=True)
+                       "window": m, "walks": walks}
+        print(key, {k: v for k, v in result[key].items() if k != "walks"}, flush=True)
+        for w in walks:
+            print(f"  {w['map']}: BFS {w['bfs']} moves, "
+                  f"{'reached in ' if w['reached'] else 'not reached after '}"
+                  f"{w['length']:.0f}, {w['seconds']:.2f} s", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
 
