@@ -8,7 +8,7 @@
 #   reach3   each view also tells the two cells behind the one in front (--reach 3), those
 #            outputs starting at the recipe's --init-logit -3 (free)
 #   reach3_05  the same, the farther outputs starting at -0.5, near the threshold (in
-#            0.15 epoch at the recipe's rate a logit moves by well under 3)
+#            0.15 epoch at the recipe's rate a logit moves by well under 3; it moved 0.001)
 # then `shipped`: the shipped mapper on the same validation crops, the row to beat.
 # Rerun to resume (e2e.train's run folders under runs/partial/). Usage:
 #   bash scripts/partial_training.sh [k25|reach3|reach3_05|shipped] ...   (default reach3)
