@@ -9,9 +9,11 @@
 #            outputs starting at the recipe's --init-logit -3 (free)
 #   reach3_05  the same, the farther outputs starting at -0.5, near the threshold (in
 #            0.15 epoch at the recipe's rate a logit moves by well under 3; it moved 0.001)
+#   reach3_fast  reach3_05 with the head at 10x the rate (1e-3), the trunk at the recipe's
+#            (--trunk-lr 0.1)
 # then `shipped`: the shipped mapper on the same validation crops, the row to beat.
 # Rerun to resume (e2e.train's run folders under runs/partial/). Usage:
-#   bash scripts/partial_training.sh [k25|reach3|reach3_05|shipped] ...   (default reach3)
+#   bash scripts/partial_training.sh [k25|reach3|reach3_05|reach3_fast|shipped] ...   (default reach3)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -33,11 +35,13 @@ for what in "${@:-reach3}"; do
         k25) train spt_k25 ;;
         reach3) train spt_k25_reach3 --reach 3 ;;
         reach3_05) train spt_k25_reach3_05 --reach 3 --init-logit -0.5 ;;
+        reach3_fast) train spt_k25_reach3_fast --reach 3 --init-logit -0.5 --lr 1e-3 \
+            --trunk-lr 0.1 ;;
         shipped)
             [[ -f $OUT/shipped_val30_p05_free.json ]] || $PY -m e2e.evaluate \
                 --checkpoint checkpoints/e2e_spt_nav15 --data data/e2e/val --max-maps 30 \
                 --keep-views 0.5 --unseen free --bf16 --threads $T \
                 --json $OUT/shipped_val30_p05_free.json ;;
-        *) echo "unknown run '$what' (k25, reach3, reach3_05, shipped)" >&2; exit 2 ;;
+        *) echo "unknown run '$what' (k25, reach3, reach3_05, reach3_fast, shipped)" >&2; exit 2 ;;
     esac
 done
