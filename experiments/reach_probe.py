@@ -18,7 +18,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from e2e.model import load_e2e
@@ -37,7 +36,7 @@ def main() -> None:
     ap.add_argument("--json")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    mapper, _, info = load_e2e(args.checkpoint)
+    mapper, _, _ = load_e2e(args.checkpoint)
     mapper.eval()
     reach = mapper.cfg.reach
     data = RenderedScenes(args.data, image_size=mapper.cfg.image_size)
@@ -82,5 +81,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    np.seterr(all="ignore")
     main()

@@ -40,6 +40,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from fileio import atomic_write  # noqa: E402
+
 PY = os.environ.get("PY", str(REPO / ".venv" / "bin" / "python"))
 KEPT = REPO / "checkpoints" / "archive" / "large"
 RESULTS = REPO / "results" / "large"
@@ -159,9 +163,7 @@ def need(*sets: str) -> None:
 def copy_atomic(src: Path, dst: Path) -> None:
     """Copy ``src`` to ``dst`` through a temp file beside it, then rename: never a partial
     ``dst``."""
-    tmp = dst.with_name(f".{dst.name}.tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
+    atomic_write(dst, lambda tmp: shutil.copyfile(src, tmp))
 
 
 def copy_pair(src: Path, dst: Path) -> None:
@@ -334,9 +336,8 @@ def ship(name: str, threads: int = 2) -> int:
     copy_pair(KEPT / best, REPO / "checkpoints" / name)
     record = {"run": name, "validation": val, "accuracy_by_leg": scores, "shipped": best,
               "checkpoint": f"checkpoints/{name}"}
-    tmp = RESULTS / f".{name}_ship.json.tmp"
-    tmp.write_text(json.dumps(record, indent=2) + "\n")
-    os.replace(tmp, RESULTS / f"{name}_ship.json")
+    atomic_write(RESULTS / f"{name}_ship.json",
+                 lambda tmp: Path(tmp).write_text(json.dumps(record, indent=2) + "\n"))
     print(f"{name}: shipped {best} ({100 * scores[best]:.2f}% on {val}) as checkpoints/{name}; "
           + ", ".join(f"{leg} {100 * a:.2f}" for leg, a in scores.items()))
     return 0
