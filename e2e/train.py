@@ -183,6 +183,13 @@ class E2EConfig:
     # per crop uniformly in [keep_views_min, keep_views_max] (1, 1: every view, the paper's)
     keep_views_min: float = 1.0
     keep_views_max: float = 1.0
+    # with partial views in training, what the base map puts on the cells no kept view faces
+    # within the reach: "" the mapper's rule (--unseen); "full" what the mapper itself draws
+    # there from every view of the crop (no gradient; cells no view at all faces: obstacle).
+    # The flips' labels then judge the kept views' cells in a map without the dropped views'
+    # holes, which otherwise reward false obstacles that block shortcuts through them
+    # (experiments/flip_label_probe.py). No true map is read.
+    train_unseen: str = ""
     # validation with this share of the cells' views kept (keep seed 0, e2e.evaluate's), the
     # cells no kept view faces by val_unseen ("": the mapper's rule)
     val_keep_views: float = 1.0
@@ -230,17 +237,19 @@ def sample_group(data: RenderedScenes, rng: np.random.Generator, count: int,
 
 def group_batch(data: RenderedScenes, s: int, pick: np.ndarray, cfg: E2EConfig,
                 rng: np.random.Generator) -> dict:
-    """The views, index, rotations, goals and distances of one step's crops. The crops' true
-    maps are not read."""
+    """The views, index, rotations, goals and distances of one step's crops (``local``: each
+    crop's cells' view rows, -1 where dropped; ``local_full``: before any was dropped). The
+    crops' true maps are not read."""
     crops = data.crops[s]
     cells, local = used_cells(crops["cell_index"][pick])
     images = torch.from_numpy(data.views(s, cells)).flatten(0, 1)  # (4 U, S, S, 3)
     if cfg.augment:
         images = augment_views(images, cfg.augment, rng)
+    full = torch.from_numpy(local)
     if cfg.keep_views_min < 1:  # drawn after the augmentation: the same images either way
         local = drop_crop_views(local, len(cells), cfg.keep_views_min, cfg.keep_views_max,
                                 rng)
-    return {"images": images, "local": torch.from_numpy(local),
+    return {"images": images, "local": torch.from_numpy(local), "local_full": full,
             "rotation": torch.from_numpy(crops["rotation"][pick]),
             "goals": torch.from_numpy(crops["goals"][pick]).long(),
             "dist": torch.from_numpy(crops["dist"][pick]).float()}
@@ -257,6 +266,21 @@ def drop_crop_views(local: np.ndarray, n_cells: int, low: float, high: float,
     return np.where((local >= 0) & keep[crop, np.maximum(local, 0)], local, -1)
 
 
+def training_maps(probs: torch.Tensor, zero: torch.Tensor, local: torch.Tensor,
+                  local_full: torch.Tensor, rotation: torch.Tensor, mapper_cfg,
+                  train_unseen: str = "") -> torch.Tensor:
+    """The step's (B, M, M) maps from the per-view probabilities (``crop_maps``, the
+    mapper's unseen rule on the cells no kept view faces within its reach); with
+    ``train_unseen="full"`` those cells take, without gradient, the map the same views draw
+    with every view of the crop (``local_full``), obstacle where no view at all faces a cell."""
+    maps = crop_maps(probs, zero, local, rotation, unseen_value(mapper_cfg.unseen))
+    if train_unseen != "full":
+        return maps
+    with torch.no_grad():
+        whole = crop_maps(probs.detach(), zero, local_full, rotation, 1.0)
+    return torch.where(faced_cells(local, mapper_cfg.reach), maps, whole)
+
+
 def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EConfig,
                    device: torch.device) -> tuple[float, int]:
     """Accumulate the step's gradients in the mapper (and a trainable planner) by the
@@ -268,8 +292,8 @@ def step_gradients(mapper: NavMapper, planner: nn.Module, batch: dict, cfg: E2EC
     with torch.autocast(**amp):
         zero = torch.sigmoid(mapper.zero_logit())
     local, goals = batch["local"].to(device), batch["goals"].to(device)
-    maps = crop_maps(probs, zero.float(), local, batch["rotation"].to(device),
-                     unseen_value(mapper.cfg.unseen))
+    maps = training_maps(probs, zero.float(), local, batch["local_full"].to(device),
+                         batch["rotation"].to(device), mapper.cfg, cfg.train_unseen)
     dist_t = batch["dist"].to(device)
     if cfg.estimator == "flip":  # candidates: the faced cells, goal excepted
         candidates = without_goals(faced_cells(local, mapper.cfg.reach), goals)
@@ -518,6 +542,9 @@ def build(cfg: E2EConfig, device: torch.device):
                          f"{cfg.keep_views_max}: shares with 0 < min <= max <= 1")
     if not 0 < cfg.val_keep_views <= 1:
         raise ValueError(f"--val-keep-views {cfg.val_keep_views}: a share in (0, 1]")
+    if cfg.train_unseen not in ("", "full"):
+        raise ValueError(f"--train-unseen {cfg.train_unseen!r}: 'full' (or '': the mapper's "
+                         "rule)")
     if cfg.val_unseen not in ("", *UNSEEN):
         raise ValueError(f"--val-unseen {cfg.val_unseen!r}: one of {', '.join(UNSEEN)} (or '')")
     if cfg.norm == "frozen" and not (cfg.init_trunk or cfg.init):

@@ -11,11 +11,15 @@
 #            0.15 epoch at the recipe's rate a logit moves by well under 3; it moved 0.001)
 #   reach3_fast  reach3_05 with the head at 10x the rate (1e-3), the trunk at the recipe's
 #            (--trunk-lr 0.1)
+#   reach3_fast_full  reach3_fast with the cells no kept view faces filled, in training, by the
+#            mapper's own map from every view (--train-unseen full): the flips' labels no
+#            longer reward false obstacles that block shortcuts through the dropped views'
+#            holes (flip_label_probe.py: 87% with half the views, 48% with all)
 #   k25_lowlr  k25 at a tenth of the recipe's rate (peak 1e-5): is the first steps' loss the
 #            fresh optimiser's noise, or the partial views' labels (flip_label_probe.py)?
 # then `shipped`: the shipped mapper on the same validation crops, the row to beat.
 # Rerun to resume (e2e.train's run folders under runs/partial/). Usage:
-#   bash scripts/partial_training.sh [k25|k25_lowlr|reach3|reach3_05|reach3_fast|shipped] ...   (default reach3)
+#   bash scripts/partial_training.sh [k25|k25_lowlr|reach3|reach3_05|reach3_fast|reach3_fast_full|shipped] ...   (default reach3)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -36,6 +40,8 @@ for what in "${@:-reach3}"; do
     case $what in
         k25) train spt_k25 ;;
         k25_lowlr) train spt_k25_lowlr --lr 1e-5 ;;
+        reach3_fast_full) train spt_k25_reach3_fast_full --reach 3 --init-logit -0.5 \
+            --lr 1e-3 --trunk-lr 0.1 --train-unseen full --cache-gb 3 ;;
         reach3) train spt_k25_reach3 --reach 3 ;;
         reach3_05) train spt_k25_reach3_05 --reach 3 --init-logit -0.5 ;;
         reach3_fast) train spt_k25_reach3_fast --reach 3 --init-logit -0.5 --lr 1e-3 \
@@ -45,6 +51,6 @@ for what in "${@:-reach3}"; do
                 --checkpoint checkpoints/e2e_spt_nav15 --data data/e2e/val --max-maps 30 \
                 --keep-views 0.5 --unseen free --bf16 --threads $T \
                 --json $OUT/shipped_val30_p05_free.json ;;
-        *) echo "unknown run '$what' (k25, k25_lowlr, reach3, reach3_05, reach3_fast, shipped)" >&2; exit 2 ;;
+        *) echo "unknown run '$what' (k25, k25_lowlr, reach3, reach3_05, reach3_fast, reach3_fast_full, shipped)" >&2; exit 2 ;;
     esac
 done

@@ -18,7 +18,7 @@ from e2e import render_dataset
 from e2e.common import planner_input
 from e2e.model import load_e2e, load_planner, recorded_planner
 from e2e.nav.dataset import RenderedDataError, RenderedDataset, RenderedScenes
-from e2e.nav.mapper import NavMapper, crop_maps
+from e2e.nav.mapper import NavMapper, crop_maps, faced_cells
 from e2e.nav.scoring import evaluate_scenes
 from e2e.train import E2EConfig, group_batch, sample_group, step_gradients, train
 from planners.checkpoints import CheckpointError
@@ -865,6 +865,45 @@ def test_training_with_partial_views_drops_views_per_crop_and_validates_partiall
     assert again["plan_accuracy"] == pytest.approx(info["validation"]["plan_accuracy"], abs=1e-9)
     with pytest.raises(ValueError, match="0 < min <= max <= 1"):
         train(config(rendered, tmp_path, keep_views_min=0.8, keep_views_max=0.5), progress=False)
+
+
+def test_train_unseen_full_fills_the_dropped_views_holes_with_the_mappers_own_map(rendered,
+                                                                                  tmp_path):
+    """--train-unseen full: the cells no kept view faces take the map drawn from every view
+    (no gradient); the cells kept views face keep the partial map and its gradient."""
+    from e2e.train import training_maps
+
+    data = RenderedScenes(rendered / "r16")
+    cfg = config(rendered, tmp_path, keep_views_min=0.3, keep_views_max=0.3,
+                 train_unseen="full")
+    batch = group_batch(data, 0, np.arange(6), cfg, np.random.default_rng(3))
+    mapper = NavMapper(16, "group", unseen="free", reach=2)
+    torch.manual_seed(0)
+    n = int(batch["local_full"].max()) + 1
+    probs = torch.rand(n, 4, 2).requires_grad_(True)
+    zero = torch.tensor(0.5)
+    args = (batch["local"], batch["local_full"], batch["rotation"], mapper.cfg)
+    maps = training_maps(probs, zero, *args, "full")
+    plain = training_maps(probs, zero, *args, "")
+    whole = crop_maps(probs, zero, batch["local_full"], batch["rotation"], 1.0)
+    seen = faced_cells(batch["local"], 2)
+    assert seen.any() and (~seen).any()
+    assert torch.equal(maps[seen], plain[seen])
+    assert torch.equal(maps[~seen], whole[~seen].detach())
+    assert (plain[~seen] == 0).all() and (maps[~seen] > 0).any()  # free rule vs the fill
+    fill, = torch.autograd.grad(maps[~seen].sum(), probs, retain_graph=True,
+                                allow_unused=True, materialize_grads=True)
+    assert (fill == 0).all()  # the fill carries no gradient
+    kept, = torch.autograd.grad(maps[seen].sum(), probs)
+    assert kept.abs().sum() > 0  # the kept views' cells do
+    planner, _ = load_planner("spt", None)  # and a training step goes through it
+    planner.eval().requires_grad_(False)
+    batch["flip_gen"] = torch.Generator().manual_seed(0)
+    loss, _ = step_gradients(mapper.train(), planner, batch, cfg, torch.device("cpu"))
+    assert np.isfinite(loss) and any(p.grad is not None and p.grad.abs().sum() > 0
+                                     for p in mapper.parameters())
+    with pytest.raises(ValueError, match="--train-unseen"):
+        train(config(rendered, tmp_path, train_unseen="truth"), progress=False)
 
 
 def test_a_view_of_longer_reach_tells_the_cells_ahead_the_nearest_view_winning():
