@@ -23,6 +23,7 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from e2e.model import load_e2e
@@ -30,6 +31,7 @@ from e2e.nav.dataset import RenderedScenes, used_cells
 from e2e.nav.flips import flip_deltas, without_goals
 from e2e.nav.mapper import crop_maps, faced_at, faced_cells, unseen_value
 from e2e.nav.scoring import EncodedViews, drop_views, kept_cells
+from e2e.train import training_maps
 
 KEYS = ("cells", "helps_obstacle", "helps_free", "no_change")
 
@@ -68,7 +70,9 @@ def main() -> None:
     ap.add_argument("--data", default="data/e2e/val")
     ap.add_argument("--max-maps", type=int, default=30)
     ap.add_argument("--keep-views", type=float, nargs="+", default=[1.0, 0.5])
-    ap.add_argument("--unseen", nargs="+", default=["free"], choices=("free", "obstacle"))
+    ap.add_argument("--unseen", nargs="+", default=["free"], choices=("free", "obstacle", "full"),
+                    help="full: those cells take the mapper's own map from every view "
+                    "(e2e.train --train-unseen full)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--json")
     args = ap.parse_args()
@@ -87,17 +91,27 @@ def main() -> None:
             for s in range(len(data)):
                 crops = data.crops[s]
                 n = min(len(crops["goals"]), args.max_maps)
-                cells, local = used_cells(crops["cell_index"][:n])
+                every, local_full = used_cells(crops["cell_index"][:n])
+                cells, local = every, local_full
+                kept = np.ones(len(every), bool)
                 if share < 1:
-                    cells, local = drop_views(cells, local,
-                                              kept_cells(data.names[s], cells, share, 0))
+                    kept = kept_cells(data.names[s], every, share, 0)
+                    cells, local = drop_views(every, local_full, kept)
                 probs, zero = views(s, cells)
                 index = torch.from_numpy(local)
+                rotation = torch.from_numpy(crops["rotation"][:n])
                 goals = torch.from_numpy(crops["goals"][:n]).long()
                 with torch.no_grad():
-                    base = (crop_maps(probs, zero, index,
-                                      torch.from_numpy(crops["rotation"][:n]),
-                                      unseen_value(rule)) >= 0.5).float()
+                    if rule == "full":  # e2e.train.training_maps's fill, from every view
+                        whole, _ = views(s, every)  # rows of every cell, not renumbered
+                        masked = np.where((local_full >= 0) & kept[np.maximum(local_full, 0)],
+                                          local_full, -1)
+                        base = training_maps(whole, zero, torch.from_numpy(masked),
+                                             torch.from_numpy(local_full), rotation,
+                                             mapper.cfg, "full")
+                    else:
+                        base = crop_maps(probs, zero, index, rotation, unseen_value(rule))
+                    base = (base >= 0.5).float()
                 cand = without_goals(faced_cells(index, reach), goals)
                 near = faced_at(index, 1)
                 truth = torch.from_numpy(crops["maps"][:n].astype(bool))
