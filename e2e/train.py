@@ -187,8 +187,7 @@ class E2EConfig:
     # within the reach: "" the mapper's rule (--unseen); "full" what the mapper itself draws
     # there from every view of the crop (no gradient; cells no view at all faces: obstacle).
     # The flips' labels then judge the kept views' cells in a map without the dropped views'
-    # holes, which otherwise reward false obstacles that block shortcuts through them
-    # (experiments/flip_label_probe.py). No true map is read.
+    # holes (measured: the labels hardly change, docs/e2e_navigation.md). No true map is read.
     train_unseen: str = ""
     # validation with this share of the cells' views kept (keep seed 0, e2e.evaluate's), the
     # cells no kept view faces by val_unseen ("": the mapper's rule)

@@ -12,9 +12,8 @@
 #   reach3_fast  reach3_05 with the head at 10x the rate (1e-3), the trunk at the recipe's
 #            (--trunk-lr 0.1)
 #   reach3_fast_full  reach3_fast with the cells no kept view faces filled, in training, by the
-#            mapper's own map from every view (--train-unseen full): the flips' labels no
-#            longer reward false obstacles that block shortcuts through the dropped views'
-#            holes (flip_label_probe.py: 87% with half the views, 48% with all)
+#            mapper's own map from every view (--train-unseen full), the dropped views'
+#            holes closed (flip_label_probe.py --unseen full: the labels hardly change)
 #   k25_lowlr  k25 at a tenth of the recipe's rate (peak 1e-5): is the first steps' loss the
 #            fresh optimiser's noise, or the partial views' labels (flip_label_probe.py)?
 # then `shipped`: the shipped mapper on the same validation crops, the row to beat.
