@@ -28,7 +28,7 @@ import torch
 
 from e2e.model import load_e2e
 from e2e.nav.dataset import RenderedScenes, used_cells
-from e2e.nav.flips import flip_deltas, without_goals
+from e2e.nav.flips import flip_deltas, sample_cells, without_goals
 from e2e.nav.mapper import crop_maps, faced_at, faced_cells, unseen_value
 from e2e.nav.scoring import EncodedViews, drop_views, kept_cells
 from e2e.train import training_maps
@@ -116,14 +116,9 @@ def main() -> None:
                 near = faced_at(index, 1)
                 truth = torch.from_numpy(crops["maps"][:n].astype(bool))
                 dist = torch.from_numpy(crops["dist"][:n]).float()
-                m = base.shape[-1]
-                k = int(cand.flatten(1).sum(1).max())
-                flat = cand.flatten(1)
-                keys = torch.where(flat, torch.arange(m * m).float(), torch.full_like(
-                    flat, m * m, dtype=torch.float))
-                idx = keys.argsort(1)[:, :k]  # every candidate, in cell order
-                real = flat.gather(1, idx)
-                weight = torch.full_like(dist, 1.0 / (m * m))
+                k = int(cand.flatten(1).sum(1).max())  # every candidate of every crop
+                idx, real = sample_cells(cand, k, torch.Generator().manual_seed(0))
+                weight = torch.full_like(dist, 1.0 / dist[0].numel())
                 _, delta = flip_deltas(base, planner, goals, dist, weight, idx)
                 d, t = delta[real], picked(truth, idx, real)
                 b, nr = picked(base, idx, real) > 0.5, picked(near, idx, real)
