@@ -173,14 +173,41 @@ def depth_network(path: str):
     return depth_of, {"depth_checkpoint": str(path), "depth_validation": info.get("validation")}
 
 
+@functools.cache
+def view_mapper(path: str):
+    """``RGBObserver``'s ``ahead_of`` from a navigation mapper checkpoint (``e2e.train``):
+    the four views resized to the mapper's input as the datasets' loader does, then the
+    obstacle probability of the cell each faces (at the checkpoint's threshold; the nearest
+    cell's for a mapper of longer reach); and its record. Loaded once a process."""
+    import torch
+
+    from e2e.model import load_e2e
+    from e2e.nav.dataset import resize_views
+    from planners.checkpoints import weights_sha256
+
+    mapper, _, _ = load_e2e(path, kind="e2e_nav")
+    mapper.eval()
+
+    def ahead_of(images: np.ndarray) -> np.ndarray:
+        views = torch.from_numpy(resize_views(images, mapper.cfg.image_size))
+        with torch.no_grad():
+            logits = mapper.encode(views).reshape(len(views), -1)[:, 0]
+        return torch.sigmoid(logits).numpy()
+
+    return ahead_of, {"mapper_checkpoint": str(path), "mapper_sha256": weights_sha256(path)}
+
+
 def make_observer(observe: str, scene: AnytimeScene, rgb: dict | None = None):
     """The observer of ``--observe`` for a scene (None: the oracle, run_episode's default);
     ``rgb``: ``rgb_settings``'s, for ``--observe rgb``."""
     if observe == "depth":
         return DepthObserver(scene)
     if observe == "rgb":
-        return RGBObserver(scene, depth_network(rgb["depth_checkpoint"])[0],
-                           max_range=rgb["max_range"], min_points=rgb["min_points"])
+        how = rgb.get("observer", "depth")
+        return RGBObserver(
+            scene, None if how == "mapper" else depth_network(rgb["depth_checkpoint"])[0],
+            max_range=rgb["max_range"], min_points=rgb["min_points"],
+            ahead_of=None if how == "depth" else view_mapper(rgb["mapper_checkpoint"])[0])
     if observe == "none":
         return Blind(scene)
     return None
@@ -337,6 +364,8 @@ def planner_run(name: str, args: argparse.Namespace, scenes: dict, episodes: lis
                          args.observe, rgb=rgb, window=args.window)
     if rgb is not None:
         res["rgb"] = {**rgb, **depth_network(rgb["depth_checkpoint"])[1]}
+        if rgb.get("observer", "depth") != "depth":
+            res["rgb"].update(view_mapper(rgb["mapper_checkpoint"])[1])
     atomic_write(cache, lambda t: Path(t).write_text(json.dumps(
         {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
          "checkpoint_pattern": args.checkpoint_pattern, "rgb": rgb, "window": args.window,
@@ -351,8 +380,11 @@ def rgb_settings(args: argparse.Namespace) -> dict | None:
     result must share."""
     if args.observe != "rgb":
         return None
-    return {"depth_checkpoint": args.depth_checkpoint, "max_range": args.rgb_max_range,
-            "min_points": args.rgb_min_points}
+    out = {"depth_checkpoint": args.depth_checkpoint, "max_range": args.rgb_max_range,
+           "min_points": args.rgb_min_points}
+    if args.rgb_observer != "depth":  # the depth-only records before the option read the same
+        out.update(observer=args.rgb_observer, mapper_checkpoint=args.mapper_checkpoint)
+    return out
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -383,6 +415,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--rgb-min-points", type=int, default=RGB_MIN_POINTS,
                     help="--observe rgb: band points (2.5 cm voxels) that make a cell an "
                     f"obstacle ({RGB_MIN_POINTS}, chosen on the validation scenes)")
+    ap.add_argument("--rgb-observer", choices=("depth", "mapper", "both"), default="depth",
+                    help="--observe rgb: what turns the views into the map: depth (the depth "
+                    "network's points, back-projected), mapper (the navigation mapper's call "
+                    "of the cell each view faces: the agent's four neighbours) or both")
+    ap.add_argument("--mapper-checkpoint", default="checkpoints/e2e_spt_nav15",
+                    help="--rgb-observer mapper / both: the navigation mapper (e2e.train)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", default="runs/anytime",
                     help="episodes, per-planner results, slices, plots")
@@ -395,6 +433,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if args.window < 3:
         ap.error(f"--window {args.window}: a window has at least 3 cells a side")
+    if args.rgb_observer != "depth" and args.observe != "rgb":
+        ap.error(f"--rgb-observer {args.rgb_observer} is for --observe rgb")
     if args.checkpoint_pattern is None:
         args.checkpoint_pattern = default_pattern(args.window)
     return args
@@ -413,6 +453,8 @@ def main(argv: list[str] | None = None) -> int:
         for name in args.planner:  # refuse a missing checkpoint before any work
             if name in LEARNED:
                 make_planner(name, args.checkpoint_pattern, args.window)
+        if args.observe == "rgb" and args.rgb_observer != "depth":
+            view_mapper(args.mapper_checkpoint)
         t0 = time.perf_counter()
         scenes = {}
         for mesh in meshes:

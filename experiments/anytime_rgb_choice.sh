@@ -20,6 +20,16 @@ for r in 0.5 0.75 1.0 1.5; do
             --threads 1 --out-dir $O/r${r}_p$p --episodes-file $O/episodes.json
     done
 done
+# the navigation mapper's calls of the agent's four neighbours (--rgb-observer; the shipped
+# e2e_spt_nav15 on the same views): alone, and beside the depth settings chosen above
+# (added after them, 2026-12-24; the same episodes, the same rule)
+for o in mapper both; do
+    d=$O/rgb_mapper
+    [[ $o == both ]] && d=$O/r0.5_p4_both
+    OMP_NUM_THREADS=1 $PY -m e2e.anytime_eval --scenes "${S[@]}" --episodes 8 --seed 5 \
+        --planner spt --observe rgb --rgb-observer $o --rgb-max-range 0.5 --rgb-min-points 4 \
+        --no-gif --threads 1 --out-dir $d --episodes-file $O/episodes.json
+done
 # the same episodes with rendered depth and with the oracle, for scale
 for o in depth oracle; do
     OMP_NUM_THREADS=1 $PY -m e2e.anytime_eval --scenes "${S[@]}" --episodes 8 --seed 5 \
@@ -34,7 +44,7 @@ rows = {d.name: json.loads((d / "anytime.json").read_text())["planners"]["spt"]
         for d in sorted(O.iterdir()) if (d / "anytime.json").exists()}
 keep = {k: {m: v[m] for m in ("success", "spl", "decisions", "ms_per_decision")}
         for k, v in rows.items()}
-grid = [k for k in keep if k.startswith("r")]
+grid = [k for k in keep if k not in ("depth", "oracle", "none")]
 best = max(grid, key=lambda k: (keep[k]["success"], keep[k]["spl"]))
 out = {"scenes": "scenes/val: husarion_office pal_home rmf_office val_generated_0000",
        "episodes_per_scene": 8, "seed": 5, "planner": "spt (checkpoints/spt_nav15_fmm)",

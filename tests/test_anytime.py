@@ -303,6 +303,60 @@ def test_rgb_observation_with_a_perfect_depth_function_is_the_depth_observation(
         assert (known == 0).any() and (known == OBSTACLE).any()
 
 
+@pytest.mark.skipif(not SIMPLE_ROOM.is_dir(), reason="bundled test meshes not found")
+def test_the_view_mapper_observer_marks_the_neighbour_each_called_view_faces(tmp_path):
+    """--rgb-observer mapper: view k of the four (COMPASS[k], the datasets' view k) faces the
+    neighbour ACTIONS[k] of the agent's cell; each view the mapper calls an obstacle marks
+    that neighbour, nothing else is marked; both: the depth path's marks plus those; the
+    views are rendered once a decision. The shipped mapper runs on the rendered views."""
+    from e2e.anytime.agent import RGBObserver
+    from e2e.nav.views import VIEW_DIRECTIONS
+    from planners.grid import ACTIONS
+    from renderers.settings import COMPASS
+
+    assert COMPASS == VIEW_DIRECTIONS  # the agent's view k is the datasets' view k
+    scene = load_scene(SIMPLE_ROOM / "simple_room.glb", tmp_path)
+    cells = np.argwhere(scene.coarse.navigable)
+    r, c = cells[len(cells) // 2]
+    pos = scene.centre((int(r), int(c)))
+    calls: list[np.ndarray] = []
+
+    def ahead_of(images):
+        calls.append(images)
+        return np.array([0.9, 0.1, 0.5, 0.2])  # views 0 and 2 called (p >= 0.5)
+
+    observer = RGBObserver(scene, None, ahead_of=ahead_of)
+    try:
+        known = np.full(scene.true_map.shape, UNKNOWN, np.int8)
+        observer(known, pos)
+        expected = np.full_like(known, UNKNOWN)
+        for k in (0, 2):
+            expected[r + ACTIONS[k][0], c + ACTIONS[k][1]] = OBSTACLE
+        np.testing.assert_array_equal(known, expected)
+        assert len(calls) == 1 and calls[0].shape == (4, 128, 128, 3)
+        ahead, _ = anytime_eval.view_mapper("checkpoints/e2e_spt_nav15")
+        probs = ahead(calls[0])
+        assert probs.shape == (4,) and ((probs >= 0) & (probs <= 1)).all()
+    finally:
+        observer.close()
+    depth_of, _ = anytime_eval.depth_network("checkpoints/depth_nav64")
+    marks = []
+    for extra in ({"ahead_of": ahead_of}, {}):  # one renderer at a time, as the agent has
+        observer = RGBObserver(scene, depth_of, max_range=0.5, min_points=4, **extra)
+        try:
+            marks.append(np.full(scene.true_map.shape, UNKNOWN, np.int8))
+            observer(marks[-1], pos)
+        finally:
+            observer.close()
+    called = expected == OBSTACLE
+    np.testing.assert_array_equal(marks[0][~called], marks[1][~called])
+    assert (marks[0][called] == OBSTACLE).all() and len(calls) == 2  # the mapper once a decision
+    with pytest.raises(ValueError, match="depth network .* view mapper"):
+        RGBObserver(scene, None)
+    with pytest.raises(SystemExit):
+        anytime_eval.parse_args(["--rgb-observer", "mapper"])  # not --observe rgb
+
+
 def test_no_observation_senses_nothing_and_only_bumps_mark_obstacles():
     """--observe none: the observer marks nothing; an episode still runs, and every obstacle
     the agent knows at the end is one it bumped into."""

@@ -17,7 +17,10 @@ Each decision the agent
    ``checkpoints/depth_nav64``, given by ``e2e.anytime_eval``), whose predicted depth is
    back-projected and marked the same way, up to ``max_range`` m along the camera axis and
    with ``min_points`` band points to call a cell an obstacle (chosen on the validation
-   scenes);
+   scenes); with a view mapper (``e2e.anytime_eval --rgb-observer mapper`` or ``both``) the
+   same four views also go through the navigation mapper (``checkpoints/e2e_spt_nav15``),
+   and each of the agent's four neighbours whose view it calls an obstacle is marked one
+   (``mapper``: those calls alone, no depth);
 2. **plans** with a :class:`planners.windowed.WindowedPlanner` on the partial map (unknown
    cells planned as free; the agent's and the goal's cells always free): a learned planner
    of size M in the M x M window around the agent, the goal projected into the window by the
@@ -48,6 +51,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.exact import action_distances, fmm_distance
+from planners.grid import ACTIONS
 from planners.windowed import WindowedPlanner, choose, move_offsets
 from scenes.slice import SceneSlice
 
@@ -228,25 +232,54 @@ class DepthObserver:
 class RGBObserver(DepthObserver):
     """``--observe rgb``: the partial map from RGB alone (see the module docstring).
     ``depth_of`` maps the four views, uint8 (4, S, S, 3) at the datasets' camera, to depth in
-    metres (4, D, D) (a depth network's prediction); nothing rendered but colour is used."""
+    metres (4, D, D) (a depth network's prediction); nothing rendered but colour is used.
+    ``ahead_of``, where given, maps the same four views to the obstacle probability of the
+    cell each faces (4,) (the navigation mapper's head: view k, ``COMPASS[k]``, faces the
+    neighbour ``ACTIONS[k]`` of the agent's cell, as in the rendered datasets), and each
+    neighbour it calls (p >= 0.5) is marked an obstacle; with ``depth_of`` None the depth
+    path is left out and only those calls are made. The four views are rendered once a
+    decision for both."""
 
-    def __init__(self, scene: AnytimeScene, depth_of, radius: float = SENSE_RADIUS,
+    def __init__(self, scene: AnytimeScene, depth_of=None, radius: float = SENSE_RADIUS,
                  max_range: float = 2.0, min_points: int = 1, settings=None,
-                 gl: str = "auto") -> None:
+                 gl: str = "auto", ahead_of=None) -> None:
         from renderers.settings import ViewSettings
 
+        if depth_of is None and ahead_of is None:
+            raise ValueError("an RGB observer needs a depth network (depth_of), a view "
+                             "mapper (ahead_of) or both")
         super().__init__(scene, radius, settings or ViewSettings(), gl)
         self.depth_of, self.max_depth, self.min_points = depth_of, max_range, min_points
+        self.ahead_of = ahead_of
+        self._views: tuple[tuple[float, float], np.ndarray] | None = None
+
+    def views(self, pos: np.ndarray) -> np.ndarray:
+        """The four RGB views at ``pos``, uint8 (4, S, S, 3), rendered once per position."""
+        from renderers.settings import COMPASS
+
+        key = (float(pos[0]), float(pos[1]))
+        if self._views is None or self._views[0] != key:
+            eye, _ = self.poses(pos)
+            self._views = (key, np.stack([self.renderer.render(eye, d, pitch=self.settings.pitch)
+                                          for d in COMPASS]))
+        return self._views[1]
 
     def depths(self, pos: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """The depth ``depth_of`` predicts from the four RGB views at ``pos``, and their
         camera poses."""
-        from renderers.settings import COMPASS
+        _, poses = self.poses(pos)
+        return list(np.asarray(self.depth_of(self.views(pos)), np.float32)), poses
 
-        eye, poses = self.poses(pos)
-        images = np.stack([self.renderer.render(eye, d, pitch=self.settings.pitch)
-                           for d in COMPASS])
-        return list(np.asarray(self.depth_of(images), np.float32)), poses
+    def __call__(self, known: np.ndarray, pos: np.ndarray) -> None:
+        if self.depth_of is not None:
+            super().__call__(known, pos)
+        if self.ahead_of is not None:
+            probs = np.asarray(self.ahead_of(self.views(pos)), np.float64).reshape(len(ACTIONS))
+            r, c = self.scene.cell(pos)
+            h, w = known.shape
+            for (dr, dc), p in zip(ACTIONS, probs, strict=True):
+                if p >= 0.5 and 0 <= r + dr < h and 0 <= c + dc < w:
+                    known[r + dr, c + dc] = OBSTACLE
 
 
 def move_straight(scene: AnytimeScene, pos: np.ndarray, target: np.ndarray,
