@@ -25,9 +25,11 @@ One ``e2e.evaluate``-style JSON a row, share and rule in ``--out/<split>_s<seed>
 (``<row>_p<P>[_<rule>].json``); a rerun scores only what is missing, and a mapper's views are
 encoded once for all shares. Then the tables (``--table DIR``, or ``--readme PAGE``, which
 rewrites the page's ``<!-- partial_<split>:start -->`` ... ``:end -->`` and
-``partial_<split>_scenes`` markers): map / plan accuracy and plan accuracy where the map matters
-(cells where exact planning on that share's trivial map steps wrong) per share, pooled, and
-per scene at P = 0.5.
+``partial_<split>_scenes`` and ``partial_<split>_target`` markers): map / plan accuracy and
+plan accuracy where the map matters (cells where exact planning on that share's trivial map
+steps wrong) per share, pooled, and per scene at P = 0.5; and at P = 0.5, per scene, whether
+each mapper that plans through the no-learning rows' planner is above the best of them in plan
+accuracy and above the trivial map in map accuracy (``target_table``).
 """
 
 from __future__ import annotations
@@ -262,6 +264,59 @@ def scene_table(found: dict, p: str = "0.5") -> str:
     return "\n".join(lines)
 
 
+#: The no-learning rows issue 62's target at P = 0.5 names ("every no-learning map, either
+#: unseen rule, the views rule, and Classical"): Classical on rendered depth reads rendered
+#: depth, an upper bound, not a map the mapper has to beat.
+TARGET_BASELINES = ("trivial", "views", "classical")
+
+
+def target_table(found: dict, p: str = "0.5") -> str:
+    """Per scene and pooled at share ``p``, for each mapper whose planner the no-learning rows
+    plan through (theirs is the first mapper's): its plan accuracy against the best of
+    ``TARGET_BASELINES`` under every rule, and its map accuracy against the trivial map's under
+    the mapper's own rule; a scene counts where both are strictly above. The count of such
+    scenes is the issue's "on at least 8 of the 10" figure."""
+    base = {k: r for k, r in found.items()
+            if k[1] == p and k[2] and k[0] in TARGET_BASELINES and "checkpoint" not in r}
+    if not base:
+        return ""
+    planner = next((b["planner"]["sha256"] for b in base.values()
+                    if isinstance(b["planner"], dict)), None)  # Classical's is BFS
+    lines: list[str] = []
+    for n in mapper_rows(found):
+        r = chosen_row(found, n, p)
+        if r is None or r["planner"].get("sha256") != planner:
+            continue
+        rule = r["unseen_rule"]["rule"]
+        trivial = found.get(("trivial", p, rule))
+        if trivial is None:
+            continue
+        scenes = sorted(r["by_scene"])
+        if not lines:
+            lines = [f"| P = {p}: {n} (unseen {rule}) | plan (%) | best no-learning plan (%) "
+                     "| map (%) | trivial map's (%) | above both |", "|---|---|---|---|---|---|"]
+
+        def row(label, mine, best, map_, triv, lines=lines):
+            ok = mine["plan_accuracy"] > best[1]["plan_accuracy"] and \
+                map_["map_accuracy"] > triv["map_accuracy"]
+            lines.append(f"| {label} | {100 * mine['plan_accuracy']:.2f} | "
+                         f"{100 * best[1]['plan_accuracy']:.2f} ({best[0][0]}, unseen "
+                         f"{best[0][2]}) | {100 * map_['map_accuracy']:.2f} | "
+                         f"{100 * triv['map_accuracy']:.2f} | {'yes' if ok else 'no'} |")
+            return ok
+
+        met = 0
+        for s in scenes:
+            per = {k: b["by_scene"][s] for k, b in base.items() if s in b["by_scene"]}
+            best = max(per.items(), key=lambda kv: kv[1]["plan_accuracy"])
+            mine = r["by_scene"][s]
+            met += row(s, mine, best, mine, trivial["by_scene"][s])
+        best = max(base.items(), key=lambda kv: kv[1]["plan_accuracy"])
+        row("**pooled**", r, best, r, trivial)
+        lines.append(f"| **scenes above both** | {met} of {len(scenes)} | | | | |")
+    return "\n".join(lines)
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m e2e.partial_views", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -313,11 +368,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     found = load(folder)
-    text, scenes = table(found), scene_table(found)
-    print(text + "\n\n" + scenes)
+    text, scenes, target = table(found), scene_table(found), target_table(found)
+    print(text + "\n\n" + scenes + "\n\n" + target)
     if args.readme:
         name = folder.name
-        for marker, body in ((f"partial_{name}", text), (f"partial_{name}_scenes", scenes)):
+        for marker, body in ((f"partial_{name}", text), (f"partial_{name}_scenes", scenes),
+                             (f"partial_{name}_target", target)):
             if not rewrite_readme(Path(args.readme), body, marker):
                 print(f"{args.readme}: no <!-- {marker}:start --> marker", file=sys.stderr)
     return 0

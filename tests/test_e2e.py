@@ -791,7 +791,8 @@ def test_partial_view_benchmark_scores_every_row_once_and_as_evaluate_does(rende
     assert evaluate.main(["--checkpoint", ck, "--data", val, "--choose-unseen", "0.5"]) == 0
     page = tmp_path / "page.md"
     page.write_text("<!-- partial_r16_s2:start -->\n<!-- partial_r16_s2:end -->\n"
-                    "<!-- partial_r16_s2_scenes:start -->\n<!-- partial_r16_s2_scenes:end -->\n")
+                    "<!-- partial_r16_s2_scenes:start -->\n<!-- partial_r16_s2_scenes:end -->\n"
+                    "<!-- partial_r16_s2_target:start -->\n<!-- partial_r16_s2_target:end -->\n")
     argv = ["--data", val, "--out", str(tmp_path / "res"), "--keep", "1", "0.5",
             "--keep-seed", "2", "--mappers", ck, "--depth-checkpoint", "", "--no-bf16",
             "--readme", str(page)]
@@ -828,9 +829,49 @@ def test_partial_view_benchmark_scores_every_row_once_and_as_evaluate_does(rende
     assert views["map_accuracy"] == 1.0
     written = page.read_text()
     assert written.count("| True map + SPT |") == 1 and "| P = 0.5: map / plan (%) | a | b |" \
-        in written
+        in written and written.count("| **scenes above both** | ") == 1
     assert partial_views.main(["--data", val, "--keep", "1.5"]) == 2
     assert "(0, 1]" in capsys.readouterr().err
+
+
+def test_the_target_table_counts_scenes_strictly_above_the_best_no_learning_row():
+    """target_table: per scene, the mapper's plan against the best of the trivial, views and
+    Classical rows (any rule; not the rendered-depth bound) and its map against the trivial
+    map under its own rule, both strictly; mappers through another planner are left out."""
+    from e2e.partial_views import target_table
+
+    def res(plan: dict, map_: dict, **kw) -> dict:
+        return {"plan_accuracy": plan["pooled"], "map_accuracy": map_["pooled"],
+                "by_scene": {s: {"plan_accuracy": plan[s], "map_accuracy": map_[s]}
+                             for s in ("a", "b")}, **kw}
+
+    spt = {"model": "spt", "sha256": "x"}
+    found = {
+        ("trivial", "0.5", "free"): res({"pooled": .90, "a": .90, "b": .95},
+                                        {"pooled": .80, "a": .80, "b": .70}, planner=spt),
+        ("views", "0.5", "obstacle"): res({"pooled": .50, "a": .50, "b": .50},
+                                          {"pooled": .90, "a": .90, "b": .90}, planner=spt),
+        ("classical", "0.5", "free"): res({"pooled": .91, "a": .92, "b": .90},
+                                          {"pooled": .85, "a": .85, "b": .85},
+                                          planner="exact BFS"),
+        ("classical_rendered", "0.5", "free"): res({"pooled": .99, "a": .99, "b": .99},
+                                                   {"pooled": .99, "a": .99, "b": .99},
+                                                   planner="exact BFS"),
+        ("m", "0.5", "free"): res({"pooled": .94, "a": .93, "b": .95},
+                                  {"pooled": .81, "a": .85, "b": .75}, checkpoint="m",
+                                  planner=spt, unseen_rule={"rule": "free", "chosen": True}),
+        ("g", "0.5", "free"): res({"pooled": .99, "a": .99, "b": .99},
+                                  {"pooled": .99, "a": .99, "b": .99}, checkpoint="g",
+                                  planner={"model": "gppn", "sha256": "y"},
+                                  unseen_rule={"rule": "free", "chosen": True}),
+    }
+    text = target_table(found)
+    assert "| a | 93.00 | 92.00 (classical, unseen free) | 85.00 | 80.00 | yes |" in text
+    assert "| b | 95.00 | 95.00 (trivial, unseen free) | 75.00 | 70.00 | no |" in text  # a tie
+    assert "| **pooled** | 94.00 | 91.00 (classical, unseen free) | 81.00 | 80.00 | yes |" \
+        in text and "| **scenes above both** | 1 of 2 |" in text
+    assert "g (unseen" not in text and "99.00" not in text  # GPPN's planner; the bound
+    assert target_table({}) == ""
 
 
 def test_training_with_partial_views_drops_views_per_crop_and_validates_partially(rendered,
