@@ -282,7 +282,7 @@ def target_table(found: dict, p: str = "0.5") -> str:
         return ""
     planner = next((b["planner"]["sha256"] for b in base.values()
                     if isinstance(b["planner"], dict)), None)  # Classical's is BFS
-    lines: list[str] = []
+    blocks: list[str] = []
     for n in mapper_rows(found):
         r = chosen_row(found, n, p)
         if r is None or r["planner"].get("sha256") != planner:
@@ -291,30 +291,28 @@ def target_table(found: dict, p: str = "0.5") -> str:
         trivial = found.get(("trivial", p, rule))
         if trivial is None:
             continue
-        scenes = sorted(r["by_scene"])
-        if not lines:
-            lines = [f"| P = {p}: {n} (unseen {rule}) | plan (%) | best no-learning plan (%) "
-                     "| map (%) | trivial map's (%) | above both |", "|---|---|---|---|---|---|"]
+        lines = [f"| P = {p}: {n} (unseen {rule}) | plan (%) | best no-learning plan (%) | "
+                 "map (%) | trivial map's (%) | above both |", "|---|---|---|---|---|---|"]
 
-        def row(label, mine, best, map_, triv, lines=lines):
+        def row(label: str, mine: dict, best: tuple, triv: dict, lines=lines) -> bool:
             ok = mine["plan_accuracy"] > best[1]["plan_accuracy"] and \
-                map_["map_accuracy"] > triv["map_accuracy"]
+                mine["map_accuracy"] > triv["map_accuracy"]
             lines.append(f"| {label} | {100 * mine['plan_accuracy']:.2f} | "
                          f"{100 * best[1]['plan_accuracy']:.2f} ({best[0][0]}, unseen "
-                         f"{best[0][2]}) | {100 * map_['map_accuracy']:.2f} | "
+                         f"{best[0][2]}) | {100 * mine['map_accuracy']:.2f} | "
                          f"{100 * triv['map_accuracy']:.2f} | {'yes' if ok else 'no'} |")
             return ok
 
+        scenes = sorted(r["by_scene"])
         met = 0
         for s in scenes:
             per = {k: b["by_scene"][s] for k, b in base.items() if s in b["by_scene"]}
-            best = max(per.items(), key=lambda kv: kv[1]["plan_accuracy"])
-            mine = r["by_scene"][s]
-            met += row(s, mine, best, mine, trivial["by_scene"][s])
-        best = max(base.items(), key=lambda kv: kv[1]["plan_accuracy"])
-        row("**pooled**", r, best, r, trivial)
+            met += row(s, r["by_scene"][s], max(per.items(), key=lambda kv: kv[1]["plan_accuracy"]),
+                       trivial["by_scene"][s])
+        row("**pooled**", r, max(base.items(), key=lambda kv: kv[1]["plan_accuracy"]), trivial)
         lines.append(f"| **scenes above both** | {met} of {len(scenes)} | | | | |")
-    return "\n".join(lines)
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
 
 
 def parser() -> argparse.ArgumentParser:
