@@ -270,6 +270,19 @@ def scene_table(found: dict, p: str = "0.5") -> str:
 TARGET_BASELINES = ("trivial", "views", "classical")
 
 
+def target_row(label: str, mine: dict, base: dict, trivial: dict) -> tuple[str, bool]:
+    """``target_table``'s line for one scene (or pooled) and whether the mapper's ``mine`` is
+    strictly above the best plan accuracy of ``base`` (row key -> result) and the trivial
+    map's map accuracy."""
+    (name, _, rule), best = max(base.items(), key=lambda kv: kv[1]["plan_accuracy"])
+    ok = mine["plan_accuracy"] > best["plan_accuracy"] and \
+        mine["map_accuracy"] > trivial["map_accuracy"]
+    return (f"| {label} | {100 * mine['plan_accuracy']:.2f} | "
+            f"{100 * best['plan_accuracy']:.2f} ({name}, unseen {rule}) | "
+            f"{100 * mine['map_accuracy']:.2f} | {100 * trivial['map_accuracy']:.2f} | "
+            f"{'yes' if ok else 'no'} |", ok)
+
+
 def target_table(found: dict, p: str = "0.5") -> str:
     """Per scene and pooled at share ``p``, for each mapper whose planner the no-learning rows
     plan through (theirs is the first mapper's): its plan accuracy against the best of
@@ -293,23 +306,14 @@ def target_table(found: dict, p: str = "0.5") -> str:
             continue
         lines = [f"| P = {p}: {n} (unseen {rule}) | plan (%) | best no-learning plan (%) | "
                  "map (%) | trivial map's (%) | above both |", "|---|---|---|---|---|---|"]
-
-        def row(label: str, mine: dict, best: tuple, triv: dict, lines=lines) -> bool:
-            ok = mine["plan_accuracy"] > best[1]["plan_accuracy"] and \
-                mine["map_accuracy"] > triv["map_accuracy"]
-            lines.append(f"| {label} | {100 * mine['plan_accuracy']:.2f} | "
-                         f"{100 * best[1]['plan_accuracy']:.2f} ({best[0][0]}, unseen "
-                         f"{best[0][2]}) | {100 * mine['map_accuracy']:.2f} | "
-                         f"{100 * triv['map_accuracy']:.2f} | {'yes' if ok else 'no'} |")
-            return ok
-
         scenes = sorted(r["by_scene"])
         met = 0
         for s in scenes:
             per = {k: b["by_scene"][s] for k, b in base.items() if s in b["by_scene"]}
-            met += row(s, r["by_scene"][s], max(per.items(), key=lambda kv: kv[1]["plan_accuracy"]),
-                       trivial["by_scene"][s])
-        row("**pooled**", r, max(base.items(), key=lambda kv: kv[1]["plan_accuracy"]), trivial)
+            line, ok = target_row(s, r["by_scene"][s], per, trivial["by_scene"][s])
+            lines.append(line)
+            met += ok
+        lines.append(target_row("**pooled**", r, base, trivial)[0])
         lines.append(f"| **scenes above both** | {met} of {len(scenes)} | | | | |")
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks)

@@ -13,9 +13,7 @@ PY=${PY:-.venv/bin/python}
 T=${THREADS:-1}
 R=data/e2e/scenes_unseen_rmf
 OUT=results/anytime
-for b in home_world triple_H clinic battle_royale; do
-    [[ -f $R/$b.glb ]] || bash scripts/e2e_data.sh unseen_meshes
-done
+bash scripts/e2e_data.sh unseen_meshes  # builds only the meshes not there yet
 SCENES=("$R/home_world.glb" "$R/triple_H.glb" "$R/clinic.glb" "$R/battle_royale.glb")
 $PY -m e2e.anytime_eval --threads $T --scenes "${SCENES[@]}" --planner spt fmm --no-gif \
     --out-dir runs/anytime_unseen --json $OUT/anytime_unseen.json "$@"
