@@ -103,10 +103,11 @@ def default_pattern(window: int) -> str:
 PLANNERS = LEARNED + tuple(EXACT_SETTINGS)
 
 
-def make_planner(name: str, pattern: str, window: int = WINDOW
+def make_planner(name: str, pattern: str, window: int = WINDOW, symmetries: int = 1
                  ) -> tuple[WindowedPlanner, bool, dict]:
     """A planner of the study: (windowed planner, plans on the true map, provenance); the
-    window is ``window`` x ``window`` cells, and a learned planner must be of that size."""
+    window is ``window`` x ``window`` cells, and a learned planner must be of that size; it
+    is averaged over ``symmetries`` symmetries of the square (``planners.symmetry``)."""
     if name in EXACT_SETTINGS:
         windowed, full, kind = EXACT_SETTINGS[name]
         return (WindowedPlanner(fmm_distance, window if windowed else None), full,
@@ -118,12 +119,14 @@ def make_planner(name: str, pattern: str, window: int = WINDOW
         raise ValueError(f"{checkpoint}.safetensors: no such checkpoint (train it as the "
                          "README says, or pass --checkpoint-pattern, e.g. "
                          "'checkpoints/{name}_nav15' for the action-distance planners)")
-    distance, m = learned_distance(name, checkpoint)
+    distance, m = learned_distance(name, checkpoint, symmetries=symmetries)
     if m != window:
         raise ValueError(f"{checkpoint}: a {m}x{m} planner, but the window is {window}x{window} "
                          f"(--window {m}, or a checkpoint of size {window})")
-    return WindowedPlanner(distance, m), False, {"kind": f"learned, {m}x{m} window",
-                                                 "checkpoint": str(checkpoint)}
+    kind = f"learned, {m}x{m} window" + (f", mean of {symmetries} symmetries"
+                                         if symmetries > 1 else "")
+    return WindowedPlanner(distance, m), False, {"kind": kind, "checkpoint": str(checkpoint),
+                                                 "symmetries": symmetries}
 
 
 def episodes_for(scenes: list[AnytimeScene], n: int, seed: int, path: Path) -> list[dict]:
@@ -229,10 +232,11 @@ class Blind:
 
 def run_planner(name: str, scenes: dict[str, AnytimeScene], episodes: list[dict],
                 pattern: str, budget: int, observe: str = "oracle", progress: bool = True,
-                rgb: dict | None = None, window: int = WINDOW) -> tuple[dict, list[Result]]:
+                rgb: dict | None = None, window: int = WINDOW, symmetries: int = 1
+                ) -> tuple[dict, list[Result]]:
     from tqdm import tqdm
 
-    planner, full, info = make_planner(name, pattern, window)
+    planner, full, info = make_planner(name, pattern, window, symmetries)
     results, observer = [], None  # depth / rgb: one renderer at a time, the current scene's
     try:
         for e in tqdm(episodes, desc=name, unit="episode", disable=not progress):
@@ -353,15 +357,17 @@ def planner_run(name: str, args: argparse.Namespace, scenes: dict, episodes: lis
     that was written for the same episodes, budget, checkpoints and observation, else run."""
     cache = out_dir / "results" / f"{name}.json"
     rgb = rgb_settings(args)
+    symmetries = args.symmetries if name in LEARNED else 1
     if cache.exists():
         saved = json.loads(cache.read_text())
         if saved.get("episodes_hash") == key and saved.get("budget") == args.budget and \
                 saved.get("checkpoint_pattern") == args.checkpoint_pattern and \
                 saved.get("observe", "oracle") == args.observe and saved.get("rgb") == rgb \
-                and saved.get("window", WINDOW) == args.window:
+                and saved.get("window", WINDOW) == args.window and \
+                saved.get("symmetries", 1) == symmetries:
             return saved["result"]
     res, _ = run_planner(name, scenes, episodes, args.checkpoint_pattern, args.budget,
-                         args.observe, rgb=rgb, window=args.window)
+                         args.observe, rgb=rgb, window=args.window, symmetries=symmetries)
     if rgb is not None:
         res["rgb"] = {**rgb, **depth_network(rgb["depth_checkpoint"])[1]}
         if rgb.get("observer", "depth") != "depth":
@@ -369,7 +375,7 @@ def planner_run(name: str, args: argparse.Namespace, scenes: dict, episodes: lis
     atomic_write(cache, lambda t: Path(t).write_text(json.dumps(
         {"episodes_hash": key, "budget": args.budget, "observe": args.observe,
          "checkpoint_pattern": args.checkpoint_pattern, "rgb": rgb, "window": args.window,
-         "result": res})))
+         **({"symmetries": symmetries} if symmetries > 1 else {}), "result": res})))
     print(f"{name}: success {res['success']:.3f}, spl {res['spl']:.3f}, "
           f"{res['decisions']:.1f} decisions, {res['ms_per_decision']:.2f} ms/decision")
     return res
@@ -401,6 +407,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--checkpoint-pattern", default=None,
                     help="learned planners' checkpoints ({name}: spt, gppn, vin; default "
                     "checkpoints/{name}_nav<WINDOW>_fmm)")
+    ap.add_argument("--symmetries", type=int, choices=(1, 2, 4, 8), default=1,
+                    help="the learned planners averaged over this many symmetries of the "
+                    "square, each decision (planners.symmetry; 1: the planner alone)")
     ap.add_argument("--budget", type=int, default=BUDGET, help="decisions per episode")
     ap.add_argument("--observe", choices=("oracle", "depth", "rgb", "none"), default="oracle",
                     help="oracle: the true map in line of sight within 3 m; depth: four "
@@ -452,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
         meshes = scene_meshes(args.scenes)
         for name in args.planner:  # refuse a missing checkpoint before any work
             if name in LEARNED:
-                make_planner(name, args.checkpoint_pattern, args.window)
+                make_planner(name, args.checkpoint_pattern, args.window, args.symmetries)
         if args.observe == "rgb" and args.rgb_observer != "depth":
             view_mapper(args.mapper_checkpoint)
         t0 = time.perf_counter()
@@ -489,6 +498,7 @@ def main(argv: list[str] | None = None) -> int:
         "success_radius_m": SUCCESS_RADIUS,
         "reach": REACH, "moves": (2 * REACH + 1) ** 2 - 1, "geodesic_m": list(GEODESIC),
         "checkpoint_pattern": args.checkpoint_pattern, "window": args.window,
+        "symmetries": args.symmetries,
         "planners": {n: {k: v for k, v in r.items() if k != "results"} for n, r in runs.items()},
         "by_scene": {s: {n: r["by_scene"][s] for n, r in runs.items()} for s in scenes},
         "seconds": time.perf_counter() - t0,

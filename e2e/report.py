@@ -199,16 +199,19 @@ def anytime_table(files: list[tuple[str, Path]]) -> str:
     done = set()
     for what, r in found:
         m = r.get("window", 15)  # results before --window: the 15x15 window
+        views = r.get("symmetries", 1)  # before --symmetries: the planner alone
         for name, label, paper in ANYTIME_ROWS:
             p = r["planners"].get(name)
             learned = name in ("spt", "gppn", "vin")
-            key = (name, r["observe"], what if learned else "", m)
+            key = (name, r["observe"], what if learned else "", m, views if learned else 1)
             if p is None or key in done:
                 continue
             done.add(key)
             label = label.format(m=m)
             if learned and m != 15:
                 label = f"{label}, {m}x{m} window"
+            if learned and views > 1:
+                label = f"{label}, mean of {views} symmetries"
             cells = [label, what if learned else "-", r["observe"],
                      f"{100 * p['success']:.1f} / {100 * p['spl']:.1f}",
                      f"{p['decisions']:.1f}", f"{p['ms_per_decision']:.1f}"]

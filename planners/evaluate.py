@@ -72,9 +72,13 @@ def model_planner(model, device: str = "cpu", bf16: bool = False, batch: int = 2
     def plan(maps: np.ndarray, goals: np.ndarray, torus: bool) -> np.ndarray:
         if "bf16" not in chosen:
             chosen["bf16"] = choose(maps, goals) if bf16 else False
+        from tqdm import tqdm
+
         out = []
+        starts = range(0, len(maps), batch)
         with torch.no_grad(), torch.autocast(kind, torch.bfloat16, enabled=chosen["bf16"]):
-            for i in range(0, len(maps), batch):
+            for i in tqdm(starts, desc=type(model).__name__, unit="batch", leave=False,
+                          disable=len(starts) < 4):  # a bar with an ETA on the long sets
                 m = torch.from_numpy(np.ascontiguousarray(maps[i: i + batch])).to(device)
                 g = torch.from_numpy(np.ascontiguousarray(goals[i: i + batch])).long()
                 out.append(model(m, g.to(device)).float().cpu().numpy())
@@ -84,9 +88,12 @@ def model_planner(model, device: str = "cpu", bf16: bool = False, batch: int = 2
 
 
 def checkpoint_planner(path: str, data_meta: dict, device: str = "cpu", bf16: bool = False,
-                       batch: int = 256) -> tuple[Planner, dict]:
-    """Load a checkpoint and check it fits the dataset (wrap-around must match)."""
+                       batch: int = 256, symmetries: int = 1) -> tuple[Planner, dict]:
+    """Load a checkpoint and check it fits the dataset (wrap-around must match); with
+    ``symmetries`` > 1 it is averaged over that many symmetries of the square
+    (``planners.symmetry``), ``batch`` maps a pass counting every view."""
     from planners.checkpoints import CheckpointError, load_model
+    from planners.symmetry import symmetrized
 
     model, info = load_model(path, map_location=device)
     trained = info.get("train_meta", {})
@@ -94,7 +101,8 @@ def checkpoint_planner(path: str, data_meta: dict, device: str = "cpu", bf16: bo
         raise CheckpointError(
             f"{path}: trained on {'wrap-around' if is_torus(trained) else 'bounded'} maps "
             f"({trained.get('domain')}), but the dataset is {data_meta.get('domain')}")
-    return model_planner(model, device, bf16, batch), info
+    return model_planner(symmetrized(model, symmetries), device, bf16,
+                         max(1, batch // symmetries)), info
 
 
 def score(pred: np.ndarray, data: dict) -> dict:
@@ -171,10 +179,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bf16", action="store_true", help="bfloat16 autocast inference")
     ap.add_argument("--batch-size", type=int, default=256, help="maps per inference batch")
     ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = default)")
+    ap.add_argument("--symmetries", type=int, choices=(1, 2, 4, 8), default=1,
+                    help="--checkpoint: the mean of its predictions over this many symmetries "
+                    "of the square (planners.symmetry; 1: the model alone)")
     args = ap.parse_args(argv)
     keep_freed_memory()
     if args.planner and args.checkpoint:
         ap.error("give --planner or --checkpoint, not both")
+    if args.symmetries > 1 and not args.checkpoint:
+        ap.error("--symmetries averages a learned planner: give --checkpoint")
     from planners.checkpoints import CheckpointError
 
     extra: dict = {}
@@ -189,10 +202,11 @@ def main(argv: list[str] | None = None) -> int:
                 torch.set_num_threads(args.threads)
             args.bf16 = use_bf16(args.bf16, torch.device(args.device).type)
             planner, info = checkpoint_planner(args.checkpoint, data["meta"], args.device,
-                                               args.bf16, args.batch_size)
+                                               args.bf16, args.batch_size, args.symmetries)
             name = info["model"]
             extra = {"checkpoint": args.checkpoint, "model_config": info.get("config"),
-                     "device": args.device, "bf16": args.bf16, "batch_size": args.batch_size}
+                     "device": args.device, "bf16": args.bf16, "batch_size": args.batch_size,
+                     **({"symmetries": args.symmetries} if args.symmetries > 1 else {})}
         else:
             name = args.planner or "dijkstra"
             if name == "fmm" and is_torus(data["meta"]):

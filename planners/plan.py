@@ -150,17 +150,21 @@ def window_checkpoint(planner: str, window: int) -> str:
     return str(shipped_dir() / f"{planner}_nav{window}")
 
 
-def learned_distance(name: str, checkpoint: str | Path | None = None, threads: int = 0):
-    """A learned planner's DistanceFn and its map size M, from a navigation checkpoint."""
+def learned_distance(name: str, checkpoint: str | Path | None = None, threads: int = 0,
+                     symmetries: int = 1):
+    """A learned planner's DistanceFn and its map size M, from a navigation checkpoint;
+    ``symmetries`` > 1 averages it over that many symmetries of the square
+    (:mod:`planners.symmetry`)."""
     import torch
 
     from planners.checkpoints import load_navigation_planner
+    from planners.symmetry import symmetrized
 
     model, info, _ = load_navigation_planner(name, checkpoint)
     m = int(info.get("train_meta", {}).get("size", 15))
     if threads:
         torch.set_num_threads(threads)
-    model.eval()
+    model = symmetrized(model.eval(), symmetries)
 
     def distance(obstacle: np.ndarray, goal: tuple[int, int]) -> np.ndarray:
         with torch.no_grad():

@@ -74,12 +74,20 @@ PAPER = {
 PAPER_MS = {"bfs": {15: 4.17, 30: 43.82, 50: 371.05}, "spt": {15: 2.44, 30: 4.72, 50: 18.35}}
 
 
+#: ``RESULTS/<model>_<set>_sym8.json``: the model averaged over the eight symmetries of the
+#: square (``planners.evaluate --symmetries 8``, :mod:`planners.symmetry`), a row of its own
+#: under the model's, with no paper figure (the paper plans with one pass)
+SYM = "_sym8"
+
+
 def load_results(results: Path) -> dict[tuple[str, str], dict]:
-    """``(planner, set stem) -> planners.evaluate JSON`` for every file of the tables found."""
+    """``(planner, set stem) -> planners.evaluate JSON`` for every file of the tables found;
+    the symmetry averages under ``(model + SYM, stem)``."""
     out = {}
-    for model in MODELS + EXACT:
+    for model in MODELS + EXACT + tuple(m + SYM for m in MODELS):
         for stem, _, _ in SETS:
-            f = results / f"{model}_{stem}.json"
+            base, sym = (model[:-len(SYM)], SYM) if model.endswith(SYM) else (model, "")
+            f = results / f"{base}_{stem}{sym}.json"
             if f.exists():
                 out[model, stem] = json.loads(f.read_text())
     return out
@@ -87,7 +95,8 @@ def load_results(results: Path) -> dict[tuple[str, str], dict]:
 
 def results_table(found: dict[tuple[str, str], dict], sets: tuple = TABLE1) -> str:
     """Markdown: one row per model, a column per set, each cell 'ours (paper)' in percent;
-    a set not evaluated yet shows ``-`` beside the paper's figure."""
+    a set not evaluated yet shows ``-`` beside the paper's figure. Under a model with
+    symmetry averages in ``found`` (``SYM``), a row of them, without paper figures."""
     head = "| Method | " + " | ".join(title for _, title, _ in sets) + " |"
     lines = [head, "|---" * (len(sets) + 1) + "|"]
     for model in MODELS:
@@ -97,6 +106,11 @@ def results_table(found: dict[tuple[str, str], dict], sets: tuple = TABLE1) -> s
             ours = f"**{100 * r['accuracy']:.2f}**" if r else "-"
             cells.append(f"{ours} ({PAPER[model][key]:.2f})")
         lines.append(f"| {LABELS[model]} | " + " | ".join(cells) + " |")
+        if any((model + SYM, stem) in found for stem, _, _ in sets):
+            cells = [f"{100 * found[model + SYM, stem]['accuracy']:.2f}"
+                     if (model + SYM, stem) in found else "-" for stem, _, _ in sets]
+            lines.append(f"| {LABELS[model]}, mean of 8 symmetries (not the paper's) | "
+                         + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

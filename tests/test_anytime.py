@@ -224,6 +224,29 @@ def test_the_anytime_table_names_each_window_and_keeps_both_rows(tmp_path):
         "| SPT", "| FMM in the same 15x15 window (exact)", "| SPT, 30x30 window",
         "| FMM in the same 30x30 window (exact)"]
     assert "50.0 / 25.0" in rows[0] and "75.0 / 37.5" in rows[2]
+    # the same 30 x 30 planner averaged over four symmetries: a row of its own, and the exact
+    # planner of that window (averaging is for the learned ones) not repeated
+    sym = {**result(30, 0.875), "symmetries": 4}
+    (tmp_path / "w30s4").write_text(json.dumps(sym))
+    rows = anytime_table(files + [("FMM distances", tmp_path / "w30s4")]).splitlines()[2:]
+    assert rows[4].startswith("| SPT, 30x30 window, mean of 4 symmetries | FMM distances |")
+    assert "87.5 / 43.8" in rows[4] and len(rows) == 5
+
+
+def test_the_symmetry_average_is_a_setting_of_the_learned_planners(tmp_path):
+    """--symmetries wraps the learned planner (recorded in its provenance, so the table
+    labels it), and only 1, 2, 4 or 8 are taken."""
+    planner, _, info = anytime_eval.make_planner("spt", "checkpoints/{name}_nav15_fmm", 15, 4)
+    assert info["symmetries"] == 4 and info["kind"] == "learned, 15x15 window, mean of 4 " \
+        "symmetries"
+    alone = anytime_eval.make_planner("spt", "checkpoints/{name}_nav15_fmm", 15)[0]
+    rng = np.random.default_rng(0)
+    win = (rng.random((15, 15)) < 0.2).astype(np.uint8)
+    win[3, 4] = 0
+    assert not np.allclose(planner.distance(win, (3, 4)), alone.distance(win, (3, 4)))
+    assert anytime_eval.parse_args([]).symmetries == 1
+    with pytest.raises(SystemExit):
+        anytime_eval.parse_args(["--symmetries", "3"])
 
 
 SIMPLE_ROOM = MESHES / "simple_room"

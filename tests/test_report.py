@@ -9,6 +9,7 @@ from planners import evaluate, report
 from planners.checkpoints import save_model
 from planners.datasets import DatasetSpec, generate, load_dataset, save_dataset
 from planners.models import GPPN, SPT, VIN
+from planners.symmetry import Symmetrized
 
 torch.set_num_threads(1)
 
@@ -38,6 +39,19 @@ def test_evaluate_checkpoints_then_report(tmp_path, capsys):
                           "--data", str(data_dir / "manip18_test.npz")]) == 2
     assert "trained on bounded maps (nav), but the dataset is manip" in capsys.readouterr().err
 
+    # SPT averaged over the eight symmetries of the square: its own file and row
+    assert evaluate.main(["--checkpoint", str(ck_dir / "spt_nav15"), "--symmetries", "8",
+                          "--data", str(data_dir / "nav15_test.npz"), "--threads", "1",
+                          "--json", str(results / "spt_nav15_test_sym8.json")]) == 0
+    r8 = json.loads((results / "spt_nav15_test_sym8.json").read_text())
+    direct8 = evaluate.evaluate(evaluate.model_planner(Symmetrized(models["spt"], 8)),
+                                load_dataset(data_dir / "nav15_test.npz"))
+    assert r8["symmetries"] == 8 and r8["accuracy"] == pytest.approx(direct8["accuracy"])
+    assert r8["accuracy"] != pytest.approx(r["accuracy"])  # an untrained SPT is not symmetric
+    with pytest.raises(SystemExit):  # an exact planner has nothing to average
+        evaluate.main(["--planner", "bfs", "--symmetries", "8", "--data",
+                       str(data_dir / "nav15_test.npz")])
+
     assert evaluate.main(["--planner", "bfs", "--data", str(data_dir / "nav15_test.npz"),
                           "--json", str(results / "bfs_nav15_test.json")]) == 0
     assert json.loads((results / "bfs_nav15_test.json").read_text())["accuracy"] == 1.0
@@ -59,6 +73,11 @@ def test_evaluate_checkpoints_then_report(tmp_path, capsys):
     # the one set evaluated, then the larger sizes not evaluated yet beside the paper's
     assert spt_row == (f"| SPT | **{100 * r['accuracy']:.2f}** (99.07) | - (99.56) | "
                        "- (99.42) | - (99.24) | - (99.78) |")
+    rows1 = table1.splitlines()
+    sym_row = rows1[rows1.index(spt_row) + 1]
+    assert sym_row == (f"| SPT, mean of 8 symmetries (not the paper's) | "
+                       f"{100 * r8['accuracy']:.2f} | - | - | - | - |")
+    assert sum("symmetries" in line for line in rows1) == 1  # none for GPPN / VIN
     ood_spt = next(line for line in table2.splitlines() if line.startswith("| SPT"))
     assert ood_spt.startswith("| SPT | - (93.34) | - (92.71) |") and ood_spt.count("| -") == 8
     bfs_ms = json.loads((results / "bfs_nav15_test.json").read_text())["ms_per_map"]
