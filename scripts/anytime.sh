@@ -48,10 +48,16 @@ if [ -f checkpoints/spt_nav30_fmm.json ]; then
         --scenes data/anytime_generated --out-dir runs/anytime_w30_generated \
         --episodes-file runs/anytime_generated/episodes.json \
         --json results/anytime/anytime_w30_generated.json "$@"
+    # averaged over the 4 rotations of the square (planners.symmetry), the setting
+    # experiments/anytime_w30_choice.sh chose on the validation scenes
+    $PY -m e2e.anytime_eval --threads $T --window 30 --symmetries 4 --planner spt --no-gif \
+        --out-dir runs/anytime_w30_sym4 --episodes-file runs/anytime/episodes.json \
+        --json results/anytime/anytime_w30_sym4.json "$@"
 fi
 # the README tables
 $PY -m e2e.report --anytime 'FMM distances=results/anytime/anytime.json' \
     'FMM distances=results/anytime/anytime_w30.json' \
+    'FMM distances=results/anytime/anytime_w30_sym4.json' \
     'FMM distances=results/anytime/anytime_depth.json' \
     'FMM distances=results/anytime/anytime_rgb.json' \
     'FMM distances=results/anytime/anytime_none.json' \
