@@ -28,15 +28,13 @@ import torch
 from planners.checkpoints import load_model
 from planners.datasets import load_dataset, random_goals, target_distances
 from planners.domains.real import RealSource, real_crops
+from planners.evaluate import model_planner
 from planners.metrics import action_accuracy
 from planners.symmetry import symmetrized
 
 
 def scores(model, maps, goals, dist) -> dict:
-    with torch.no_grad():
-        pred = np.concatenate([model(torch.from_numpy(maps[i:i + 32]),
-                                     torch.from_numpy(goals[i:i + 32]).long()).float().numpy()
-                               for i in range(0, len(maps), 32)])
+    pred = model_planner(model, batch=32)(maps, goals, False)
     reach = (dist >= 0) & (maps == 0)
     err = pred[reach] - dist[reach]
     acc, cells = action_accuracy(pred, dist, maps)

@@ -25,26 +25,7 @@ import torch
 from planners.checkpoints import load_model
 from planners.datasets import load_dataset
 from planners.evaluate import score
-
-
-def view(maps: np.ndarray, goals: np.ndarray, k: int, t: bool, m: int):
-    """The maps and goals rotated by k quarter turns after a transpose when t."""
-    g = goals.copy()
-    out = maps
-    if t:
-        out = out.transpose(0, 2, 1)
-        g = g[:, ::-1].copy()
-    for _ in range(k):  # np.rot90 (counter-clockwise): (r, c) -> (m - 1 - c, r)
-        out = np.rot90(out, 1, axes=(1, 2))
-        g = np.stack([m - 1 - g[:, 1], g[:, 0]], 1)
-    return np.ascontiguousarray(out), g
-
-
-def unview(pred: np.ndarray, k: int, t: bool) -> np.ndarray:
-    out = np.rot90(pred, -k, axes=(1, 2))
-    if t:
-        out = out.transpose(0, 2, 1)
-    return np.ascontiguousarray(out)
+from planners.symmetry import VIEWS, from_view, to_view
 
 
 def main() -> None:
@@ -63,20 +44,18 @@ def main() -> None:
     data = {**data, **{k: data[k][:n] for k in ("maps", "goals", "dist")}}
     model, _ = load_model(a.checkpoint)
     model.eval()
-    m = data["maps"].shape[1]
-    views = [(k, t) for t in (False, True) for k in range(4)]
+    views = VIEWS[8]  # each view planned once; the averages of planners.symmetry from them
     preds = {}
     t0 = time.perf_counter()
+    maps, goals = torch.from_numpy(data["maps"]), torch.from_numpy(data["goals"]).long()
     with torch.no_grad():
         for k, t in views:
-            mv, gv = view(data["maps"], data["goals"], k, t, m)
-            out = []
-            for i in range(0, n, 64):
-                out.append(model(torch.from_numpy(mv[i:i + 64]),
-                                 torch.from_numpy(gv[i:i + 64]).long()).float().numpy())
-            preds[(k, t)] = unview(np.concatenate(out), k, t)
-    sets = {"1 (identity)": [(0, False)], "2 (identity, transpose)": [(0, False), (0, True)],
-            "4 (rotations)": [(k, False) for k in range(4)], "8 (all)": views}
+            mv, gv = to_view(maps, goals, k, t)
+            out = [model(mv[i:i + 64].contiguous(), gv[i:i + 64]).float()
+                   for i in range(0, n, 64)]
+            preds[(k, t)] = from_view(torch.cat(out), k, t).numpy()
+    sets = {"1 (identity)": VIEWS[1], "2 (identity, transpose)": VIEWS[2],
+            "4 (rotations)": VIEWS[4], "8 (all)": views}
     rows = {}
     for name, vs in sets.items():
         s = score(np.mean([preds[v] for v in vs], 0), data)
