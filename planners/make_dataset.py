@@ -9,18 +9,19 @@ from pathlib import Path
 
 from planners.datasets import DOMAINS, TARGETS, DatasetError, DatasetSpec, generate, save_dataset
 from planners.domains.manip import ARM_ANGLES
-from planners.maps_io import MapFileError
+from planners.maps_io import MAP_SUFFIXES, MapFileError
 from planners.plots import preview
 
 
 def expand_sources(paths: list[str]) -> list[str]:
-    """Map files named directly, or every ``.yaml`` / ``.map`` under a folder."""
+    """Map files named directly, or every ``.yaml`` / ``.map`` / ``.npz`` (mesh slice) under a
+    folder."""
     out: list[str] = []
     for p in map(Path, paths):
         if p.is_dir():
-            found = sorted([*p.rglob("*.yaml"), *p.rglob("*.map")])
+            found = sorted(f for f in p.rglob("*") if f.suffix in MAP_SUFFIXES and f.is_file())
             if not found:
-                raise DatasetError(f"{p}: folder holds no .yaml or .map map files")
+                raise DatasetError(f"{p}: folder holds no .yaml, .map or .npz map files")
             out += [str(f) for f in found]
         elif p.exists():
             out.append(str(p))
@@ -44,7 +45,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="output .npz")
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--source", nargs="+", default=[],
-                    help="real: map files (.yaml with pgm/png, MovingAI .map) or folders")
+                    help="real: map files (.yaml with pgm/png, MovingAI .map, mesh slices .npz "
+                    "from python -m scenes.slice) or folders")
     ap.add_argument("--cell", type=float, default=DatasetSpec.cell,
                     help=f"real: metres per cell ({DatasetSpec.cell})")
     ap.add_argument("--free-range", type=float, nargs=2, default=DatasetSpec.free_range,

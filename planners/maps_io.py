@@ -1,4 +1,6 @@
-"""Readers for real building maps: ROS map_server (yaml + pgm/png) and MovingAI ``.map``.
+"""Readers for real building maps: ROS map_server (yaml + pgm/png), MovingAI ``.map``, and the
+navigable slices of meshes (``.npz``, as ``python -m scenes.slice`` and ``e2e.render_dataset``'s
+``grid.npz`` write them).
 
 Both give an :class:`OccupancyGrid` whose ``free`` array has rows growing with +y
 (the image is flipped, since image row 0 is the top). Unknown cells are not free.
@@ -35,14 +37,52 @@ class OccupancyGrid:
     source: str
 
 
+#: The suffixes :func:`load_map` reads.
+MAP_SUFFIXES = (".yaml", ".yml", ".map", ".npz")
+
+
 def load_map(path: str | Path) -> OccupancyGrid:
-    """Load a ``.yaml`` (ROS map_server) or ``.map`` (MovingAI) file."""
+    """Load a ``.yaml`` (ROS map_server), ``.map`` (MovingAI) or ``.npz`` (mesh slice) file."""
     path = Path(path)
     if path.suffix == ".yaml" or path.suffix == ".yml":
         return load_ros_map(path)
     if path.suffix == ".map":
         return load_movingai(path)
-    raise MapFileError(f"{path}: unknown map format (expected .yaml or .map)")
+    if path.suffix == ".npz":
+        return load_slice(path)
+    raise MapFileError(f"{path}: unknown map format (expected .yaml, .map or .npz)")
+
+
+def load_slice(path: str | Path) -> OccupancyGrid:
+    """A mesh's navigable slice: ``navigable`` bool (H, W), rows growing with +y (the layout
+    of ``scenes.slice``), ``cell`` metres, optional ``obstacle`` and ``origin``. Cells neither
+    navigable nor obstacle (no floor under them) are unknown, so not free."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: np.asarray(z[k]) for k in ("navigable", "obstacle", "cell", "origin")
+                      if k in z.files}
+            files = sorted(z.files)
+    except (OSError, ValueError, EOFError) as e:
+        raise MapFileError(f"{path}: cannot read slice npz: {e}") from e
+    if "navigable" not in arrays or "cell" not in arrays:
+        raise MapFileError(f"{path}: a slice file needs 'navigable' and 'cell' "
+                           f"(has {', '.join(files) or 'nothing'})")
+    free = arrays["navigable"]
+    occupied = arrays.get("obstacle", ~free.astype(bool))
+    try:
+        cell = float(arrays["cell"])
+        origin = tuple(float(v) for v in arrays.get("origin", np.zeros(2)))[:2]
+    except (TypeError, ValueError) as e:
+        raise MapFileError(f"{path}: bad 'cell' or 'origin' in slice npz: {e}") from e
+    if free.ndim != 2 or free.dtype != bool or occupied.shape != free.shape:
+        raise MapFileError(f"{path}: 'navigable' (and 'obstacle') must be 2-D bool arrays of one "
+                           f"shape, got {free.dtype} {free.shape}")
+    if not cell > 0:
+        raise MapFileError(f"{path}: cell must be positive, got {cell}")
+    if not free.any():
+        raise MapFileError(f"{path}: map has no free cell")
+    return OccupancyGrid(free.copy(), occupied.astype(bool), cell, origin, str(path))
 
 
 def load_ros_map(path: str | Path) -> OccupancyGrid:

@@ -43,6 +43,12 @@ dataset_args() {  # DATASET_ARGS := the make_dataset flags of dataset $1
     nav30_fmm_train) DATASET_ARGS=(--domain nav --size 30 --count 50000 --seed 140 --target fmm --workers "$WORKERS") ;;
     nav30_fmm_val) DATASET_ARGS=(--domain nav --size 30 --count 5000 --seed 141 --target fmm) ;;
     nav30_fmm_test) DATASET_ARGS=(--domain nav --size 30 --count 5000 --seed 142 --target fmm) ;;
+    # 30 x 30 crops of the bundled scenes' own 0.25 m slices (scripts/scene_slices.sh), Fast
+    # Marching targets: the walls the anytime agent meets (its distances leaked through them,
+    # experiments/scene_crops_probe.py), for the queue's spt_nav30_fmm_scenes. Training and
+    # validation scenes only; the held-out ones stay out.
+    nav30_fmm_scenes_train) DATASET_ARGS=(--domain real --size 30 --count 50000 --seed 160 --target fmm --source data/slices/train --workers "$WORKERS") ;;
+    nav30_fmm_scenes_val) DATASET_ARGS=(--domain real --size 30 --count 2000 --seed 161 --target fmm --source data/slices/val) ;;
     nav50_train) DATASET_ARGS=(--domain nav --size 50 --count 100000 --seed 150 --workers "$WORKERS") ;;
     nav50_val) DATASET_ARGS=(--domain nav --size 50 --count 5000 --seed 151) ;;
     nav50_test) DATASET_ARGS=(--domain nav --size 50 --count 5000 --seed 152) ;;
@@ -64,6 +70,8 @@ need() {  # need NAME...: make every missing data/NAME.npz
     for name in "$@"; do
         [ -f "data/$name.npz" ] && continue
         dataset_args "$name"
+        case $name in *_scenes_train) bash scripts/scene_slices.sh train ;;
+                      *_scenes_val) bash scripts/scene_slices.sh val ;; esac
         $PY -m planners.make_dataset --quiet --out "data/$name.npz" "${DATASET_ARGS[@]}"
     done
 }

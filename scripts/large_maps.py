@@ -95,6 +95,10 @@ RUNS = {r.name: r for r in (
     # the anytime agent's 30 x 30 window: SPT fine-tuned on Fast Marching distances, one leg,
     # from the finished nav 30 run (as spt_nav15_fmm was from spt_nav15, at its rate 3e-4)
     Run("spt", "nav30_fmm", 50_000, 3e-4, start="spt_nav30"),
+    # ... and one more leg on 30 x 30 crops of the bundled training scenes' slices (the walls
+    # its distances leaked through: experiments/scene_crops_probe.py), chosen on the validation
+    # scenes' crops, at the same rate
+    Run("spt", "nav30_fmm_scenes", 50_000, 3e-4, start="spt_nav30_fmm"),
     Run("spt", "manip36", 200_000, 4e-4, start="checkpoints/spt_manip18"),
     Run("gppn", "manip36", 200_000, 5.7e-4, ("k=20", "hidden=64"),
         start="checkpoints/gppn_manip18"),
@@ -107,7 +111,7 @@ RUNS = {r.name: r for r in (
 #: first (and its Fast Marching fine-tune for the anytime agent), then manipulation 36, then
 #: nav 50; VIN is cheap and rides in GPPN's lane.
 LANES = {
-    "spt": ("spt_nav30", "spt_nav30_fmm", "spt_manip36", "spt_nav50"),
+    "spt": ("spt_nav30", "spt_nav30_fmm", "spt_nav30_fmm_scenes", "spt_manip36", "spt_nav50"),
     "conv": ("gppn_nav30", "vin_nav30", "gppn_manip36", "vin_manip36", "gppn_nav50",
              "vin_nav50"),
 }

@@ -261,3 +261,29 @@ def test_workspace_raster_rules_bracket_the_datasets_rule():
     assert on == {"centre": [], "corner": [], "touch": [[7, 3]], "inside": []}
     with pytest.raises(ValueError, match="raster rule"):
         workspace_image(c, p, "antialiased")
+
+
+def test_real_crops_of_mesh_slices(tmp_path):
+    # a folder of slice files (python -m scenes.slice's .npz) is a source like any map file
+    from planners.make_dataset import expand_sources
+
+    rng = np.random.default_rng(0)
+    (tmp_path / "b").mkdir()
+    slices = []
+    for i, where in enumerate((tmp_path / "a.npz", tmp_path / "b" / "c_z3.00.npz")):
+        nav = rng.random((20 + 5 * i, 24)) < 0.7
+        np.savez(where, navigable=nav, obstacle=~nav, cell=np.float64(0.25))
+        slices.append(nav)
+    (tmp_path / "notes.txt").write_text("not a map")
+    found = expand_sources([str(tmp_path)])
+    assert found == [str(tmp_path / "a.npz"), str(tmp_path / "b" / "c_z3.00.npz")]
+    data = generate(DatasetSpec("real", 10, 40, seed=3, sources=found, target="fmm"),
+                    progress=False)
+    assert set(data["source_index"]) == {0, 1}
+    for crop, src in zip(data["maps"], data["source_index"], strict=True):
+        windows = np.lib.stride_tricks.sliding_window_view(~slices[src], (10, 10))
+        assert any((windows == np.rot90(crop, k).astype(bool)).all(axis=(2, 3)).any()
+                   for k in range(4))
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(DatasetError, match=r"empty: folder holds no \.yaml, \.map or \.npz"):
+        expand_sources([str(tmp_path / "empty")])

@@ -88,3 +88,49 @@ def test_bad_map_files(tmp_path):
         load_map(tmp_path / "odd.map")
     with pytest.raises(MapFileError, match="unknown map format"):
         load_map(tmp_path / "m.png")
+
+
+def test_mesh_slices_read_as_maps(tmp_path):
+    # scenes.slice's layout: rows grow with +y already, so no flip; off-floor cells (neither
+    # navigable nor obstacle) are unknown, not free
+    nav = np.array([[1, 1, 0], [0, 1, 1]], bool)
+    obstacle = np.array([[0, 0, 1], [0, 0, 0]], bool)
+    np.savez(tmp_path / "s.npz", navigable=nav, obstacle=obstacle, cell=np.float64(0.25),
+             origin=np.array([1.5, -2.0]), floor_z=np.float64(0.0))
+    g = load_map(tmp_path / "s.npz")
+    np.testing.assert_array_equal(g.free, nav)
+    np.testing.assert_array_equal(g.occupied, obstacle)
+    assert g.resolution == 0.25 and g.origin == (1.5, -2.0)
+    np.testing.assert_array_equal(resample(g, 0.25), nav)
+    # coarser: the left 2x2 block is 3/4 free (one unknown), the right column holds the obstacle
+    assert resample(g, 0.5).tolist() == [[True, False]]
+    np.savez(tmp_path / "bare.npz", navigable=nav, cell=np.float64(0.25))  # no obstacle layer
+    bare = load_map(tmp_path / "bare.npz")
+    np.testing.assert_array_equal(bare.occupied, ~nav)
+    assert bare.origin == (0.0, 0.0)
+
+
+def test_bad_slice_files(tmp_path):
+    np.savez(tmp_path / "nocell.npz", navigable=np.ones((3, 3), bool))
+    with pytest.raises(MapFileError, match=r"nocell\.npz: a slice file needs 'navigable' and "
+                                           r"'cell' \(has navigable\)"):
+        load_map(tmp_path / "nocell.npz")
+    np.savez(tmp_path / "ints.npz", navigable=np.ones((3, 3), np.int64), cell=np.float64(0.25))
+    with pytest.raises(MapFileError, match=r"ints\.npz: .*2-D bool"):
+        load_map(tmp_path / "ints.npz")
+    np.savez(tmp_path / "shape.npz", navigable=np.ones((3, 3), bool), cell=np.float64(0.25),
+             obstacle=np.zeros((2, 3), bool))
+    with pytest.raises(MapFileError, match=r"shape\.npz: .*one shape"):
+        load_map(tmp_path / "shape.npz")
+    np.savez(tmp_path / "zero.npz", navigable=np.ones((3, 3), bool), cell=np.float64(0.0))
+    with pytest.raises(MapFileError, match=r"zero\.npz: cell must be positive"):
+        load_map(tmp_path / "zero.npz")
+    np.savez(tmp_path / "closed.npz", navigable=np.zeros((3, 3), bool), cell=np.float64(0.25))
+    with pytest.raises(MapFileError, match=r"closed\.npz: map has no free cell"):
+        load_map(tmp_path / "closed.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    with pytest.raises(MapFileError, match=r"junk\.npz: cannot read slice npz"):
+        load_map(tmp_path / "junk.npz")
+    np.savez(tmp_path / "pickled.npz", navigable=np.array([object()]), cell=np.float64(0.25))
+    with pytest.raises(MapFileError, match=r"pickled\.npz: cannot read slice npz"):
+        load_map(tmp_path / "pickled.npz")
