@@ -25,11 +25,19 @@ run() {  # out-dir, then anytime_eval's flags
 # validation maps with 4, 91.2% with 8). 8 was started and stopped: with 4 the same 9
 # episodes failed for both checkpoints, each spending its budget in a pocket whose wall the
 # learned distances leak through (docs/large_maps.md), a bias no average of views removes.
+# Third: checkpoints/spt_nav30_fmm_scenes (one more leg on 30x30 crops of the training
+# scenes' slices, the queue's spt_nav30_fmm_scenes) once it is shipped. Results already
+# written are read back from their anytime.json (anytime_eval's cache), not re-run.
+scenes_ck=checkpoints/spt_nav30_fmm_scenes
 for v in 1 4; do
     sfx=$([ $v = 1 ] && echo "" || echo "_sym$v")
     run fmm_targets$sfx --planner spt $([ $v = 1 ] && echo fmm-window) --symmetries $v
     run action_targets$sfx --planner spt --checkpoint-pattern 'checkpoints/{name}_nav30' \
         --symmetries $v
+    if [ -f $scenes_ck.json ]; then
+        run fmm_scenes$sfx --planner spt --checkpoint-pattern 'checkpoints/{name}_nav30_fmm_scenes' \
+            --symmetries $v
+    fi
 done
 mkdir -p results/anytime
 $PY - <<'P'
@@ -40,7 +48,10 @@ keys = ("success", "spl", "decisions", "ms_per_decision")
 scores = {}
 for v in (1, 4):
     sfx = "" if v == 1 else f"_sym{v}"
-    for d, ck in (("fmm_targets", "spt_nav30_fmm"), ("action_targets", "spt_nav30")):
+    for d, ck in (("fmm_targets", "spt_nav30_fmm"), ("action_targets", "spt_nav30"),
+                  ("fmm_scenes", "spt_nav30_fmm_scenes")):
+        if not (O / f"{d}{sfx}/anytime.json").exists():  # not shipped yet
+            continue
         r = json.loads((O / f"{d}{sfx}/anytime.json").read_text())["planners"]
         scores[f"{ck}, {v} symmetr{'y' if v == 1 else 'ies'}"] = {k: r["spt"][k] for k in keys}
         if v == 1 and "fmm-window" in r:

@@ -1,13 +1,14 @@
 """Plan on your own map: ``python -m planners.plan MAP --start X Y --goal X Y --planner spt``.
 
-MAP is a ROS map_server ``.yaml`` (start and goal in the map's metres, through its
-``origin``), a MovingAI ``.map`` (``row col`` cells, row 0 the file's first row) or a plain
-image (``--resolution`` metres per pixel; ``row col`` pixels, row 0 at the top; dark pixels,
-below 128, are obstacles). Metric maps are resampled to ``--cell`` (0.25 m) cells by the rule
-of the real-world datasets (:func:`planners.maps_io.resample`: a cell is free when none of its
-pixels is occupied and at least half are free). Exact planners (``bfs``, ``astar``: the
-shortest 4-connected path; ``fmm``: descent of the Fast Marching distance) plan on the whole
-map; learned ones (``spt``, ``gppn``, ``vin``) at their trained size through
+MAP is a ROS map_server ``.yaml`` (start and goal in the map's metres, through its ``origin``),
+a mesh's navigable slice ``.npz`` (``python -m scenes.slice``: metres of the mesh's own frame,
+likewise), a MovingAI ``.map`` (``row col`` cells, row 0 the file's first row) or a plain image
+(``--resolution`` metres per pixel; ``row col`` pixels, row 0 at the top; dark pixels, below
+128, are obstacles). Metric maps are resampled to ``--cell`` (0.25 m) cells by the rule of the
+real-world datasets (:func:`planners.maps_io.resample`: a cell is free when none of its pixels
+is occupied and at least half are free). Exact planners (``bfs``, ``astar``: the shortest
+4-connected path; ``fmm``: descent of the Fast Marching distance) plan on the whole map;
+learned ones (``spt``, ``gppn``, ``vin``) at their trained size through
 :mod:`planners.windowed`, walking greedily from the start until the goal or ``--max-steps``;
 ``--window M`` picks the shipped planner trained at M x M (``checkpoints/NAME_navM``: 15, and
 30 / 50 where shipped), 15 by default.
@@ -85,7 +86,7 @@ def load_user_map(path: str | Path, cell: float = DatasetSpec.cell,
     if not path.exists():
         raise MapFileError(f"{path}: no such map file")
     suffix = path.suffix.lower()
-    if suffix in (".yaml", ".yml"):
+    if suffix in (".yaml", ".yml", ".npz"):
         grid = load_map(path)
         return UserMap(resample(grid, cell), "metres", str(path), cell, grid.origin)
     if suffix == ".map":
@@ -106,7 +107,7 @@ def load_user_map(path: str | Path, cell: float = DatasetSpec.cell,
         grid = OccupancyGrid(free, ~free, resolution, (0.0, 0.0), str(path))
         return UserMap(resample(grid, cell), "pixels", str(path), cell, pixel=resolution,
                        pixel_rows=pixels.shape[0])
-    raise MapFileError(f"{path}: unknown map format '{suffix}' (.yaml, .map or an image: "
+    raise MapFileError(f"{path}: unknown map format '{suffix}' (.yaml, .npz, .map or an image: "
                        f"{', '.join(IMAGE_SUFFIXES)})")
 
 
@@ -263,9 +264,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m planners.plan", description=__doc__.split(
         "\n\n")[0], epilog=__doc__.split("\n\n", 1)[1],
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("map", help="ROS .yaml, MovingAI .map, or an image with --resolution")
+    ap.add_argument("map", help="ROS .yaml, mesh slice .npz, MovingAI .map, or an image "
+                    "with --resolution")
     ap.add_argument("--start", type=float, nargs=2, required=True, metavar=("A", "B"),
-                    help="x y metres (ROS) or row col (MovingAI cells, image pixels)")
+                    help="x y metres (ROS, slice) or row col (MovingAI cells, image pixels)")
     ap.add_argument("--goal", type=float, nargs=2, required=True, metavar=("A", "B"))
     ap.add_argument("--planner", default="spt",
                     choices=[*MODELS, *EXACT_DISTANCES, "astar"])

@@ -132,6 +132,28 @@ def test_plan_on_a_ros_map(tmp_path, planner):
     assert (tmp_path / "plan.png").stat().st_size > 5000
 
 
+def test_plan_on_a_mesh_slice(tmp_path):
+    # a scenes.slice file: metres of the mesh's own frame, through the slice's origin; cells
+    # with no floor (neither navigable nor obstacle) are not walked through
+    free = rooms_map(5, 24, 30) == 0
+    off_floor = np.zeros_like(free)
+    off_floor[:, 28:] = True
+    origin = (3.5, -7.25)
+    np.savez(tmp_path / "s.npz", navigable=free & ~off_floor, obstacle=~free & ~off_floor,
+             cell=np.float64(0.25), origin=np.array(origin), floor_z=np.float64(0.0))
+    cells = np.argwhere(free & ~off_floor)
+    s, g = tuple(cells[0]), tuple(cells[-1])
+    best = reference_distances(~(free & ~off_floor), g, torus=False)[s]
+    out = tmp_path / "p.json"
+    assert plan_main([str(tmp_path / "s.npz"), "--start", *map(str, point(s, origin)),
+                      "--goal", *map(str, point(g, origin)), "--planner", "bfs",
+                      "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert r["reached"] and r["length"] == pytest.approx(best * 0.25)
+    assert r["path"][0] == pytest.approx(point(s, origin))
+    assert max(x for x, _ in r["path"]) < origin[0] + 28 * 0.25
+
+
 def test_plan_units_of_movingai_and_images(tmp_path):
     rows = ["type octile", "height 3", "width 5", "map", "..@..", "..@..", "....."]
     (tmp_path / "m.map").write_text("\n".join(rows) + "\n")
