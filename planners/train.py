@@ -70,6 +70,10 @@ class TrainConfig:
     lr_decay: float = 0.9
     warmup_steps: int = 0
     grad_clip: float = 0.0  # 0 = off
+    # leave free cells the goal cannot reach (target -1) out of the training loss: the paper's
+    # MSE counts them, which on crops of real buildings (a tenth of their free cells) is most
+    # of the loss, for cells no path from the goal ever visits; obstacles stay in
+    ignore_unreachable: bool = False
     max_train_maps: int = 0  # 0 = all
     val_maps: int = 0  # 0 = all
     val_every: int = 0  # steps; 0 = once per epoch
@@ -529,12 +533,23 @@ def validate_and_keep(run: Run, row: dict, logs: Logs, bar) -> None:
         dist.barrier()
 
 
+def planning_loss(pred: torch.Tensor, maps: torch.Tensor, target: torch.Tensor,
+                  ignore_unreachable: bool = False) -> torch.Tensor:
+    """The MSE against the targets (-1 on obstacles and unreachable cells) over every cell, or,
+    with ``ignore_unreachable``, over every cell but the free ones the goal cannot reach."""
+    err = (pred - target) ** 2
+    if not ignore_unreachable:
+        return err.mean()
+    counted = ~((maps == 0) & (target < 0))
+    return (err * counted).sum() / counted.sum().clamp(min=1)
+
+
 def train_step(run: Run, opt: torch.optim.Optimizer, ddp: nn.Module, lr: float) -> float:
     """One optimiser step on the batch of ``run.step`` at rate ``lr``; returns its loss."""
     for group in opt.param_groups:
         group["lr"] = lr
     bm, bg, bd = batch_at(run, run.step)
-    loss = ((ddp(bm, bg) - bd) ** 2).mean()
+    loss = planning_loss(ddp(bm, bg), bm, bd, run.cfg.ignore_unreachable)
     opt.zero_grad(set_to_none=True)
     loss.backward()
     if run.cfg.grad_clip:

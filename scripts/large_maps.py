@@ -66,10 +66,12 @@ class Run:
     lr: float  # the schedule's peak
     model_args: tuple[str, ...] = ()
     start: str = ""  # leg 1's --init
+    train_args: tuple[str, ...] = ()  # more planners.train flags
+    variant: str = ""  # tells apart runs of one model on one domain's data
 
     @property
     def name(self) -> str:
-        return f"{self.model}_{self.domain}"
+        return f"{self.model}_{self.domain}" + (f"_{self.variant}" if self.variant else "")
 
     @property
     def legs(self) -> int:
@@ -97,8 +99,11 @@ RUNS = {r.name: r for r in (
     Run("spt", "nav30_fmm", 50_000, 3e-4, start="spt_nav30"),
     # ... and one more leg on 30 x 30 crops of the bundled training scenes' slices (the walls
     # its distances leaked through: experiments/scene_crops_probe.py), chosen on the validation
-    # scenes' crops, at the same rate
-    Run("spt", "nav30_fmm_scenes", 50_000, 3e-4, start="spt_nav30_fmm"),
+    # scenes' crops, at the same rate. The loss leaves out the free cells the goal cannot
+    # reach (a tenth of these crops' free cells): with them in, the first try lost 5 points of
+    # validation accuracy in 750 steps while its MSE fell (docs/large_maps.md)
+    Run("spt", "nav30_fmm_scenes", 50_000, 3e-4, start="spt_nav30_fmm",
+        train_args=("--ignore-unreachable",), variant="reach"),
     Run("spt", "manip36", 200_000, 4e-4, start="checkpoints/spt_manip18"),
     Run("gppn", "manip36", 200_000, 5.7e-4, ("k=20", "hidden=64"),
         start="checkpoints/gppn_manip18"),
@@ -111,7 +116,8 @@ RUNS = {r.name: r for r in (
 #: first (and its Fast Marching fine-tune for the anytime agent), then manipulation 36, then
 #: nav 50; VIN is cheap and rides in GPPN's lane.
 LANES = {
-    "spt": ("spt_nav30", "spt_nav30_fmm", "spt_nav30_fmm_scenes", "spt_manip36", "spt_nav50"),
+    "spt": ("spt_nav30", "spt_nav30_fmm", "spt_nav30_fmm_scenes_reach", "spt_manip36",
+            "spt_nav50"),
     "conv": ("gppn_nav30", "vin_nav30", "gppn_manip36", "vin_manip36", "gppn_nav50",
              "vin_nav50"),
 }
@@ -153,7 +159,7 @@ def leg_command(run: Run, k: int, threads: int, device: str = "cpu") -> list[str
             "--val-every", "250", "--val-maps", "1000", "--save-every", "50",
             "--log-every", "50", "--threads", str(threads), "--device", device,
             "--out", str(queue_runs() / "best" / run.leg(k)),
-            "--run-dir", str(queue_runs() / run.leg(k))]
+            "--run-dir", str(queue_runs() / run.leg(k)), *run.train_args]
 
 
 def need(*sets: str) -> None:
@@ -354,7 +360,8 @@ def plan() -> int:
             run = RUNS[name]
             print(f"  {name}: {run.maps:,} maps in {run.legs} legs of {run.leg_steps()} steps "
                   f"(batch {BATCH}), peak lr {run.lr}, {' '.join(run.model_args) or 'defaults'}"
-                  f", from {run.start}")
+                  f", from {run.start}"
+                  + (f", {' '.join(run.train_args)}" if run.train_args else ""))
     return 0
 
 

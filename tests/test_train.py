@@ -473,3 +473,22 @@ def test_init_starts_from_a_checkpoint_and_checks_it(tiny_sets, tmp_path):
     for augment in ("arm", "torus", "conventions"):
         with pytest.raises(ValueError, match="wrap-around"):
             train(config(tiny_sets, tmp_path / "g", augment=augment), progress=False)
+
+
+def test_ignore_unreachable_leaves_only_the_free_cells_no_path_reaches_out():
+    from planners.train import parse_args, planning_loss
+
+    maps = torch.tensor([[[0, 0, 1], [1, 1, 1], [0, 0, 1]]], dtype=torch.uint8)  # row 2 cut off
+    target = torch.tensor([[[0.0, 1.0, -1.0], [-1.0, -1.0, -1.0], [-1.0, -1.0, -1.0]]])
+    pred = torch.tensor([[[0.5, 1.0, 0.0], [-1.0, -3.0, -1.0], [9.0, 7.0, -1.0]]],
+                        requires_grad=True)
+    full = planning_loss(pred, maps, target)
+    assert full.item() == pytest.approx((0.25 + 0 + 1 + 0 + 4 + 0 + 100 + 64 + 0) / 9)
+    kept = planning_loss(pred, maps, target, ignore_unreachable=True)
+    assert kept.item() == pytest.approx((0.25 + 0 + 1 + 0 + 4 + 0 + 0) / 7)  # obstacles stay
+    kept.backward()
+    assert pred.grad[0, 2, :2].abs().sum() == 0 and pred.grad[0, 0, 0] != 0
+    assert parse_args(["--model", "spt", "--data", "a", "--val", "b", "--out", "c",
+                       "--ignore-unreachable"]).ignore_unreachable
+    assert not parse_args(["--model", "spt", "--data", "a", "--val", "b", "--out", "c"]
+                          ).ignore_unreachable
