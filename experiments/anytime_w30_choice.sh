@@ -25,17 +25,17 @@ run() {  # out-dir, then anytime_eval's flags
 # validation maps with 4, 91.2% with 8). 8 was started and stopped: with 4 the same 9
 # episodes failed for both checkpoints, each spending its budget in a pocket whose wall the
 # learned distances leak through (docs/large_maps.md), a bias no average of views removes.
-# Third: checkpoints/spt_nav30_fmm_scenes (one more leg on 30x30 crops of the training
-# scenes' slices, the queue's spt_nav30_fmm_scenes) once it is shipped. Results already
+# Third: checkpoints/spt_nav30_fmm_scenes_reach (one more leg on 30x30 crops of the training
+# scenes' slices, the queue's spt_nav30_fmm_scenes_reach) once it is shipped. Results already
 # written are read back from their anytime.json (anytime_eval's cache), not re-run.
-scenes_ck=checkpoints/spt_nav30_fmm_scenes
+scenes_ck=checkpoints/spt_nav30_fmm_scenes_reach
 for v in 1 4; do
     sfx=$([ $v = 1 ] && echo "" || echo "_sym$v")
     run fmm_targets$sfx --planner spt $([ $v = 1 ] && echo fmm-window) --symmetries $v
     run action_targets$sfx --planner spt --checkpoint-pattern 'checkpoints/{name}_nav30' \
         --symmetries $v
     if [ -f $scenes_ck.json ]; then
-        run fmm_scenes$sfx --planner spt --checkpoint-pattern 'checkpoints/{name}_nav30_fmm_scenes' \
+        run fmm_scenes$sfx --planner spt --checkpoint-pattern 'checkpoints/{name}_nav30_fmm_scenes_reach' \
             --symmetries $v
     fi
 done
@@ -49,7 +49,7 @@ scores = {}
 for v in (1, 4):
     sfx = "" if v == 1 else f"_sym{v}"
     for d, ck in (("fmm_targets", "spt_nav30_fmm"), ("action_targets", "spt_nav30"),
-                  ("fmm_scenes", "spt_nav30_fmm_scenes")):
+                  ("fmm_scenes", "spt_nav30_fmm_scenes_reach")):
         if not (O / f"{d}{sfx}/anytime.json").exists():  # not shipped yet
             continue
         r = json.loads((O / f"{d}{sfx}/anytime.json").read_text())["planners"]
