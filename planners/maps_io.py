@@ -37,8 +37,9 @@ class OccupancyGrid:
     source: str
 
 
-#: The suffixes :func:`load_map` reads.
-MAP_SUFFIXES = (".yaml", ".yml", ".map", ".npz")
+#: The suffixes :func:`load_map` reads, and those of them whose cells have a size in metres.
+METRIC_SUFFIXES = (".yaml", ".yml", ".npz")
+MAP_SUFFIXES = (*METRIC_SUFFIXES, ".map")
 
 
 def load_map(path: str | Path) -> OccupancyGrid:

@@ -28,7 +28,7 @@ import numpy as np
 from fileio import atomic_write
 from planners.datasets import DatasetSpec
 from planners.exact import EXACT_DISTANCES, astar, bfs_distance
-from planners.maps_io import MapFileError, OccupancyGrid, load_map, resample
+from planners.maps_io import METRIC_SUFFIXES, MapFileError, OccupancyGrid, load_map, resample
 from planners.models import MODELS
 from planners.windowed import Walk, WindowedPlanner
 
@@ -86,7 +86,7 @@ def load_user_map(path: str | Path, cell: float = DatasetSpec.cell,
     if not path.exists():
         raise MapFileError(f"{path}: no such map file")
     suffix = path.suffix.lower()
-    if suffix in (".yaml", ".yml", ".npz"):
+    if suffix in METRIC_SUFFIXES:
         grid = load_map(path)
         return UserMap(resample(grid, cell), "metres", str(path), cell, grid.origin)
     if suffix == ".map":

@@ -45,7 +45,7 @@ dataset_args() {  # DATASET_ARGS := the make_dataset flags of dataset $1
     nav30_fmm_test) DATASET_ARGS=(--domain nav --size 30 --count 5000 --seed 142 --target fmm) ;;
     # 30 x 30 crops of the bundled scenes' own 0.25 m slices (scripts/scene_slices.sh), Fast
     # Marching targets: the walls the anytime agent meets (its distances leaked through them,
-    # experiments/scene_crops_probe.py), for the queue's spt_nav30_fmm_scenes. Training and
+    # experiments/scene_crops_probe.py), for the queue's spt_nav30_fmm_scenes_reach. Training and
     # validation scenes only; the held-out ones stay out.
     nav30_fmm_scenes_train) DATASET_ARGS=(--domain real --size 30 --count 50000 --seed 160 --target fmm --source data/slices/train --workers "$WORKERS") ;;
     nav30_fmm_scenes_val) DATASET_ARGS=(--domain real --size 30 --count 2000 --seed 161 --target fmm --source data/slices/val) ;;
